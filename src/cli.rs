@@ -1,0 +1,183 @@
+//! Every command-line flag. Doc comments are the help text.
+
+use aigd::heading::HeadingMethod;
+use aigd::session::Environment;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "aigd",
+    version,
+    about = "Build the AI Guide Dog navigation dataset from phone walking recordings"
+)]
+pub struct Cli {
+    /// Log details to stderr (ignored columns, gaps, detected axes).
+    #[arg(short, long, global = true)]
+    pub verbose: bool,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Label a session LEFT/RIGHT/FRONT on its 2 fps frame grid; writes OUT_DIR/labels.parquet.
+    Label(LabelArgs),
+    /// Write synthetic sessions with a known heading trajectory and their expected labels.
+    Synth(SynthArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct LabelParamArgs {
+    /// H: seconds ahead that the label looks.
+    #[arg(long = "horizon", default_value_t = 1.0, value_parser = non_negative)]
+    pub horizon_s: f64,
+    /// W: seconds over which the heading change is measured.
+    #[arg(long = "window", default_value_t = 0.5, value_parser = positive)]
+    pub window_s: f64,
+    /// θ: degrees of heading change over W that make a turn.
+    #[arg(long = "threshold", default_value_t = 5.0, value_parser = non_negative)]
+    pub threshold_deg: f64,
+    /// Frame rate of the label grid.
+    #[arg(long, default_value_t = 2.0, value_parser = positive)]
+    pub fps: f64,
+    /// Heading estimator: fused (gyro + compass, denoised) or compass (the paper's plain method).
+    #[arg(long, default_value = "fused", value_parser = parse_method)]
+    pub heading: HeadingMethod,
+    /// Cut-off of the fused heading's zero-phase low-pass, Hz (below gait sway).
+    #[arg(long = "smooth-hz", default_value_t = 0.5, value_parser = positive)]
+    pub smooth_hz: f64,
+    /// Accept an up axis of -y or -z (phone upside down or face down) instead of reporting the
+    /// iOS sign convention.
+    #[arg(long)]
+    pub allow_inverted: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct LabelArgs {
+    /// A session directory in the aigd-session/1 format.
+    pub session_dir: PathBuf,
+    /// Directory to write labels.parquet into (created if missing).
+    #[arg(short, long = "out")]
+    pub out_dir: PathBuf,
+    /// Overwrite an existing labels.parquet.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the summary as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub params: LabelParamArgs,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum MountArg {
+    /// Portrait on a lanyard at the chest, camera ahead (forward −z).
+    Chest,
+    /// Held flat, screen up, top edge ahead (forward +y).
+    Flat,
+}
+
+#[derive(Debug, Args)]
+pub struct SynthArgs {
+    /// Directory to write the sessions into, one subdirectory per session.
+    #[arg(short, long = "out")]
+    pub out_dir: PathBuf,
+    /// Number of sessions; session k uses seed + k.
+    #[arg(long, default_value_t = 1)]
+    pub count: u32,
+    /// Seed of the first session.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Sampling rate, Hz (5 to 200).
+    #[arg(long = "rate", default_value_t = 10.0, value_parser = rate)]
+    pub rate_hz: f64,
+    /// Length of each session, seconds.
+    #[arg(long = "duration", default_value_t = 120.0, value_parser = positive)]
+    pub duration_s: f64,
+    /// How the phone is carried.
+    #[arg(long, value_enum, default_value = "chest")]
+    pub mount: MountArg,
+    /// Fixed tilt of the phone on its mount, degrees.
+    #[arg(long = "tilt", default_value_t = 10.0, allow_negative_numbers = true)]
+    pub tilt_deg: f64,
+    /// Initial body heading, degrees clockwise from magnetic north.
+    #[arg(
+        long = "heading0",
+        default_value_t = 30.0,
+        allow_negative_numbers = true
+    )]
+    pub heading0_deg: f64,
+    /// Gait sway amplitude, degrees.
+    #[arg(long = "sway", default_value_t = 3.0, value_parser = non_negative)]
+    pub sway_deg: f64,
+    /// Scale of sensor noise and gyro bias (0 = none).
+    #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
+    pub noise: f64,
+    /// No hard-iron offset on the magnetometer.
+    #[arg(long)]
+    pub no_hard_iron: bool,
+    /// No indoor magnetic disturbances.
+    #[arg(long)]
+    pub no_disturbances: bool,
+    /// Scene name written into session.json.
+    #[arg(long, default_value = "synthetic hallway")]
+    pub scene: String,
+    /// Environment written into session.json.
+    #[arg(long, value_parser = parse_env, default_value = "indoor")]
+    pub environment: Environment,
+    /// Replace existing session directories.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the summary as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_method(s: &str) -> Result<HeadingMethod, String> {
+    s.parse()
+}
+
+fn parse_env(s: &str) -> Result<Environment, String> {
+    match s {
+        "indoor" => Ok(Environment::Indoor),
+        "outdoor" => Ok(Environment::Outdoor),
+        _ => Err(format!("{s:?} is not indoor or outdoor")),
+    }
+}
+
+fn number(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{s:?} is not finite"))
+    }
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{v} must be greater than 0"))
+    }
+}
+
+fn non_negative(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{v} must not be negative"))
+    }
+}
+
+fn rate(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    if (5.0..=200.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} Hz is outside 5 to 200 Hz"))
+    }
+}

@@ -1,0 +1,15 @@
+//! One thin `run` per subcommand: open inputs, run stages, write outputs, report.
+
+pub mod label;
+pub mod synth;
+
+use std::io::Write;
+
+/// Prints a result line on stdout. A closed pipe (`aigd … | head`) is not an error.
+pub fn emit(line: &str) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{line}").and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
+    }
+}

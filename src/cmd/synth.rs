@@ -1,0 +1,92 @@
+use crate::cli::{MountArg, SynthArgs};
+use aigd::session::{SessionMeta, FORMAT};
+use aigd::synth::{generate, Mount, SynthParams};
+use aigd::write::session::{sensors_csv, write_session_dir, SessionFile};
+use serde_json::json;
+
+pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
+    let mut written = Vec::new();
+    for k in 0..a.count {
+        let p = SynthParams {
+            seed: a.seed + k as u64,
+            rate_hz: a.rate_hz,
+            duration_s: a.duration_s,
+            heading0_deg: a.heading0_deg,
+            mount: match a.mount {
+                MountArg::Chest => Mount::Chest,
+                MountArg::Flat => Mount::Flat,
+            },
+            tilt_deg: a.tilt_deg,
+            sway_deg: a.sway_deg,
+            noise: a.noise,
+            hard_iron: !a.no_hard_iron,
+            disturbances: !a.no_disturbances,
+            ..SynthParams::default()
+        };
+        let id = format!("synth-{}", p.seed);
+        let s = generate(&p);
+        let meta = SessionMeta {
+            format: FORMAT.to_string(),
+            session_id: id.clone(),
+            scene: a.scene.clone(),
+            environment: a.environment,
+            forward_axis: None,
+            video: None,
+            notes: Some(format!(
+                "{} synth: seed {}, {} Hz, {} s, {:?} mount tilted {}°, sway {}°, noise x{}, hard iron {}, disturbances {}; truth.csv holds the expected labels",
+                aigd::TOOL, p.seed, p.rate_hz, p.duration_s, p.mount, p.tilt_deg, p.sway_deg, p.noise, p.hard_iron, p.disturbances
+            )),
+        };
+        let sensors = sensors_csv(
+            s.rows
+                .iter()
+                .map(|r| (r.t, r.acc.into(), r.gyr.into(), r.mag.into(), Some(r.steps))),
+            true,
+        );
+        let mut truth = String::from("frame_index,t,heading_deg,delta_deg,label\n");
+        for f in &s.truth {
+            truth.push_str(&format!(
+                "{},{:.6},{:.4},{:.4},{}\n",
+                f.frame_index, f.t, f.heading_deg, f.delta_deg, f.turn
+            ));
+        }
+        let dir = a.out_dir.join(&id);
+        write_session_dir(
+            &dir,
+            a.force,
+            &meta,
+            &[
+                SessionFile {
+                    name: "sensors.csv".into(),
+                    bytes: sensors.into_bytes(),
+                },
+                SessionFile {
+                    name: "truth.csv".into(),
+                    bytes: truth.into_bytes(),
+                },
+            ],
+        )?;
+        written.push(json!({
+            "session_id": id,
+            "dir": dir,
+            "rows": s.rows.len(),
+            "turns": s.turns.len(),
+            "frames": s.truth.len(),
+        }));
+    }
+    if a.json {
+        super::emit(&json!({ "sessions": written }).to_string())
+    } else {
+        for w in &written {
+            super::emit(&format!(
+                "{}: {} rows, {} turns, {} expected frames -> {}",
+                w["session_id"].as_str().unwrap_or_default(),
+                w["rows"],
+                w["turns"],
+                w["frames"],
+                w["dir"].as_str().unwrap_or_default()
+            ))?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,103 @@
+//! Heading estimators, one per file. Each turns one gap-free sensor segment into a heading
+//! track: unwrapped degrees clockwise from magnetic north of the forward axis.
+
+pub mod compass;
+pub mod fused;
+
+use crate::angle::wrap360;
+use crate::sensors::filter::interp;
+use std::fmt;
+use std::str::FromStr;
+
+/// How heading is estimated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HeadingMethod {
+    /// Gyroscope integrated in the world frame, held to the hard-iron-corrected compass by a
+    /// robust zero-phase complementary filter, then low-passed below gait sway. The default.
+    #[default]
+    Fused,
+    /// The paper's plain method: tilt-compensated compass on raw accelerometer and
+    /// magnetometer, no filtering.
+    Compass,
+}
+
+impl HeadingMethod {
+    pub const NAMES: [&'static str; 2] = ["fused", "compass"];
+}
+
+impl FromStr for HeadingMethod {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "fused" => Ok(HeadingMethod::Fused),
+            "compass" => Ok(HeadingMethod::Compass),
+            _ => Err(format!(
+                "unknown heading method {s:?}, expected one of {}",
+                Self::NAMES.join(", ")
+            )),
+        }
+    }
+}
+
+impl fmt::Display for HeadingMethod {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            HeadingMethod::Fused => "fused",
+            HeadingMethod::Compass => "compass",
+        })
+    }
+}
+
+/// Tuning of the fused estimator. Defaults are documented in docs/labels.md.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FusedParams {
+    /// Zero-phase low-pass of the heading, below gait sway (half the step rate, 0.7–1 Hz).
+    pub smooth_hz: f64,
+    /// Zero-phase low-pass of the accelerometer for the up vector.
+    pub gravity_hz: f64,
+    /// Running-median half-width, in 1 s bins, of the compass correction: rejects magnetic
+    /// disturbances shorter than about this.
+    pub mag_median_s: usize,
+    /// Moving-average half-width, in 1 s bins, of the compass correction.
+    pub mag_mean_s: usize,
+}
+
+impl Default for FusedParams {
+    fn default() -> Self {
+        FusedParams {
+            smooth_hz: 0.5,
+            gravity_hz: 0.5,
+            mag_median_s: 4,
+            mag_mean_s: 15,
+        }
+    }
+}
+
+/// Heading over one segment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeadingTrack {
+    /// Unix seconds, strictly increasing.
+    pub t: Vec<f64>,
+    /// Unwrapped degrees.
+    pub psi: Vec<f64>,
+}
+
+impl HeadingTrack {
+    pub fn start(&self) -> f64 {
+        self.t[0]
+    }
+    pub fn end(&self) -> f64 {
+        self.t[self.t.len() - 1]
+    }
+    pub fn covers(&self, a: f64, b: f64) -> bool {
+        !self.t.is_empty() && a >= self.start() && b <= self.end()
+    }
+    /// Unwrapped heading at `t`, interpolated.
+    pub fn at(&self, t: f64) -> f64 {
+        interp(&self.t, &self.psi, t)
+    }
+    /// Heading at `t` in [0, 360).
+    pub fn compass_at(&self, t: f64) -> f64 {
+        wrap360(self.at(t))
+    }
+}

@@ -1,0 +1,2 @@
+//! Importers, one file per foreign format.
+pub mod phyphox;

@@ -1,0 +1,18 @@
+//! aigd: builds the AI Guide Dog egocentric path-prediction dataset from phone walking
+//! recordings. See docs/ARCHITECTURE.md for the module map and data flow.
+
+pub mod angle;
+pub mod error;
+pub mod heading;
+pub mod import;
+pub mod labels;
+pub mod pipeline;
+pub mod sensors;
+pub mod session;
+pub mod synth;
+pub mod write;
+
+pub use error::{Error, Result};
+
+/// The tool name and version recorded in every output.
+pub const TOOL: &str = concat!("aigd ", env!("CARGO_PKG_VERSION"));

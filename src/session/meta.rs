@@ -1,0 +1,230 @@
+//! `session.json`: the session's identity and optional pointers to video.
+
+use crate::error::{Error, Location, Result};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::Path;
+use std::str::FromStr;
+
+pub const FORMAT: &str = "aigd-session/1";
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Environment {
+    Indoor,
+    Outdoor,
+}
+
+impl fmt::Display for Environment {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Environment::Indoor => "indoor",
+            Environment::Outdoor => "outdoor",
+        })
+    }
+}
+
+/// A signed device axis: x right, y toward the top edge, z out of the screen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct Axis {
+    /// 0 = x, 1 = y, 2 = z.
+    pub index: usize,
+    pub positive: bool,
+}
+
+impl Axis {
+    pub const ALL: [&'static str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
+
+    pub fn new(index: usize, positive: bool) -> Axis {
+        assert!(index < 3);
+        Axis { index, positive }
+    }
+
+    /// The unit vector of this axis in device coordinates.
+    pub fn vector(&self) -> nalgebra::Vector3<f64> {
+        let mut v = nalgebra::Vector3::zeros();
+        v[self.index] = if self.positive { 1.0 } else { -1.0 };
+        v
+    }
+}
+
+impl FromStr for Axis {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Axis, String> {
+        let (sign, name) = s.split_at(s.len().min(1));
+        let positive = match sign {
+            "+" => true,
+            "-" => false,
+            _ => return Err(format!("axis {s:?} must be one of +x -x +y -y +z -z")),
+        };
+        let index = match name {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            _ => return Err(format!("axis {s:?} must be one of +x -x +y -y +z -z")),
+        };
+        Ok(Axis { index, positive })
+    }
+}
+
+impl TryFrom<String> for Axis {
+    type Error = String;
+    fn try_from(s: String) -> Result<Axis, String> {
+        s.parse()
+    }
+}
+
+impl From<Axis> for String {
+    fn from(a: Axis) -> String {
+        a.to_string()
+    }
+}
+
+impl fmt::Display for Axis {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let sign = if self.positive { '+' } else { '-' };
+        write!(f, "{sign}{}", ["x", "y", "z"][self.index])
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VideoRef {
+    /// Relative to the session directory.
+    pub path: String,
+    /// Unix seconds of the first frame (pts 0).
+    pub start_time: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SessionMeta {
+    pub format: String,
+    pub session_id: String,
+    pub scene: String,
+    pub environment: Environment,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forward_axis: Option<Axis>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub video: Option<VideoRef>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub notes: Option<String>,
+}
+
+/// Reads and validates `DIR/session.json`, and checks that a named video file exists.
+pub fn read_meta(dir: &Path) -> Result<SessionMeta> {
+    let path = dir.join("session.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let meta: SessionMeta = serde_json::from_str(&text).map_err(|e| {
+        Error::input(
+            Location::at(&path, e.line() as u64, e.column() as u64),
+            e.to_string()
+                .split(" at line ")
+                .next()
+                .unwrap_or_default()
+                .to_string(),
+            "see schemas/session.schema.json for the fields and their types",
+        )
+    })?;
+    validate(&meta, dir, &path)?;
+    Ok(meta)
+}
+
+fn validate(meta: &SessionMeta, dir: &Path, path: &Path) -> Result<()> {
+    let loc = || Location::file(path);
+    if meta.format != FORMAT {
+        return Err(Error::input(
+            loc(),
+            format!("format is {:?}, expected {FORMAT:?}", meta.format),
+            format!("set \"format\": \"{FORMAT}\" or convert the session with this tool's version"),
+        ));
+    }
+    if !is_safe_id(&meta.session_id) {
+        return Err(Error::input(
+            loc(),
+            format!(
+                "session_id {:?} is not 1-128 characters of A-Z a-z 0-9 . _ - (not starting with '.')",
+                meta.session_id
+            ),
+            "the id names output directories, so keep it to those characters",
+        ));
+    }
+    if meta.scene.trim().is_empty() {
+        return Err(Error::input(
+            loc(),
+            "scene is empty",
+            "name the place walked, e.g. \"Library 1\"",
+        ));
+    }
+    if let Some(v) = &meta.video {
+        if !v.start_time.is_finite() || v.start_time < 1.0e8 || v.start_time > 1.0e10 {
+            return Err(Error::input(
+                loc(),
+                format!(
+                    "video.start_time is {}, expected Unix seconds (e.g. 1700000000.25)",
+                    v.start_time
+                ),
+                "give the time of the first frame in seconds since 1970-01-01 UTC",
+            ));
+        }
+        let vp = Path::new(&v.path);
+        if vp.is_absolute()
+            || vp
+                .components()
+                .any(|c| matches!(c, std::path::Component::ParentDir))
+        {
+            return Err(Error::input(
+                loc(),
+                format!(
+                    "video.path {:?} must be relative to the session directory, without '..'",
+                    v.path
+                ),
+                "move the video into the session directory",
+            ));
+        }
+        let full = dir.join(vp);
+        if !full.is_file() {
+            return Err(Error::input(
+                loc(),
+                format!("video.path names {}, which does not exist", full.display()),
+                "fix the path or remove the \"video\" entry",
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn is_safe_id(s: &str) -> bool {
+    !s.is_empty()
+        && s.len() <= 128
+        && !s.starts_with('.')
+        && s.bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b"._-".contains(&b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axis_round_trip() {
+        for s in Axis::ALL {
+            assert_eq!(s.parse::<Axis>().unwrap().to_string(), s);
+        }
+        assert!("x".parse::<Axis>().is_err());
+        assert!("+w".parse::<Axis>().is_err());
+        assert_eq!(
+            "-z".parse::<Axis>().unwrap().vector(),
+            nalgebra::Vector3::new(0.0, 0.0, -1.0)
+        );
+    }
+
+    #[test]
+    fn ids() {
+        assert!(is_safe_id("walk_01.a-b"));
+        assert!(!is_safe_id("../x"));
+        assert!(!is_safe_id(".hidden"));
+        assert!(!is_safe_id("a b"));
+    }
+}

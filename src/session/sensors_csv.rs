@@ -1,0 +1,301 @@
+//! `sensors.csv`: time-stamped accelerometer, gyroscope and magnetometer rows.
+
+use crate::error::{Error, Location, Result};
+use nalgebra::Vector3;
+use std::path::{Path, PathBuf};
+
+/// Required columns, in the order the schema lists them. Column order in the file is free.
+pub const SENSOR_COLUMNS: [&str; 10] =
+    ["time", "ax", "ay", "az", "gx", "gy", "gz", "mx", "my", "mz"];
+const STEPS: &str = "steps";
+
+/// Validated sensor rows, strictly increasing in time.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Sensors {
+    pub path: PathBuf,
+    /// Unix seconds.
+    pub t: Vec<f64>,
+    /// m/s², gravity included; the up axis reads +9.81 at rest.
+    pub acc: Vec<Vector3<f64>>,
+    /// rad/s.
+    pub gyr: Vec<Vector3<f64>>,
+    /// µT, raw.
+    pub mag: Vec<Vector3<f64>>,
+    /// Cumulative pedometer count, when the file has a `steps` column.
+    pub steps: Option<Vec<f64>>,
+    /// Header names that were not used.
+    pub ignored_columns: Vec<String>,
+    /// Rows dropped because they repeated the previous row exactly.
+    pub duplicate_rows: usize,
+}
+
+/// What to accept that normally is a sign of a wrongly converted file.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SensorChecks {
+    /// Accept a recording whose up axis is −y or −z (phone upside down or face down).
+    pub allow_inverted: bool,
+}
+
+/// Reads `path` with the default checks.
+pub fn read_sensors(path: &Path) -> Result<Sensors> {
+    read_sensors_with(path, SensorChecks::default())
+}
+
+/// Reads and validates `sensors.csv`. Errors name the line and column and say how to fix it.
+pub fn read_sensors_with(path: &Path, checks: SensorChecks) -> Result<Sensors> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(std::io::BufReader::with_capacity(1 << 16, file));
+    let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
+    let names: Vec<&str> = headers.iter().collect();
+
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            return Err(Error::input(
+                Location::at(path, 1, i as u64 + 1),
+                format!("column {n:?} appears twice in the header"),
+                "keep one column of each name",
+            ));
+        }
+    }
+    let mut idx = [0usize; 10];
+    for (k, want) in SENSOR_COLUMNS.iter().enumerate() {
+        idx[k] = match names.iter().position(|n| n == want) {
+            Some(i) => i,
+            None => return Err(missing_column(path, want, &names)),
+        };
+    }
+    let steps_idx = names.iter().position(|n| *n == STEPS);
+    let ignored_columns = names
+        .iter()
+        .filter(|n| !SENSOR_COLUMNS.contains(n) && **n != STEPS)
+        .map(|s| s.to_string())
+        .collect();
+
+    let mut s = Sensors {
+        path: path.to_path_buf(),
+        ignored_columns,
+        ..Default::default()
+    };
+    let mut steps = steps_idx.map(|_| Vec::new());
+    let mut prev_line = 0u64;
+    let mut rec = csv::StringRecord::new();
+    loop {
+        match rdr.read_record(&mut rec) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => return Err(csv_error(path, e)),
+        }
+        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+        let mut v = [0f64; 10];
+        for (k, &i) in idx.iter().enumerate() {
+            v[k] = number(path, line, i, SENSOR_COLUMNS[k], &rec)?;
+        }
+        let st = match steps_idx {
+            Some(i) => Some(number(path, line, i, STEPS, &rec)?),
+            None => None,
+        };
+        let t = v[0];
+        let acc = Vector3::new(v[1], v[2], v[3]);
+        let gyr = Vector3::new(v[4], v[5], v[6]);
+        let mag = Vector3::new(v[7], v[8], v[9]);
+        if let Some(&last) = s.t.last() {
+            if t < last {
+                return Err(Error::input(
+                    Location::at(path, line, idx[0] as u64 + 1),
+                    format!("time goes backwards: {t} after {last} on line {prev_line}"),
+                    "sort the rows by time; rows from several loggers must be merged in time order",
+                ));
+            }
+            if t == last {
+                let n = s.t.len() - 1;
+                let same = s.acc[n] == acc
+                    && s.gyr[n] == gyr
+                    && s.mag[n] == mag
+                    && steps.as_ref().map(|v: &Vec<f64>| v[n]) == st;
+                if same {
+                    s.duplicate_rows += 1;
+                    continue;
+                }
+                return Err(Error::input(
+                    Location::at(path, line, idx[0] as u64 + 1),
+                    format!("duplicate timestamp {t}: line {prev_line} has the same time with different values"),
+                    "each time may appear once; merge sensors onto one time base (exact repeats of a row are dropped)",
+                ));
+            }
+        }
+        s.t.push(t);
+        s.acc.push(acc);
+        s.gyr.push(gyr);
+        s.mag.push(mag);
+        if let (Some(v), Some(x)) = (steps.as_mut(), st) {
+            v.push(x);
+        }
+        prev_line = line;
+    }
+    s.steps = steps;
+    check_whole(&s, checks)?;
+    Ok(s)
+}
+
+fn csv_error(path: &Path, e: csv::Error) -> Error {
+    let loc = match e.position() {
+        Some(p) => Location::line(path, p.line()),
+        None => Location::file(path),
+    };
+    match e.kind() {
+        csv::ErrorKind::Io(_) => Error::input(loc, format!("could not read: {e}"), ""),
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => Error::input(
+            loc,
+            format!("row has {len} fields, expected {expected_len} like the header"),
+            "every row needs one value per header column",
+        ),
+        csv::ErrorKind::Utf8 { .. } => {
+            Error::input(loc, "not valid UTF-8", "save the file as UTF-8 CSV")
+        }
+        _ => Error::input(loc, e.to_string(), ""),
+    }
+}
+
+fn missing_column(path: &Path, want: &str, names: &[&str]) -> Error {
+    let close = names.iter().find(|n| {
+        let n = n.to_ascii_lowercase();
+        n == want
+            || n.trim_matches('"') == want
+            || n.starts_with(&format!("{want} "))
+            || n.starts_with(&format!("{want}("))
+    });
+    let fix = match close {
+        Some(c) => format!("rename column {c:?} to {want:?} (names are exact and lower-case, units are fixed by the format)"),
+        None => format!(
+            "the header must name {}; see docs/session-format.md",
+            SENSOR_COLUMNS.join(",")
+        ),
+    };
+    Error::input(
+        Location::line(path, 1),
+        format!(
+            "missing column {want:?}; the header has {}",
+            names.join(",")
+        ),
+        fix,
+    )
+}
+
+fn number(path: &Path, line: u64, i: usize, name: &str, rec: &csv::StringRecord) -> Result<f64> {
+    let cell = rec.get(i).unwrap_or("");
+    let loc = Location::at(path, line, i as u64 + 1);
+    if cell.is_empty() {
+        return Err(Error::input(
+            loc,
+            format!("empty cell in column {name:?}, expected a number"),
+            "fill the gap or drop the row; aigd does not guess missing samples",
+        ));
+    }
+    match cell.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(Error::input(
+            loc,
+            format!("{cell:?} in column {name:?} is not a finite number"),
+            "drop rows with NaN or infinite readings before import",
+        )),
+        Err(_) => Err(Error::input(
+            loc,
+            format!("{cell:?} in column {name:?} is not a number"),
+            "write plain decimal numbers with '.' as the decimal point",
+        )),
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    crate::sensors::filter::median_in_place(&mut v)
+}
+
+/// Whole-file checks: enough rows, absolute time, units and sign convention.
+fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
+    let path = &s.path;
+    let loc = || Location::file(path);
+    if s.t.len() < 2 {
+        return Err(Error::input(
+            loc(),
+            format!("{} data rows, expected at least 2", s.t.len()),
+            "",
+        ));
+    }
+    let t0 = s.t[0];
+    if t0 < 1.0e8 {
+        return Err(Error::input(
+            loc(),
+            format!(
+                "time starts at {t0}, which looks relative, expected Unix seconds (about 1.7e9)"
+            ),
+            "add the recording's start time in Unix seconds to every time value",
+        ));
+    }
+    if t0 > 1.0e11 {
+        return Err(Error::input(
+            loc(),
+            format!("time starts at {t0}, which looks like milliseconds or nanoseconds, expected Unix seconds"),
+            "divide time by 1e3 (ms) or 1e9 (ns)",
+        ));
+    }
+    let dts: Vec<f64> = s.t.windows(2).map(|w| w[1] - w[0]).collect();
+    let rate = 1.0 / median(dts);
+    if rate < 4.0 {
+        return Err(Error::input(
+            loc(),
+            format!("median sampling rate is {rate:.2} Hz, expected 5 Hz to 200 Hz"),
+            "record at 5 Hz or faster; 0.5 s turn windows need several samples each",
+        ));
+    }
+    let amag = median(s.acc.iter().map(|a| a.norm()).collect());
+    if (0.5..2.0).contains(&amag) {
+        return Err(Error::input(
+            loc(),
+            format!(
+                "median |a| is {amag:.3}, which looks like g units, expected m/s² (about 9.81)"
+            ),
+            "multiply ax, ay, az by 9.80665",
+        ));
+    }
+    if !(7.0..13.0).contains(&amag) {
+        return Err(Error::input(
+            loc(),
+            format!("median |a| is {amag:.3} m/s², expected about 9.81 with gravity included"),
+            "use the accelerometer with gravity (total acceleration), in m/s²",
+        ));
+    }
+    let mean: Vector3<f64> = s.acc.iter().sum::<Vector3<f64>>() / s.acc.len() as f64;
+    let up = mean.iamax();
+    if !checks.allow_inverted && up != 0 && mean[up] < 0.0 && mean[up].abs() > 0.7 * amag {
+        let axis = ["x", "y", "z"][up];
+        return Err(Error::input(
+            loc(),
+            format!(
+                "the up axis is -{axis} (mean a{axis} = {:.2} m/s²): at rest the axis that points up must read +9.81",
+                mean[up]
+            ),
+            "this is the iOS sign convention: negate ax, ay, az; if the phone really was upside down or face down, pass --allow-inverted",
+        ));
+    }
+    let mmag = median(s.mag.iter().map(|m| m.norm()).collect());
+    if !(10.0..=150.0).contains(&mmag) {
+        let hint = if (0.1..1.5).contains(&mmag) {
+            "this looks like gauss or a normalised field: multiply gauss by 100 to get µT"
+        } else if mmag > 1000.0 {
+            "this looks like nT: divide by 1000 to get µT"
+        } else {
+            "write the magnetometer in µT; Earth's field is 25-65 µT"
+        };
+        return Err(Error::input(
+            loc(),
+            format!("median magnetometer magnitude is {mmag:.2}, expected 10 µT to 150 µT"),
+            hint,
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,5 @@
+//! Writers: atomic file creation and Parquet.
+
+pub mod atomic;
+pub mod parquet;
+pub mod session;

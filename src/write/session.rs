@@ -1,0 +1,88 @@
+//! Writes canonical `aigd-session/1` directories, whole or not at all.
+
+use crate::error::{Error, Result};
+use crate::session::SessionMeta;
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// A file to place in the session directory.
+pub struct SessionFile {
+    pub name: String,
+    pub bytes: Vec<u8>,
+}
+
+/// Creates `dir` holding `session.json` and `files`: everything is written into a temporary
+/// sibling directory, which is renamed into place. An existing `dir` needs `force`.
+pub fn write_session_dir(
+    dir: &Path,
+    force: bool,
+    meta: &SessionMeta,
+    files: &[SessionFile],
+) -> Result<()> {
+    if dir.exists() && !force {
+        return Err(Error::Exists {
+            path: dir.to_path_buf(),
+        });
+    }
+    let parent = dir
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp: PathBuf = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = (|| {
+        if tmp.exists() {
+            std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        }
+        std::fs::create_dir(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        let mut json = serde_json::to_string_pretty(meta).expect("session metadata serialises");
+        json.push('\n');
+        put(&tmp.join("session.json"), json.as_bytes())?;
+        for f in files {
+            put(&tmp.join(&f.name), &f.bytes)?;
+        }
+        if dir.exists() {
+            std::fs::remove_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        }
+        std::fs::rename(&tmp, dir).map_err(|e| Error::io(dir, e))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    result
+}
+
+fn put(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut f = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+    f.write_all(bytes).map_err(|e| Error::io(path, e))?;
+    f.sync_all().map_err(|e| Error::io(path, e))
+}
+
+/// Formats canonical `sensors.csv` text. Times keep microseconds, readings six decimals.
+pub fn sensors_csv<'a, I>(rows: I, with_steps: bool) -> String
+where
+    I: IntoIterator<Item = (f64, [f64; 3], [f64; 3], [f64; 3], Option<f64>)> + 'a,
+{
+    let mut s = String::from("time,ax,ay,az,gx,gy,gz,mx,my,mz");
+    if with_steps {
+        s.push_str(",steps");
+    }
+    s.push('\n');
+    for (t, a, g, m, steps) in rows {
+        let _ = write!(
+            s,
+            "{t:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+            a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2]
+        );
+        if let (true, Some(st)) = (with_steps, steps) {
+            let _ = write!(s, ",{st}");
+        }
+        s.push('\n');
+    }
+    s
+}

@@ -1,0 +1,73 @@
+#!/usr/bin/env python3
+"""Independent check of a Parquet table written by aigd.
+
+Reads PARQUET with pyarrow, DuckDB and Python polars, checks that all three see the same rows,
+and that the columns, types and null counts match the column contract in SCHEMA_JSON.
+Prints a JSON object with the columns (as lists) and the file's 'aigd' metadata; exits 1 with a
+message on any mismatch.
+
+usage: check_table.py PARQUET SCHEMA_JSON
+"""
+import json
+import sys
+
+import duckdb
+import polars as pl
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+TYPES = {
+    "string": (pa.string(), pa.large_string(), pa.string_view()),
+    "uint32": (pa.uint32(),),
+    "int64": (pa.int64(),),
+    "float64": (pa.float64(),),
+    "float32": (pa.float32(),),
+    "bool": (pa.bool_(),),
+}
+
+
+def fail(msg):
+    print(f"check_table: {msg}", file=sys.stderr)
+    sys.exit(1)
+
+
+def main(path, schema_path):
+    spec = json.load(open(schema_path))
+    table = pq.read_table(path)
+    names = [c["name"] for c in spec["columns"]]
+    if table.column_names != names:
+        fail(f"columns {table.column_names}, expected {names}")
+    for c in spec["columns"]:
+        col = table.column(c["name"])
+        if col.type not in TYPES[c["type"]]:
+            fail(f"column {c['name']} has type {col.type}, expected {c['type']}")
+        if not c["nullable"] and col.null_count:
+            fail(f"column {c['name']} has {col.null_count} nulls, expected none")
+    rows = table.to_pylist()
+
+    con = duckdb.connect()
+    duck = con.execute(f"SELECT * FROM read_parquet('{path}')").fetchall()
+    if len(duck) != len(rows):
+        fail(f"duckdb read {len(duck)} rows, pyarrow {len(rows)}")
+    for i, (a, b) in enumerate(zip(rows, duck)):
+        if tuple(a.values()) != tuple(b):
+            fail(f"row {i}: duckdb {b} != pyarrow {tuple(a.values())}")
+
+    plrows = pl.read_parquet(path).rows()
+    if [tuple(r.values()) for r in rows] != plrows:
+        fail("polars rows differ from pyarrow rows")
+
+    meta = pq.read_metadata(path).metadata or {}
+    aigd = meta.get(b"aigd")
+    out = {
+        "rows": len(rows),
+        "columns": {n: table.column(n).to_pylist() for n in names},
+        "aigd": json.loads(aigd) if aigd else None,
+    }
+    json.dump(out, sys.stdout)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        fail("usage: check_table.py PARQUET SCHEMA_JSON")
+    main(sys.argv[1], sys.argv[2])
