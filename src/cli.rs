@@ -111,6 +111,9 @@ pub struct SynthArgs {
     /// Gait sway amplitude, degrees.
     #[arg(long = "sway", default_value_t = 3.0, value_parser = non_negative)]
     pub sway_deg: f64,
+    /// Step rate, Hz; gait sway runs at half of it.
+    #[arg(long = "step-hz", default_value_t = 1.6, value_parser = positive)]
+    pub step_hz: f64,
     /// Scale of sensor noise and gyro bias (0 = none).
     #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
     pub noise: f64,

@@ -18,6 +18,7 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
             },
             tilt_deg: a.tilt_deg,
             sway_deg: a.sway_deg,
+            step_hz: a.step_hz,
             noise: a.noise,
             hard_iron: !a.no_hard_iron,
             disturbances: !a.no_disturbances,
@@ -33,8 +34,8 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
             forward_axis: None,
             video: None,
             notes: Some(format!(
-                "{} synth: seed {}, {} Hz, {} s, {:?} mount tilted {}°, sway {}°, noise x{}, hard iron {}, disturbances {}; truth.csv holds the expected labels",
-                aigd::TOOL, p.seed, p.rate_hz, p.duration_s, p.mount, p.tilt_deg, p.sway_deg, p.noise, p.hard_iron, p.disturbances
+                "{} synth: seed {}, {} Hz, {} s, {:?} mount tilted {}°, sway {}° at {} steps/s, noise x{}, hard iron {}, disturbances {}; truth.csv holds the expected labels",
+                aigd::TOOL, p.seed, p.rate_hz, p.duration_s, p.mount, p.tilt_deg, p.sway_deg, p.step_hz, p.noise, p.hard_iron, p.disturbances
             )),
         };
         let sensors = sensors_csv(

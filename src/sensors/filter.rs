@@ -49,7 +49,8 @@ impl Biquad {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Butterworth {
     sections: Vec<Biquad>,
-    /// Samples of reflection padding at each end, about three time constants.
+    /// Samples of reflection padding at each end: ten cut-off periods, so the start-up
+    /// transient has died out (below 1e-5 of a ramp's lag) before the data begins.
     pad: usize,
 }
 
@@ -70,7 +71,7 @@ impl Butterworth {
                 Biquad::lowpass(cutoff, fs_hz, q)
             })
             .collect();
-        let pad = (3.0 * fs_hz / cutoff).ceil() as usize;
+        let pad = (10.0 * fs_hz / cutoff).ceil() as usize;
         Butterworth { sections, pad }
     }
 
@@ -201,7 +202,7 @@ mod tests {
         let fs = 50.0;
         let f = Butterworth::lowpass(4, 0.5, fs);
         // A ramp passes through a zero-phase low-pass unchanged, edges included.
-        let x: Vec<f64> = (0..500).map(|i| 3.0 + 0.1 * i as f64).collect();
+        let x: Vec<f64> = (0..2000).map(|i| 3.0 + 0.1 * i as f64).collect();
         let y = f.filtfilt(&x);
         for (a, b) in x.iter().zip(&y) {
             assert_abs_diff_eq!(a, b, epsilon = 1e-3);

@@ -1,0 +1,144 @@
+//! Helpers shared by the integration tests: run the binary, make sessions, read outputs back.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_aigd"))
+}
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `../shared/realdata/<name>`, beside the repository.
+pub fn realdata(name: &str) -> PathBuf {
+    let p = root().join("..").join("shared").join("realdata").join(name);
+    assert!(
+        p.is_dir(),
+        "real data missing: {}; the tests read ../shared/realdata",
+        p.display()
+    );
+    p
+}
+
+pub fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("run aigd")
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Runs aigd and asserts success, returning stdout.
+pub fn ok(args: &[&str]) -> String {
+    let o = run(args);
+    assert!(o.status.success(), "aigd {args:?} failed: {}", stderr(&o));
+    stdout(&o)
+}
+
+/// Writes one synthetic session under `dir` and returns its directory.
+pub fn synth(dir: &Path, seed: u64, extra: &[&str]) -> PathBuf {
+    let seed_s = seed.to_string();
+    let mut args = vec!["synth", "-o", dir.to_str().unwrap(), "--seed", &seed_s];
+    args.extend_from_slice(extra);
+    ok(&args);
+    dir.join(format!("synth-{seed}"))
+}
+
+/// A frame of labels.parquet, as read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LabelRow {
+    pub frame_index: u32,
+    pub t: f64,
+    pub heading_deg: f64,
+    pub delta_deg: f64,
+    pub left: bool,
+    pub right: bool,
+    pub front: bool,
+}
+
+impl LabelRow {
+    pub fn letter(&self) -> char {
+        match (self.left, self.right, self.front) {
+            (true, false, false) => 'L',
+            (false, true, false) => 'R',
+            (false, false, true) => 'F',
+            _ => '?',
+        }
+    }
+}
+
+/// Reads labels.parquet through the independent Python readers (pyarrow, DuckDB, polars), which
+/// also check it against schemas/labels.parquet.json. Returns the rows and the 'aigd' metadata.
+pub fn read_labels(path: &Path) -> (Vec<LabelRow>, serde_json::Value) {
+    let o = Command::new("python3")
+        .arg(root().join("tests/readers/check_table.py"))
+        .arg(path)
+        .arg(root().join("schemas/labels.parquet.json"))
+        .output()
+        .expect("python3 runs; ./dev installs the readers");
+    assert!(
+        o.status.success(),
+        "reader check failed for {}: {}",
+        path.display(),
+        stderr(&o)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let c = &v["columns"];
+    let n = v["rows"].as_u64().unwrap() as usize;
+    let rows = (0..n)
+        .map(|i| LabelRow {
+            frame_index: c["frame_index"][i].as_u64().unwrap() as u32,
+            t: c["t"][i].as_f64().unwrap(),
+            heading_deg: c["heading_deg"][i].as_f64().unwrap(),
+            delta_deg: c["delta_deg"][i].as_f64().unwrap(),
+            left: c["left"][i].as_bool().unwrap(),
+            right: c["right"][i].as_bool().unwrap(),
+            front: c["front"][i].as_bool().unwrap(),
+        })
+        .collect();
+    (rows, v["aigd"].clone())
+}
+
+/// An expected label from truth.csv.
+#[derive(Debug, Clone)]
+pub struct TruthRow {
+    pub frame_index: u32,
+    pub delta_deg: f64,
+    pub label: char,
+}
+
+pub fn read_truth(path: &Path) -> Vec<TruthRow> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("frame_index,t,heading_deg,delta_deg,label")
+    );
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            TruthRow {
+                frame_index: f[0].parse().unwrap(),
+                delta_deg: f[3].parse().unwrap(),
+                label: f[4].chars().next().unwrap(),
+            }
+        })
+        .collect()
+}
+
+/// Writes a canonical session with the given session.json text and sensors.csv text.
+pub fn session(dir: &Path, json: &str, csv: &str) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    std::fs::write(dir.join("session.json"), json).unwrap();
+    std::fs::write(dir.join("sensors.csv"), csv).unwrap();
+    dir.to_path_buf()
+}
+
+pub const SESSION_JSON: &str = r#"{"format": "aigd-session/1", "session_id": "t1", "scene": "test hall", "environment": "indoor"}"#;
