@@ -158,7 +158,7 @@ fn validate(meta: &SessionMeta, dir: &Path, path: &Path) -> Result<()> {
         ));
     }
     if let Some(v) = &meta.video {
-        if !v.start_time.is_finite() || v.start_time < 1.0e8 || v.start_time > 1.0e10 {
+        if !v.start_time.is_finite() || v.start_time <= 1.0e8 || v.start_time > 1.0e10 {
             return Err(Error::input(
                 loc(),
                 format!(

@@ -1,0 +1,307 @@
+//! The `aigd label` and `aigd synth` contract: outputs, summaries, exit codes, --force,
+//! determinism, and reading by independent tools.
+
+mod common;
+
+use common::*;
+use std::path::Path;
+
+fn label_json(session: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "label",
+        session.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    serde_json::from_str(ok(&args).trim()).unwrap()
+}
+
+#[test]
+fn label_writes_parquet_that_independent_readers_agree_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let sd = synth(dir.path(), 5, &["--duration", "60"]);
+    let out = dir.path().join("out");
+    let summary = label_json(&sd, &out, &[]);
+    let (rows, meta) = read_labels(&out.join("labels.parquet"));
+
+    assert_eq!(summary["frames"].as_u64().unwrap() as usize, rows.len());
+    let count = |c: char| rows.iter().filter(|r| r.letter() == c).count() as u64;
+    assert_eq!(summary["left"].as_u64().unwrap(), count('L'));
+    assert_eq!(summary["right"].as_u64().unwrap(), count('R'));
+    assert_eq!(summary["front"].as_u64().unwrap(), count('F'));
+    assert!(count('L') > 0 && count('R') > 0);
+    assert_eq!(count('?'), 0, "every automatic label is one-hot");
+    // The grid starts at the first sample and is 2 fps.
+    let truth = read_truth(&sd.join("truth.csv"));
+    for (r, tr) in rows.iter().zip(&truth) {
+        assert_eq!(r.frame_index, tr.frame_index);
+    }
+    for w in rows.windows(2) {
+        assert!((w[1].t - w[0].t - 0.5).abs() < 1e-6);
+        assert_eq!(w[1].frame_index, w[0].frame_index + 1);
+    }
+    assert!(rows.iter().all(|r| (0.0..360.0).contains(&r.heading_deg)));
+    assert!(rows
+        .iter()
+        .all(|r| r.delta_deg > -180.0 && r.delta_deg <= 180.0));
+    // The file records the tool and every parameter.
+    assert_eq!(meta["tool"], aigd::TOOL);
+    assert_eq!(meta["session_id"], "synth-5");
+    for k in [
+        "horizon_s",
+        "window_s",
+        "threshold_deg",
+        "fps",
+        "heading",
+        "smooth_hz",
+    ] {
+        assert!(meta["params"].get(k).is_some(), "params lack {k}: {meta}");
+    }
+    assert_eq!(meta["report"]["forward_axis"], "-z");
+}
+
+#[test]
+fn label_output_is_byte_identical_across_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let sd = synth(dir.path(), 6, &["--duration", "40"]);
+    let a = dir.path().join("a");
+    let b = dir.path().join("b");
+    ok(&["label", sd.to_str().unwrap(), "-o", a.to_str().unwrap()]);
+    ok(&["label", sd.to_str().unwrap(), "-o", b.to_str().unwrap()]);
+    let fa = std::fs::read(a.join("labels.parquet")).unwrap();
+    let fb = std::fs::read(b.join("labels.parquet")).unwrap();
+    assert!(!fa.is_empty());
+    assert!(
+        fa == fb,
+        "labels.parquet differs between two identical runs"
+    );
+}
+
+#[test]
+fn synth_is_deterministic_per_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = synth(&dir.path().join("a"), 9, &["--duration", "20"]);
+    let b = synth(&dir.path().join("b"), 9, &["--duration", "20"]);
+    let c = synth(&dir.path().join("c"), 10, &["--duration", "20"]);
+    let read = |p: &Path| std::fs::read(p.join("sensors.csv")).unwrap();
+    assert_eq!(read(&a), read(&b));
+    assert_ne!(read(&a), read(&c));
+}
+
+#[test]
+fn existing_output_needs_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let sd = synth(dir.path(), 7, &["--duration", "20"]);
+    let out = dir.path().join("out");
+    ok(&["label", sd.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let path = out.join("labels.parquet");
+    std::fs::write(&path, b"keep me").unwrap();
+    let o = run(&["label", sd.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("already exists; pass --force"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read(&path).unwrap(), b"keep me");
+    ok(&[
+        "label",
+        sd.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--force",
+    ]);
+    assert_ne!(std::fs::read(&path).unwrap(), b"keep me");
+    // No temporary files are left beside the output.
+    let names: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("labels.parquet")]);
+    // synth refuses too.
+    let o = run(&[
+        "synth",
+        "-o",
+        dir.path().to_str().unwrap(),
+        "--seed",
+        "7",
+        "--duration",
+        "20",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    for args in [
+        &["label"][..],
+        &["label", "x"][..],
+        &["label", "x", "-o", "y", "--threshold", "-1"][..],
+        &["label", "x", "-o", "y", "--heading", "magic"][..],
+        &["label", "x", "-o", "y", "--window", "0"][..],
+        &["synth", "-o", "y", "--rate", "500"][..],
+        &["frobnicate"][..],
+    ] {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    }
+    assert_eq!(run(&["--help"]).status.code(), Some(0));
+}
+
+#[test]
+fn flags_change_the_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let sd = synth(dir.path(), 8, &["--duration", "60"]);
+    let base = label_json(&sd, &dir.path().join("a"), &[]);
+    let wide = label_json(&sd, &dir.path().join("b"), &["--threshold", "90"]);
+    assert!(base["left"].as_u64().unwrap() + base["right"].as_u64().unwrap() > 0);
+    assert_eq!(
+        wide["left"].as_u64().unwrap() + wide["right"].as_u64().unwrap(),
+        0
+    );
+    let fps4 = label_json(&sd, &dir.path().join("c"), &["--fps", "4"]);
+    let n2 = base["frames"].as_u64().unwrap() as f64;
+    let n4 = fps4["frames"].as_u64().unwrap() as f64;
+    assert!((n4 / n2 - 2.0).abs() < 0.05, "{n2} vs {n4}");
+    let h0 = label_json(&sd, &dir.path().join("d"), &["--horizon", "0.5"]);
+    assert_eq!(h0["params"]["horizon_s"], 0.5);
+    assert!(h0["frames"].as_u64().unwrap() > base["frames"].as_u64().unwrap());
+}
+
+#[test]
+fn extra_columns_are_ignored_and_reported_and_order_is_free() {
+    let dir = tempfile::tempdir().unwrap();
+    let sd = synth(dir.path(), 12, &["--duration", "30"]);
+    let text = std::fs::read_to_string(sd.join("sensors.csv")).unwrap();
+    // Reverse the column order and add a column nobody reads.
+    let shuffled: String = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            let mut f: Vec<&str> = l.split(',').collect();
+            f.reverse();
+            let extra = if i == 0 { "battery" } else { "0.5" };
+            format!("{},{extra}\n", f.join(","))
+        })
+        .collect();
+    let other = session(
+        &dir.path().join("shuffled"),
+        &std::fs::read_to_string(sd.join("session.json")).unwrap(),
+        &shuffled,
+    );
+    let a = dir.path().join("a");
+    let b = dir.path().join("b");
+    ok(&["label", sd.to_str().unwrap(), "-o", a.to_str().unwrap()]);
+    let o = run(&[
+        "label",
+        other.to_str().unwrap(),
+        "-o",
+        b.to_str().unwrap(),
+        "-v",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("ignored columns in sensors.csv: battery"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        read_labels(&a.join("labels.parquet")).0,
+        read_labels(&b.join("labels.parquet")).0
+    );
+}
+
+#[test]
+fn video_start_sets_the_grid_and_uncovered_frames_are_dropped() {
+    let dir = tempfile::tempdir().unwrap();
+    let sd = synth(dir.path(), 14, &["--duration", "30"]);
+    std::fs::write(sd.join("clip.mp4"), b"").unwrap();
+    // The video starts 2.25 s before the sensors.
+    let json = r#"{"format": "aigd-session/1", "session_id": "v1", "scene": "s", "environment": "indoor",
+                   "video": {"path": "clip.mp4", "start_time": 1699999997.75}}"#;
+    std::fs::write(sd.join("session.json"), json).unwrap();
+    let out = dir.path().join("out");
+    let s = label_json(&sd, &out, &[]);
+    let (rows, _) = read_labels(&out.join("labels.parquet"));
+    // Frame k is at 1699999997.75 + k/2; the first with t ≥ 1.7e9 is k = 5 (t = 1700000000.25).
+    assert_eq!(rows[0].frame_index, 5);
+    assert!((rows[0].t - 1_700_000_000.25).abs() < 1e-6);
+    assert!(s["dropped_outside_coverage"].as_u64().unwrap() >= 5);
+}
+
+#[test]
+fn a_gap_over_one_second_splits_the_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let sd = synth(dir.path(), 15, &["--duration", "40"]);
+    let text = std::fs::read_to_string(sd.join("sensors.csv")).unwrap();
+    // Remove 3 s of rows from 1700000015 to 1700000018.
+    let cut: String = text
+        .lines()
+        .filter(|l| match l.split(',').next().unwrap().parse::<f64>() {
+            Ok(t) => !(1_700_000_015.0..1_700_000_018.0).contains(&t),
+            Err(_) => true,
+        })
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(sd.join("sensors.csv"), cut).unwrap();
+    let out = dir.path().join("out");
+    let s = label_json(&sd, &out, &[]);
+    assert_eq!(s["report"]["gaps"], 1);
+    let (rows, _) = read_labels(&out.join("labels.parquet"));
+    // No kept frame's window [t, t+1] touches the gap.
+    for r in &rows {
+        assert!(
+            r.t + 1.0 < 1_700_000_015.0 || r.t >= 1_700_000_018.0 - 0.2,
+            "frame at {}",
+            r.t
+        );
+    }
+    assert!(s["dropped_outside_coverage"].as_u64().unwrap() >= 6);
+}
+
+#[test]
+fn rates_from_5_to_200_hz_label() {
+    let dir = tempfile::tempdir().unwrap();
+    for rate in ["5", "200"] {
+        let sd = synth(
+            &dir.path().join(rate),
+            16,
+            &["--duration", "40", "--rate", rate],
+        );
+        let s = label_json(&sd, &dir.path().join(format!("out{rate}")), &[]);
+        assert!(s["frames"].as_u64().unwrap() > 70, "{rate}: {s}");
+        assert!(s["turn_runs"].as_u64().unwrap() > 0, "{rate}: {s}");
+    }
+}
+
+#[test]
+fn synthetic_session_json_matches_the_schema() {
+    let dir = tempfile::tempdir().unwrap();
+    let sd = synth(dir.path(), 17, &["--duration", "10"]);
+    let o = std::process::Command::new("python3")
+        .arg(root().join("tests/readers/validate_json.py"))
+        .arg(root().join("schemas/session.schema.json"))
+        .arg(sd.join("session.json"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn text_summary_is_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let sd = synth(dir.path(), 18, &["--duration", "20"]);
+    let out = ok(&[
+        "label",
+        sd.to_str().unwrap(),
+        "-o",
+        dir.path().join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(out.lines().count(), 1, "{out}");
+    assert!(
+        out.starts_with("synth-18: ") && out.contains(" frames (LEFT "),
+        "{out}"
+    );
+}
