@@ -19,6 +19,7 @@ demo: build
     for s in fixtures/sessions/*/; do
         "$bin" label "$s" -o "out/demo/$(basename "$s")" --force
     done
+    echo "labels written under out/demo/<session_id>/labels.parquet"
 
 # Run the whole test suite: unit, property and integration tests, with the Python readers
 test:
@@ -28,15 +29,10 @@ test:
 eval:
     cargo test --test accuracy -- --nocapture --test-threads 1
 
-# Regenerate fixtures/ from `aigd synth` (see fixtures/README.md)
+# Regenerate fixtures/sessions from `aigd synth` (see fixtures/README.md)
 fixtures: build
-    #!/usr/bin/env bash
-    set -euo pipefail
-    bin="${CARGO_TARGET_DIR:-target}/debug/aigd"
     rm -rf fixtures/sessions
-    "$bin" synth -o fixtures/sessions --seed 11 --rate 10 --duration 90 --scene "synthetic hallway"
-    "$bin" synth -o fixtures/sessions --seed 12 --rate 100 --duration 60 --scene "synthetic aisle" --mount flat --tilt 0
-    "$bin" synth -o fixtures/sessions --seed 13 --rate 50 --duration 60 --scene "synthetic street" --environment outdoor --no-disturbances
+    fixtures/regenerate.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" fixtures/sessions
 
 # Check formatting and lints
 lint:

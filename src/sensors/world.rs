@@ -91,7 +91,7 @@ pub fn fit_hard_iron(mag: &[Vector3<f64>], mean_up: &Vector3<f64>) -> HardIron {
     };
     let (cx, cy) = (-sol.x / 2.0, -sol.y / 2.0);
     let r2 = cx * cx + cy * cy - sol.z;
-    if !(r2 > 0.0) {
+    if r2.is_nan() || r2 <= 0.0 {
         return none(0.0);
     }
     let r = r2.sqrt();

@@ -77,10 +77,15 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("out.bin");
         std::fs::write(&p, b"old").unwrap();
-        let r = write_atomic(&p, false, |w| Ok(w.write_all(b"new").unwrap()));
+        let r = write_atomic(&p, false, |w| {
+            w.write_all(b"new").map_err(|e| Error::io(&p, e))
+        });
         assert!(matches!(r, Err(Error::Exists { .. })));
         assert_eq!(std::fs::read(&p).unwrap(), b"old");
-        write_atomic(&p, true, |w| Ok(w.write_all(b"new").unwrap())).unwrap();
+        write_atomic(&p, true, |w| {
+            w.write_all(b"new").map_err(|e| Error::io(&p, e))
+        })
+        .unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"new");
     }
 }

@@ -1,0 +1,82 @@
+//! The bundled fixtures are what fixtures/regenerate.sh makes, and they label as expected.
+
+mod common;
+
+use common::*;
+
+#[test]
+fn fixtures_match_their_regeneration_script() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sessions");
+    let o = std::process::Command::new("bash")
+        .arg(root().join("fixtures/regenerate.sh"))
+        .arg(env!("CARGO_BIN_EXE_aigd"))
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bundled = root().join("fixtures/sessions");
+    let mut names: Vec<_> = std::fs::read_dir(&bundled)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 3);
+    for n in &names {
+        for f in ["session.json", "sensors.csv", "truth.csv"] {
+            let a = std::fs::read(bundled.join(n).join(f)).unwrap();
+            let b = std::fs::read(out.join(n).join(f)).unwrap();
+            assert!(
+                a == b,
+                "fixtures/sessions/{}/{f} differs from a fresh `aigd synth`; run `just fixtures`",
+                n.to_string_lossy()
+            );
+        }
+    }
+    let total: u64 = walk_size(&bundled);
+    assert!(total < 2 * 1024 * 1024, "fixtures take {total} bytes");
+}
+
+fn walk_size(p: &std::path::Path) -> u64 {
+    std::fs::read_dir(p)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            if e.file_type().unwrap().is_dir() {
+                walk_size(&e.path())
+            } else {
+                e.metadata().unwrap().len()
+            }
+        })
+        .sum()
+}
+
+#[test]
+fn fixtures_label_to_their_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    for n in ["synth-11", "synth-12", "synth-13"] {
+        let sd = root().join("fixtures/sessions").join(n);
+        let out = dir.path().join(n);
+        ok(&["label", sd.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+        let (rows, _) = read_labels(&out.join("labels.parquet"));
+        let truth = read_truth(&sd.join("truth.csv"));
+        let clear: Vec<_> = truth
+            .iter()
+            .filter(|t| t.delta_deg.abs() <= 2.0 || t.delta_deg.abs() >= 8.0)
+            .collect();
+        let agree = clear
+            .iter()
+            .filter(|t| {
+                rows.iter()
+                    .find(|r| r.frame_index == t.frame_index)
+                    .map(|r| r.letter())
+                    == Some(t.label)
+            })
+            .count();
+        assert!(
+            agree * 100 >= clear.len() * 97,
+            "{n}: {agree} of {} clear frames agree",
+            clear.len()
+        );
+    }
+}
