@@ -23,6 +23,9 @@ pub struct Cli {
 pub enum Command {
     /// Label a session LEFT/RIGHT/FRONT on its 2 fps frame grid; writes OUT_DIR/labels.parquet.
     Label(LabelArgs),
+    /// Label sessions and sample their video to 2 fps 128×128 grayscale frames, into
+    /// WORK_DIR/<session_id>/ (labels.parquet, frames.parquet, ingest.json).
+    Ingest(IngestArgs),
     /// Write synthetic sessions with a known heading trajectory and their expected labels.
     Synth(SynthArgs),
 }
@@ -66,6 +69,30 @@ pub struct LabelArgs {
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub params: LabelParamArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct IngestArgs {
+    /// Session directories in the aigd-session/1 format.
+    #[arg(required = true)]
+    pub sessions: Vec<PathBuf>,
+    /// Work directory; each session goes to WORK_DIR/<session_id>/.
+    #[arg(short, long = "out")]
+    pub out_dir: PathBuf,
+    /// Sessions to process at once (default: the number of cores).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    pub jobs: Option<u16>,
+    /// Rebuild sessions whose outputs exist, even when up to date.
+    #[arg(long)]
+    pub force: bool,
+    /// Print a JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Centre-crop frames to a square instead of squashing the whole view into it.
+    #[arg(long)]
+    pub crop: bool,
     #[command(flatten)]
     pub params: LabelParamArgs,
 }
@@ -129,12 +156,54 @@ pub struct SynthArgs {
     /// Environment written into session.json.
     #[arg(long, value_parser = parse_env, default_value = "indoor")]
     pub environment: Environment,
+    /// Also write a test-pattern video, clip.mp4: each frame shows its frame number as a
+    /// 4×4 binary code.
+    #[arg(long)]
+    pub video: bool,
+    /// Frame rate of the test video, as a number or a fraction such as 30000/1001.
+    #[arg(long, default_value = "30000/1001", value_parser = frame_rate)]
+    pub video_fps: (i32, i32),
+    /// Drop every N-th video frame, for a variable frame rate.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(2..))]
+    pub video_drop_every: Option<u32>,
+    /// Seconds from the first sensor sample to the first video frame (may be negative).
+    #[arg(long, default_value_t = 0.3, allow_negative_numbers = true)]
+    pub video_offset: f64,
+    /// Width and height of the test video.
+    #[arg(long, default_value = "320x240", value_parser = frame_size)]
+    pub video_size: (u32, u32),
     /// Replace existing session directories.
     #[arg(long)]
     pub force: bool,
     /// Print the summary as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+fn frame_rate(s: &str) -> Result<(i32, i32), String> {
+    let (n, d) = match s.split_once('/') {
+        Some((n, d)) => (n.parse::<i32>().ok(), d.parse::<i32>().ok()),
+        None => match s.parse::<f64>() {
+            Ok(v) if v.fract() == 0.0 => (Some(v as i32), Some(1)),
+            Ok(v) => (Some((v * 1000.0).round() as i32), Some(1000)),
+            Err(_) => (None, None),
+        },
+    };
+    match (n, d) {
+        (Some(n), Some(d)) if n > 0 && d > 0 && (1.0..=240.0).contains(&(n as f64 / d as f64)) => Ok((n, d)),
+        _ => Err(format!("{s:?} is not a frame rate between 1 and 240, like 30 or 30000/1001")),
+    }
+}
+
+fn frame_size(s: &str) -> Result<(u32, u32), String> {
+    let err = || format!("{s:?} is not a size like 320x240 (even numbers, 64 to 4096)");
+    let (w, h) = s.split_once('x').ok_or_else(err)?;
+    let (w, h): (u32, u32) = (w.parse().map_err(|_| err())?, h.parse().map_err(|_| err())?);
+    if [w, h].iter().all(|v| (64..=4096).contains(v) && v % 2 == 0) {
+        Ok((w, h))
+    } else {
+        Err(err())
+    }
 }
 
 fn parse_method(s: &str) -> Result<HeadingMethod, String> {

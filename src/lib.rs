@@ -5,11 +5,13 @@ pub mod angle;
 pub mod error;
 pub mod heading;
 pub mod import;
+pub mod ingest;
 pub mod labels;
 pub mod pipeline;
 pub mod sensors;
 pub mod session;
 pub mod synth;
+pub mod video;
 pub mod write;
 
 pub use error::{Error, Result};

@@ -10,11 +10,14 @@ fn main() -> ExitCode {
     // clap exits with 2 on usage errors and 0 for --help / --version.
     let cli = cli::Cli::parse();
     let result = match &cli.command {
-        cli::Command::Label(a) => cmd::label::run(a, cli.verbose),
-        cli::Command::Synth(a) => cmd::synth::run(a),
+        cli::Command::Label(a) => cmd::label::run(a, cli.verbose).map(|_| true),
+        cli::Command::Ingest(a) => cmd::ingest::run(a),
+        cli::Command::Synth(a) => cmd::synth::run(a).map(|_| true),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(true) => ExitCode::SUCCESS,
+        // Some sessions failed; each error was reported as it happened.
+        Ok(false) => ExitCode::from(1),
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(1)

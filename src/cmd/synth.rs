@@ -1,5 +1,5 @@
 use crate::cli::{MountArg, SynthArgs};
-use aigd::session::{SessionMeta, FORMAT};
+use aigd::session::{SessionMeta, VideoRef, FORMAT};
 use aigd::synth::{generate, Mount, SynthParams};
 use aigd::write::session::{sensors_csv, write_session_dir, SessionFile};
 use serde_json::json;
@@ -32,7 +32,10 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
             scene: a.scene.clone(),
             environment: a.environment,
             forward_axis: None,
-            video: None,
+            video: a.video.then(|| VideoRef {
+                path: "clip.mp4".into(),
+                start_time: p.start_time + a.video_offset,
+            }),
             notes: Some(format!(
                 "{} synth: seed {}, {} Hz, {} s, {:?} mount tilted {}°, sway {}° at {} steps/s, noise x{}, hard iron {}, disturbances {}; truth.csv holds the expected labels",
                 aigd::TOOL, p.seed, p.rate_hz, p.duration_s, p.mount, p.tilt_deg, p.sway_deg, p.step_hz, p.noise, p.hard_iron, p.disturbances
@@ -52,21 +55,14 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
             ));
         }
         let dir = a.out_dir.join(&id);
-        write_session_dir(
-            &dir,
-            a.force,
-            &meta,
-            &[
-                SessionFile {
-                    name: "sensors.csv".into(),
-                    bytes: sensors.into_bytes(),
-                },
-                SessionFile {
-                    name: "truth.csv".into(),
-                    bytes: truth.into_bytes(),
-                },
-            ],
-        )?;
+        let mut files = vec![
+            SessionFile { name: "sensors.csv".into(), bytes: sensors.into_bytes() },
+            SessionFile { name: "truth.csv".into(), bytes: truth.into_bytes() },
+        ];
+        if a.video {
+            files.push(SessionFile { name: "clip.mp4".into(), bytes: test_video(a, &id)? });
+        }
+        write_session_dir(&dir, a.force, &meta, &files)?;
         written.push(json!({
             "session_id": id,
             "dir": dir,
@@ -90,4 +86,21 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
         }
         Ok(())
     }
+}
+
+/// Encodes the test-pattern video to a temporary file and returns its bytes.
+fn test_video(a: &SynthArgs, id: &str) -> anyhow::Result<Vec<u8>> {
+    let v = aigd::synth::video::TestVideo {
+        width: a.video_size.0,
+        height: a.video_size.1,
+        rate: a.video_fps,
+        duration_s: (a.duration_s - a.video_offset.max(0.0)).max(1.0),
+        drop_every: a.video_drop_every,
+        ..Default::default()
+    };
+    std::fs::create_dir_all(&a.out_dir)?;
+    let tmp = a.out_dir.join(format!(".{id}.clip.tmp-{}.mp4", std::process::id()));
+    let r = aigd::synth::video::write_test_video(&tmp, &v).map_err(anyhow::Error::from).and_then(|_| Ok(std::fs::read(&tmp)?));
+    let _ = std::fs::remove_file(&tmp);
+    r
 }

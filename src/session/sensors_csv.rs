@@ -30,7 +30,7 @@ pub struct Sensors {
 }
 
 /// What to accept that normally is a sign of a wrongly converted file.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SensorChecks {
     /// Accept a recording whose up axis is −y or −z (phone upside down or face down).
     pub allow_inverted: bool,

@@ -6,6 +6,7 @@
 //! The expected labels come from the body heading alone.
 
 mod rng;
+pub mod video;
 
 pub use rng::Rng;
 

@@ -61,3 +61,106 @@ pub fn write_parquet(
             })
     })
 }
+
+/// The arrow schema of frames.parquet (schemas/frames.parquet.json).
+pub fn frames_schema() -> Schema {
+    Schema::from_iter([
+        Field::new("session_id".into(), DataType::String),
+        Field::new("frame_index".into(), DataType::UInt32),
+        Field::new("t".into(), DataType::Float64),
+        Field::new(
+            "image".into(),
+            DataType::Struct(vec![
+                Field::new("bytes".into(), DataType::Binary),
+                Field::new("path".into(), DataType::String),
+            ]),
+        ),
+    ])
+}
+
+/// A frames table built from parallel columns: `image` is struct{bytes: PNG, path: null}, the
+/// layout Hugging Face `datasets` reads as an Image.
+pub fn frames_frame(session_id: &str, index: &[u32], t: &[f64], png: &[Vec<u8>]) -> PolarsResult<DataFrame> {
+    let n = index.len();
+    let bytes = Series::new("bytes".into(), png);
+    let path = Series::full_null("path".into(), n, &DataType::String);
+    let image = StructChunked::from_series("image".into(), n, [bytes, path].iter())?.into_series();
+    DataFrame::new(
+        n,
+        vec![
+            Column::new("session_id".into(), vec![session_id; n]),
+            Column::new("frame_index".into(), index.to_vec()),
+            Column::new("t".into(), t.to_vec()),
+            image.into(),
+        ],
+    )
+}
+
+/// Streams frames to a Parquet file in row groups of `ROWS` frames, so memory does not grow
+/// with the video's length. The caller writes to a temporary path and renames on success.
+pub struct FramesWriter {
+    path: std::path::PathBuf,
+    session_id: String,
+    writer: polars::io::parquet::write::BatchedWriter<std::fs::File>,
+    index: Vec<u32>,
+    t: Vec<f64>,
+    png: Vec<Vec<u8>>,
+    pub rows: usize,
+}
+
+impl FramesWriter {
+    const ROWS: usize = 256;
+
+    pub fn create(path: &Path, session_id: &str, metadata_json: &str) -> Result<FramesWriter> {
+        let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+        let writer = ParquetWriter::new(file)
+            .with_compression(ParquetCompression::Uncompressed)
+            .with_key_value_metadata(Some(KeyValueMetadata::from_static(vec![(
+                METADATA_KEY.to_string(),
+                metadata_json.to_string(),
+            )])))
+            .set_parallel(false)
+            .batched(&frames_schema())
+            .map_err(|e| Error::Write { path: path.to_path_buf(), message: e.to_string() })?;
+        Ok(FramesWriter {
+            path: path.to_path_buf(),
+            session_id: session_id.to_string(),
+            writer,
+            index: Vec::new(),
+            t: Vec::new(),
+            png: Vec::new(),
+            rows: 0,
+        })
+    }
+
+    pub fn push(&mut self, frame_index: u32, t: f64, png: Vec<u8>) -> Result<()> {
+        self.index.push(frame_index);
+        self.t.push(t);
+        self.png.push(png);
+        if self.index.len() >= Self::ROWS {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<()> {
+        if self.index.is_empty() {
+            return Ok(());
+        }
+        let werr = |e: PolarsError| Error::Write { path: self.path.clone(), message: e.to_string() };
+        let df = frames_frame(&self.session_id, &self.index, &self.t, &self.png).map_err(werr)?;
+        self.writer.write_batch(&df).map_err(werr)?;
+        self.rows += self.index.len();
+        self.index.clear();
+        self.t.clear();
+        self.png.clear();
+        Ok(())
+    }
+
+    /// Writes the last row group and the footer; returns the number of rows.
+    pub fn finish(mut self) -> Result<usize> {
+        self.flush()?;
+        self.writer.finish().map_err(|e| Error::Write { path: self.path.clone(), message: e.to_string() })?;
+        Ok(self.rows)
+    }
+}

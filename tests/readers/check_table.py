@@ -11,10 +11,13 @@ usage: check_table.py PARQUET SCHEMA_JSON
 import json
 import sys
 
+import io
+
 import duckdb
 import polars as pl
 import pyarrow as pa
 import pyarrow.parquet as pq
+from PIL import Image
 
 TYPES = {
     "string": (pa.string(), pa.large_string(), pa.string_view()),
@@ -24,6 +27,23 @@ TYPES = {
     "float32": (pa.float32(),),
     "bool": (pa.bool_(),),
 }
+
+
+def check_image(name, col):
+    """struct{bytes: binary PNG, path: string, always null}; each PNG 128x128 8-bit grey."""
+    t = col.type
+    if not pa.types.is_struct(t) or [t.field(i).name for i in range(t.num_fields)] != ["bytes", "path"]:
+        fail(f"column {name} has type {t}, expected struct<bytes, path>")
+    if t.field(0).type not in (pa.binary(), pa.large_binary(), pa.binary_view()):
+        fail(f"{name}.bytes has type {t.field(0).type}, expected binary")
+    if t.field(1).type not in TYPES["string"]:
+        fail(f"{name}.path has type {t.field(1).type}, expected string")
+    for i, v in enumerate(col.to_pylist()):
+        if v["path"] is not None:
+            fail(f"row {i}: {name}.path is {v['path']!r}, expected null")
+        im = Image.open(io.BytesIO(v["bytes"]))
+        if im.format != "PNG" or im.mode != "L" or im.size != (128, 128):
+            fail(f"row {i}: {name} is {im.format} {im.mode} {im.size}, expected PNG L (128, 128)")
 
 
 def fail(msg):
@@ -39,7 +59,9 @@ def main(path, schema_path):
         fail(f"columns {table.column_names}, expected {names}")
     for c in spec["columns"]:
         col = table.column(c["name"])
-        if col.type not in TYPES[c["type"]]:
+        if c["type"] == "image":
+            check_image(c["name"], col)
+        elif col.type not in TYPES[c["type"]]:
             fail(f"column {c['name']} has type {col.type}, expected {c['type']}")
         if not c["nullable"] and col.null_count:
             fail(f"column {c['name']} has {col.null_count} nulls, expected none")
@@ -59,9 +81,10 @@ def main(path, schema_path):
 
     meta = pq.read_metadata(path).metadata or {}
     aigd = meta.get(b"aigd")
+    plain = [c["name"] for c in spec["columns"] if c["type"] != "image"]
     out = {
         "rows": len(rows),
-        "columns": {n: table.column(n).to_pylist() for n in names},
+        "columns": {n: table.column(n).to_pylist() for n in plain},
         "aigd": json.loads(aigd) if aigd else None,
     }
     json.dump(out, sys.stdout)

@@ -1,0 +1,268 @@
+//! `aigd ingest` for one session: labels, then one decoding pass over the video, into a work
+//! directory that appears whole or not at all.
+
+use crate::error::{Error, Location, Result};
+use crate::labels::Frame;
+use crate::pipeline::{label_session, LabelOptions, LabelReport};
+use crate::session::{read_meta, read_session, SensorChecks, SessionMeta};
+use crate::video::{picture::png, sample_video, SampleOptions, VideoReport};
+use crate::write::parquet::{labels_frame, write_parquet, FramesWriter};
+use serde::Serialize;
+use serde_json::{json, Value};
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+use std::time::{Instant, SystemTime};
+
+pub const LABELS_FILE: &str = "labels.parquet";
+pub const FRAMES_FILE: &str = "frames.parquet";
+/// Records the tool, parameters and counts; also how reruns know what made a work dir.
+pub const INGEST_FILE: &str = "ingest.json";
+
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct IngestOptions {
+    pub label: LabelOptions,
+    pub checks: SensorChecks,
+    pub video: SampleOptions,
+}
+
+/// What happened to one session.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IngestReport {
+    pub session_id: String,
+    /// "done" or "skipped" (outputs up to date).
+    pub status: &'static str,
+    pub out_dir: PathBuf,
+    /// Rows written to labels.parquet (and to frames.parquet when there is video).
+    pub frames: usize,
+    pub has_video: bool,
+    /// Grid frames dropped because their label window left the sensor coverage.
+    pub dropped_outside_coverage: usize,
+    /// Labelled frames with no video frame (before or after the video, or in a hole in it).
+    pub dropped_no_video: usize,
+    /// Video frames on the grid with no label (outside the sensor coverage).
+    pub dropped_no_sensors: usize,
+    pub label_seconds: f64,
+    pub video_seconds: f64,
+}
+
+/// The parameters recorded in ingest.json and compared on reruns.
+pub fn params_json(o: &IngestOptions) -> Value {
+    json!({
+        "horizon_s": o.label.labels.horizon_s,
+        "window_s": o.label.labels.window_s,
+        "threshold_deg": o.label.labels.threshold_deg,
+        "fps": o.label.labels.fps,
+        "heading": o.label.method.to_string(),
+        "smooth_hz": o.label.fused.smooth_hz,
+        "gravity_hz": o.label.fused.gravity_hz,
+        "mag_median_s": o.label.fused.mag_median_s,
+        "mag_mean_s": o.label.fused.mag_mean_s,
+        "allow_inverted": o.checks.allow_inverted,
+        "image_size": o.video.size,
+        "fit": o.video.fit,
+        "max_frame_offset_s": o.video.max_offset_s,
+    })
+}
+
+fn mtime(p: &Path) -> Option<SystemTime> {
+    std::fs::metadata(p).and_then(|m| m.modified()).ok()
+}
+
+/// Whether `out` holds outputs made from these inputs with these parameters: every output newer
+/// than every input, and the same recorded parameters and tool.
+fn up_to_date(dir: &Path, meta: &SessionMeta, out: &Path, params: &Value) -> std::result::Result<bool, String> {
+    let record: Value = match std::fs::read(out.join(INGEST_FILE)).ok().and_then(|b| serde_json::from_slice(&b).ok()) {
+        Some(v) => v,
+        None => return Err(format!("{} is missing or unreadable", INGEST_FILE)),
+    };
+    if record["params"] != *params || record["tool"] != crate::TOOL {
+        return Err("it was made with other parameters or another aigd version".into());
+    }
+    let mut inputs = vec![dir.join("session.json"), dir.join("sensors.csv")];
+    let mut outputs = vec![out.join(LABELS_FILE), out.join(INGEST_FILE)];
+    if let Some(v) = &meta.video {
+        inputs.push(dir.join(&v.path));
+        outputs.push(out.join(FRAMES_FILE));
+    }
+    let newest_in = inputs.iter().filter_map(|p| mtime(p)).max();
+    let oldest_out = outputs.iter().map(|p| mtime(p)).collect::<Option<Vec<_>>>().and_then(|v| v.into_iter().min());
+    match (newest_in, oldest_out) {
+        (Some(i), Some(o)) if o >= i => Ok(true),
+        (_, None) => Err("some outputs are missing".into()),
+        _ => Err("its inputs changed after it was made".into()),
+    }
+}
+
+/// Ingests one session into `work/<session_id>/`.
+pub fn ingest_session(dir: &Path, work: &Path, o: &IngestOptions, force: bool) -> Result<IngestReport> {
+    let meta = read_meta(dir)?;
+    let id = meta.session_id.clone();
+    let out = work.join(&id);
+    let params = params_json(o);
+    let mut report = IngestReport {
+        session_id: id.clone(),
+        status: "done",
+        out_dir: out.clone(),
+        frames: 0,
+        has_video: meta.video.is_some(),
+        dropped_outside_coverage: 0,
+        dropped_no_video: 0,
+        dropped_no_sensors: 0,
+        label_seconds: 0.0,
+        video_seconds: 0.0,
+    };
+    if out.exists() && !force {
+        match up_to_date(dir, &meta, &out, &params) {
+            Ok(_) => {
+                let rec: Value = serde_json::from_slice(&std::fs::read(out.join(INGEST_FILE)).unwrap_or_default())
+                    .unwrap_or(Value::Null);
+                report.status = "skipped";
+                report.frames = rec["frames"].as_u64().unwrap_or(0) as usize;
+                return Ok(report);
+            }
+            Err(why) => {
+                return Err(Error::input(
+                    Location::file(&out),
+                    format!("work dir exists but is out of date: {why}"),
+                    "pass --force to rebuild it",
+                ))
+            }
+        }
+    }
+
+    let started = Instant::now();
+    let session = read_session(dir, o.checks)?;
+    let (labelled, label_report) = label_session(&session, &o.label)?;
+    report.dropped_outside_coverage = labelled.dropped;
+    report.label_seconds = started.elapsed().as_secs_f64();
+
+    let tmp = work.join(format!(".{id}.tmp-{}", std::process::id()));
+    let result = (|| -> Result<()> {
+        if tmp.exists() {
+            std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        }
+        std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        let (kept, video) = match &meta.video {
+            None => (labelled.frames.clone(), None),
+            Some(v) => {
+                let t0 = Instant::now();
+                let path = dir.join(&v.path);
+                let (kept, vr) = frames_for(&path, v.start_time, &labelled.frames, &tmp, &id, o, &params)?;
+                report.video_seconds = t0.elapsed().as_secs_f64();
+                let kept_set: HashSet<u32> = kept.iter().map(|f| f.frame_index).collect();
+                let label_set: HashSet<u32> = labelled.frames.iter().map(|f| f.frame_index).collect();
+                report.dropped_no_video = labelled.frames.len() - kept.len();
+                report.dropped_no_sensors = vr.grid_with_frame.iter().filter(|k| !label_set.contains(k)).count();
+                debug_assert!(kept.iter().all(|f| kept_set.contains(&f.frame_index)));
+                if kept.is_empty() {
+                    let (a, b) = (
+                        v.start_time + vr.first_pts_s.unwrap_or(0.0),
+                        v.start_time + vr.last_pts_s.unwrap_or(0.0),
+                    );
+                    let (c, d) = (session.sensors.t[0], *session.sensors.t.last().unwrap());
+                    return Err(Error::input(
+                        Location::file(&path),
+                        format!(
+                            "video timestamps do not fit the sensor times: the video covers {a:.3}..{b:.3} and the labels {c:.3}..{d:.3} (Unix s)"
+                        ),
+                        "check video.start_time in session.json",
+                    ));
+                }
+                (kept, Some(vr))
+            }
+        };
+        report.frames = kept.len();
+        let label_meta = json!({ "tool": crate::TOOL, "session_id": id, "params": params, "report": label_report });
+        let mut df = labels_frame(&id, &kept).map_err(|e| Error::Write { path: tmp.join(LABELS_FILE), message: e.to_string() })?;
+        write_parquet(&tmp.join(LABELS_FILE), true, &mut df, &label_meta.to_string())?;
+        write_record(&tmp, &id, &params, &report, &label_report, video.as_ref())?;
+        replace_dir(&tmp, &out)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    result.map(|_| report)
+}
+
+/// Decodes the video once, writing the frames of labelled grid indices to frames.parquet in
+/// `tmp`. Returns the labelled frames that got a video frame.
+fn frames_for(
+    path: &Path,
+    start_time: f64,
+    labelled: &[Frame],
+    tmp: &Path,
+    id: &str,
+    o: &IngestOptions,
+    params: &Value,
+) -> Result<(Vec<Frame>, VideoReport)> {
+    let wanted: HashSet<u32> = labelled.iter().map(|f| f.frame_index).collect();
+    let frames_path = tmp.join(FRAMES_FILE);
+    let meta = json!({ "tool": crate::TOOL, "session_id": id, "params": params }).to_string();
+    let mut writer = FramesWriter::create(&frames_path, id, &meta)?;
+    let fps = o.label.labels.fps;
+    let mut got: Vec<u32> = Vec::new();
+    let vo = SampleOptions { fps, ..o.video };
+    let vr = sample_video(path, &vo, |k| wanted.contains(&k), |k, pic| {
+        got.push(k);
+        writer.push(k, crate::labels::frame_time(start_time, k, fps), png(&pic, &frames_path)?)
+    })?;
+    writer.finish()?;
+    let got: HashSet<u32> = got.into_iter().collect();
+    let kept = labelled.iter().filter(|f| got.contains(&f.frame_index)).cloned().collect();
+    Ok((kept, vr))
+}
+
+fn write_record(
+    tmp: &Path,
+    id: &str,
+    params: &Value,
+    r: &IngestReport,
+    label: &LabelReport,
+    video: Option<&VideoReport>,
+) -> Result<()> {
+    // No timings here: the same inputs must give the same bytes.
+    let video = video.map(|v| {
+        json!({
+            "codec": v.codec, "width": v.width, "height": v.height,
+            "rotation_cw": v.rotation_cw, "hflip": v.hflip,
+            "frames_decoded": v.frames_decoded,
+            "first_pts_s": v.first_pts_s, "last_pts_s": v.last_pts_s,
+            "grid_without_frame": v.grid_without_frame.len(),
+        })
+    });
+    let rec = json!({
+        "tool": crate::TOOL,
+        "session_id": id,
+        "params": params,
+        "frames": r.frames,
+        "dropped_outside_coverage": r.dropped_outside_coverage,
+        "dropped_no_video": r.dropped_no_video,
+        "dropped_no_sensors": r.dropped_no_sensors,
+        "label_report": label,
+        "video": video,
+    });
+    let mut text = serde_json::to_string_pretty(&rec).expect("record serialises");
+    text.push('\n');
+    let p = tmp.join(INGEST_FILE);
+    std::fs::write(&p, text).map_err(|e| Error::io(&p, e))
+}
+
+/// Moves a finished temporary directory into place, replacing an older one.
+fn replace_dir(tmp: &Path, out: &Path) -> Result<()> {
+    for entry in std::fs::read_dir(tmp).map_err(|e| Error::io(tmp, e))? {
+        let p = entry.map_err(|e| Error::io(tmp, e))?.path();
+        std::fs::File::open(&p).and_then(|f| f.sync_all()).map_err(|e| Error::io(&p, e))?;
+    }
+    if out.exists() {
+        let old = out.with_file_name(format!(
+            ".{}.old-{}",
+            out.file_name().unwrap_or_default().to_string_lossy(),
+            std::process::id()
+        ));
+        std::fs::rename(out, &old).map_err(|e| Error::io(out, e))?;
+        std::fs::rename(tmp, out).map_err(|e| Error::io(out, e))?;
+        std::fs::remove_dir_all(&old).map_err(|e| Error::io(&old, e))
+    } else {
+        std::fs::rename(tmp, out).map_err(|e| Error::io(out, e))
+    }
+}

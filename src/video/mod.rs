@@ -1,0 +1,7 @@
+//! Video: ffmpeg-next decoding and frame sampling onto the label grid.
+
+pub mod decode;
+pub mod picture;
+pub mod sample;
+
+pub use decode::{sample_video, Fit, SampleOptions, VideoReport};
