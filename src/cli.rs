@@ -190,8 +190,12 @@ fn frame_rate(s: &str) -> Result<(i32, i32), String> {
         },
     };
     match (n, d) {
-        (Some(n), Some(d)) if n > 0 && d > 0 && (1.0..=240.0).contains(&(n as f64 / d as f64)) => Ok((n, d)),
-        _ => Err(format!("{s:?} is not a frame rate between 1 and 240, like 30 or 30000/1001")),
+        (Some(n), Some(d)) if n > 0 && d > 0 && (1.0..=240.0).contains(&(n as f64 / d as f64)) => {
+            Ok((n, d))
+        }
+        _ => Err(format!(
+            "{s:?} is not a frame rate between 1 and 240, like 30 or 30000/1001"
+        )),
     }
 }
 

@@ -70,8 +70,16 @@ fn mtime(p: &Path) -> Option<SystemTime> {
 
 /// Whether `out` holds outputs made from these inputs with these parameters: every output newer
 /// than every input, and the same recorded parameters and tool.
-fn up_to_date(dir: &Path, meta: &SessionMeta, out: &Path, params: &Value) -> std::result::Result<bool, String> {
-    let record: Value = match std::fs::read(out.join(INGEST_FILE)).ok().and_then(|b| serde_json::from_slice(&b).ok()) {
+fn up_to_date(
+    dir: &Path,
+    meta: &SessionMeta,
+    out: &Path,
+    params: &Value,
+) -> std::result::Result<bool, String> {
+    let record: Value = match std::fs::read(out.join(INGEST_FILE))
+        .ok()
+        .and_then(|b| serde_json::from_slice(&b).ok())
+    {
         Some(v) => v,
         None => return Err(format!("{} is missing or unreadable", INGEST_FILE)),
     };
@@ -85,7 +93,11 @@ fn up_to_date(dir: &Path, meta: &SessionMeta, out: &Path, params: &Value) -> std
         outputs.push(out.join(FRAMES_FILE));
     }
     let newest_in = inputs.iter().filter_map(|p| mtime(p)).max();
-    let oldest_out = outputs.iter().map(|p| mtime(p)).collect::<Option<Vec<_>>>().and_then(|v| v.into_iter().min());
+    let oldest_out = outputs
+        .iter()
+        .map(|p| mtime(p))
+        .collect::<Option<Vec<_>>>()
+        .and_then(|v| v.into_iter().min());
     match (newest_in, oldest_out) {
         (Some(i), Some(o)) if o >= i => Ok(true),
         (_, None) => Err("some outputs are missing".into()),
@@ -94,7 +106,12 @@ fn up_to_date(dir: &Path, meta: &SessionMeta, out: &Path, params: &Value) -> std
 }
 
 /// Ingests one session into `work/<session_id>/`.
-pub fn ingest_session(dir: &Path, work: &Path, o: &IngestOptions, force: bool) -> Result<IngestReport> {
+pub fn ingest_session(
+    dir: &Path,
+    work: &Path,
+    o: &IngestOptions,
+    force: bool,
+) -> Result<IngestReport> {
     let meta = read_meta(dir)?;
     let id = meta.session_id.clone();
     let out = work.join(&id);
@@ -114,8 +131,10 @@ pub fn ingest_session(dir: &Path, work: &Path, o: &IngestOptions, force: bool) -
     if out.exists() && !force {
         match up_to_date(dir, &meta, &out, &params) {
             Ok(_) => {
-                let rec: Value = serde_json::from_slice(&std::fs::read(out.join(INGEST_FILE)).unwrap_or_default())
-                    .unwrap_or(Value::Null);
+                let rec: Value = serde_json::from_slice(
+                    &std::fs::read(out.join(INGEST_FILE)).unwrap_or_default(),
+                )
+                .unwrap_or(Value::Null);
                 report.status = "skipped";
                 report.frames = rec["frames"].as_u64().unwrap_or(0) as usize;
                 return Ok(report);
@@ -147,12 +166,18 @@ pub fn ingest_session(dir: &Path, work: &Path, o: &IngestOptions, force: bool) -
             Some(v) => {
                 let t0 = Instant::now();
                 let path = dir.join(&v.path);
-                let (kept, vr) = frames_for(&path, v.start_time, &labelled.frames, &tmp, &id, o, &params)?;
+                let (kept, vr) =
+                    frames_for(&path, v.start_time, &labelled.frames, &tmp, &id, o, &params)?;
                 report.video_seconds = t0.elapsed().as_secs_f64();
                 let kept_set: HashSet<u32> = kept.iter().map(|f| f.frame_index).collect();
-                let label_set: HashSet<u32> = labelled.frames.iter().map(|f| f.frame_index).collect();
+                let label_set: HashSet<u32> =
+                    labelled.frames.iter().map(|f| f.frame_index).collect();
                 report.dropped_no_video = labelled.frames.len() - kept.len();
-                report.dropped_no_sensors = vr.grid_with_frame.iter().filter(|k| !label_set.contains(k)).count();
+                report.dropped_no_sensors = vr
+                    .grid_with_frame
+                    .iter()
+                    .filter(|k| !label_set.contains(k))
+                    .count();
                 debug_assert!(kept.iter().all(|f| kept_set.contains(&f.frame_index)));
                 if kept.is_empty() {
                     let (a, b) = (
@@ -173,8 +198,16 @@ pub fn ingest_session(dir: &Path, work: &Path, o: &IngestOptions, force: bool) -
         };
         report.frames = kept.len();
         let label_meta = json!({ "tool": crate::TOOL, "session_id": id, "params": params, "report": label_report });
-        let mut df = labels_frame(&id, &kept).map_err(|e| Error::Write { path: tmp.join(LABELS_FILE), message: e.to_string() })?;
-        write_parquet(&tmp.join(LABELS_FILE), true, &mut df, &label_meta.to_string())?;
+        let mut df = labels_frame(&id, &kept).map_err(|e| Error::Write {
+            path: tmp.join(LABELS_FILE),
+            message: e.to_string(),
+        })?;
+        write_parquet(
+            &tmp.join(LABELS_FILE),
+            true,
+            &mut df,
+            &label_meta.to_string(),
+        )?;
         write_record(&tmp, &id, &params, &report, &label_report, video.as_ref())?;
         replace_dir(&tmp, &out)
     })();
@@ -202,13 +235,26 @@ fn frames_for(
     let fps = o.label.labels.fps;
     let mut got: Vec<u32> = Vec::new();
     let vo = SampleOptions { fps, ..o.video };
-    let vr = sample_video(path, &vo, |k| wanted.contains(&k), |k, pic| {
-        got.push(k);
-        writer.push(k, crate::labels::frame_time(start_time, k, fps), png(&pic, &frames_path)?)
-    })?;
+    let vr = sample_video(
+        path,
+        &vo,
+        |k| wanted.contains(&k),
+        |k, pic| {
+            got.push(k);
+            writer.push(
+                k,
+                crate::labels::frame_time(start_time, k, fps),
+                png(&pic, &frames_path)?,
+            )
+        },
+    )?;
     writer.finish()?;
     let got: HashSet<u32> = got.into_iter().collect();
-    let kept = labelled.iter().filter(|f| got.contains(&f.frame_index)).cloned().collect();
+    let kept = labelled
+        .iter()
+        .filter(|f| got.contains(&f.frame_index))
+        .cloned()
+        .collect();
     Ok((kept, vr))
 }
 
@@ -251,7 +297,9 @@ fn write_record(
 fn replace_dir(tmp: &Path, out: &Path) -> Result<()> {
     for entry in std::fs::read_dir(tmp).map_err(|e| Error::io(tmp, e))? {
         let p = entry.map_err(|e| Error::io(tmp, e))?.path();
-        std::fs::File::open(&p).and_then(|f| f.sync_all()).map_err(|e| Error::io(&p, e))?;
+        std::fs::File::open(&p)
+            .and_then(|f| f.sync_all())
+            .map_err(|e| Error::io(&p, e))?;
     }
     if out.exists() {
         let old = out.with_file_name(format!(

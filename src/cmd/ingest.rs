@@ -11,18 +11,28 @@ pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
     let opts = IngestOptions {
         label: a.params.options(),
         checks: a.params.checks(),
-        video: SampleOptions { fit: if a.crop { Fit::Crop } else { Fit::Squash }, ..SampleOptions::default() },
+        video: SampleOptions {
+            fit: if a.crop { Fit::Crop } else { Fit::Squash },
+            ..SampleOptions::default()
+        },
     };
-    let jobs = a.jobs.map(usize::from).unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let jobs = a.jobs.map(usize::from).unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
     let bar = if std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(a.sessions.len() as u64), ProgressDrawTarget::stderr())
     } else {
         ProgressBar::hidden()
     };
-    bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} sessions {elapsed} {msg}").unwrap());
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} sessions {elapsed} {msg}").unwrap(),
+    );
 
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<IngestReport, String>>>> = Mutex::new(vec![None; a.sessions.len()]);
+    let results: Mutex<Vec<Option<Result<IngestReport, String>>>> =
+        Mutex::new(vec![None; a.sessions.len()]);
     std::thread::scope(|s| {
         for _ in 0..jobs.min(a.sessions.len()).max(1) {
             s.spawn(|| loop {
@@ -40,7 +50,12 @@ pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
     });
     bar.finish_and_clear();
 
-    let results: Vec<_> = results.into_inner().unwrap().into_iter().map(|r| r.expect("every session ran")).collect();
+    let results: Vec<_> = results
+        .into_inner()
+        .unwrap()
+        .into_iter()
+        .map(|r| r.expect("every session ran"))
+        .collect();
     let failed = results.iter().filter(|r| r.is_err()).count();
     if a.json {
         let sessions: Vec<_> = results

@@ -56,11 +56,20 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
         }
         let dir = a.out_dir.join(&id);
         let mut files = vec![
-            SessionFile { name: "sensors.csv".into(), bytes: sensors.into_bytes() },
-            SessionFile { name: "truth.csv".into(), bytes: truth.into_bytes() },
+            SessionFile {
+                name: "sensors.csv".into(),
+                bytes: sensors.into_bytes(),
+            },
+            SessionFile {
+                name: "truth.csv".into(),
+                bytes: truth.into_bytes(),
+            },
         ];
         if a.video {
-            files.push(SessionFile { name: "clip.mp4".into(), bytes: test_video(a, &id)? });
+            files.push(SessionFile {
+                name: "clip.mp4".into(),
+                bytes: test_video(a, &id)?,
+            });
         }
         write_session_dir(&dir, a.force, &meta, &files)?;
         written.push(json!({
@@ -99,8 +108,12 @@ fn test_video(a: &SynthArgs, id: &str) -> anyhow::Result<Vec<u8>> {
         ..Default::default()
     };
     std::fs::create_dir_all(&a.out_dir)?;
-    let tmp = a.out_dir.join(format!(".{id}.clip.tmp-{}.mp4", std::process::id()));
-    let r = aigd::synth::video::write_test_video(&tmp, &v).map_err(anyhow::Error::from).and_then(|_| Ok(std::fs::read(&tmp)?));
+    let tmp = a
+        .out_dir
+        .join(format!(".{id}.clip.tmp-{}.mp4", std::process::id()));
+    let r = aigd::synth::video::write_test_video(&tmp, &v)
+        .map_err(anyhow::Error::from)
+        .and_then(|_| Ok(std::fs::read(&tmp)?));
     let _ = std::fs::remove_file(&tmp);
     r
 }

@@ -25,7 +25,14 @@ pub struct TestVideo {
 
 impl Default for TestVideo {
     fn default() -> Self {
-        TestVideo { width: 320, height: 240, rate: (30000, 1001), duration_s: 10.0, drop_every: None, bit_rate: 1_500_000 }
+        TestVideo {
+            width: 320,
+            height: 240,
+            rate: (30000, 1001),
+            duration_s: 10.0,
+            drop_every: None,
+            bit_rate: 1_500_000,
+        }
     }
 }
 
@@ -64,15 +71,26 @@ pub fn read_code(data: &[u8], w: usize, h: usize) -> u32 {
 
 /// Writes the video and returns (frame number, presentation time in seconds) of every frame.
 pub fn write_test_video(path: &Path, v: &TestVideo) -> Result<Vec<(u32, f64)>> {
-    let err = |what: &str, e: ff::Error| Error::Write { path: path.to_path_buf(), message: format!("{what}: {e}") };
+    let err = |what: &str, e: ff::Error| Error::Write {
+        path: path.to_path_buf(),
+        message: format!("{what}: {e}"),
+    };
     ff::init().map_err(|e| err("ffmpeg init", e))?;
     let mut octx = ff::format::output(path).map_err(|e| err("open output", e))?;
-    let codec = ff::encoder::find(ff::codec::Id::MPEG4)
-        .ok_or_else(|| Error::Write { path: path.to_path_buf(), message: "FFmpeg has no MPEG-4 encoder".into() })?;
-    let global_header = octx.format().flags().contains(ff::format::Flags::GLOBAL_HEADER);
+    let codec = ff::encoder::find(ff::codec::Id::MPEG4).ok_or_else(|| Error::Write {
+        path: path.to_path_buf(),
+        message: "FFmpeg has no MPEG-4 encoder".into(),
+    })?;
+    let global_header = octx
+        .format()
+        .flags()
+        .contains(ff::format::Flags::GLOBAL_HEADER);
     // Timestamps count 1/30000 s ticks for NTSC rates, else 1/1000 s.
     let tb = ff::Rational::new(1, v.rate.0.max(1000));
-    let mut enc = ff::codec::context::Context::new_with_codec(codec).encoder().video().map_err(|e| err("encoder", e))?;
+    let mut enc = ff::codec::context::Context::new_with_codec(codec)
+        .encoder()
+        .video()
+        .map_err(|e| err("encoder", e))?;
     enc.set_width(v.width);
     enc.set_height(v.height);
     enc.set_format(ff::format::Pixel::YUV420P);
@@ -96,15 +114,20 @@ pub fn write_test_video(path: &Path, v: &TestVideo) -> Result<Vec<(u32, f64)>> {
     let mut frame = ff::frame::Video::new(ff::format::Pixel::YUV420P, v.width, v.height);
     let mut written = Vec::new();
     let mut packet = ff::Packet::empty();
-    let mut drain = |enc: &mut ff::encoder::Video, octx: &mut ff::format::context::Output| -> Result<()> {
-        while enc.receive_packet(&mut packet).is_ok() {
-            packet.set_stream(stream_tb);
-            packet.rescale_ts(tb, ost_tb);
-            packet.write_interleaved(octx).map_err(|e| err("write packet", e))?;
-        }
-        Ok(())
-    };
     let ticks_per_frame = tb.denominator() as f64 * v.rate.1 as f64 / v.rate.0 as f64;
+    let mut drain =
+        |enc: &mut ff::encoder::Video, octx: &mut ff::format::context::Output| -> Result<()> {
+            while enc.receive_packet(&mut packet).is_ok() {
+                packet.set_stream(stream_tb);
+                // Without a duration the muxer's edit list would cut the last frame.
+                packet.set_duration(ticks_per_frame.round() as i64);
+                packet.rescale_ts(tb, ost_tb);
+                packet
+                    .write_interleaved(octx)
+                    .map_err(|e| err("write packet", e))?;
+            }
+            Ok(())
+        };
     let n_frames = (v.duration_s * v.rate.0 as f64 / v.rate.1 as f64).round() as u32;
     for n in 0..n_frames {
         if v.drop_every.is_some_and(|d| n % d == d - 1) {
@@ -125,7 +148,10 @@ pub fn write_test_video(path: &Path, v: &TestVideo) -> Result<Vec<(u32, f64)>> {
         frame.set_pts(Some(pts));
         enc.send_frame(&frame).map_err(|e| err("encode", e))?;
         drain(&mut enc, &mut octx)?;
-        written.push((n, pts as f64 * tb.numerator() as f64 / tb.denominator() as f64));
+        written.push((
+            n,
+            pts as f64 * tb.numerator() as f64 / tb.denominator() as f64,
+        ));
     }
     enc.send_eof().map_err(|e| err("encode", e))?;
     drain(&mut enc, &mut octx)?;
@@ -141,8 +167,9 @@ mod tests {
     fn code_round_trips_at_any_size() {
         for n in [0u32, 1, 2, 1000, 65535, 0b1010_0101_1100_0011] {
             for (w, h) in [(320u32, 240u32), (128, 128), (64, 48)] {
-                let data: Vec<u8> =
-                    (0..h).flat_map(|y| (0..w).map(move |x| pattern(n, x, y, w, h))).collect();
+                let data: Vec<u8> = (0..h)
+                    .flat_map(|y| (0..w).map(move |x| pattern(n, x, y, w, h)))
+                    .collect();
                 assert_eq!(read_code(&data, w as usize, h as usize), n);
             }
         }

@@ -32,7 +32,12 @@ pub struct SampleOptions {
 
 impl Default for SampleOptions {
     fn default() -> Self {
-        SampleOptions { fps: 2.0, size: 128, fit: Fit::Squash, max_offset_s: 0.1 }
+        SampleOptions {
+            fps: 2.0,
+            size: 128,
+            fit: Fit::Squash,
+            max_offset_s: 0.1,
+        }
     }
 }
 
@@ -69,15 +74,26 @@ pub fn sample_video(
 ) -> Result<VideoReport> {
     ff::init().map_err(|e| bad(path, format!("ffmpeg failed to initialise: {e}"), ""))?;
     if !path.is_file() {
-        return Err(bad(path, "video file does not exist".into(), "fix video.path in session.json"));
+        return Err(bad(
+            path,
+            "video file does not exist".into(),
+            "fix video.path in session.json",
+        ));
     }
     let mut ictx = ff::format::input(path).map_err(|e| {
-        bad(path, format!("not a readable video container ({e})"), "check that the file is a complete MP4/MOV/MKV video")
+        bad(
+            path,
+            format!("not a readable video container ({e})"),
+            "check that the file is a complete MP4/MOV/MKV video",
+        )
     })?;
-    let stream = ictx
-        .streams()
-        .best(ff::media::Type::Video)
-        .ok_or_else(|| bad(path, "the file has no video stream".into(), "name a video file in session.json"))?;
+    let stream = ictx.streams().best(ff::media::Type::Video).ok_or_else(|| {
+        bad(
+            path,
+            "the file has no video stream".into(),
+            "name a video file in session.json",
+        )
+    })?;
     let index = stream.index();
     let tb = stream.time_base();
     let tb_s = tb.numerator() as f64 / tb.denominator() as f64;
@@ -112,10 +128,13 @@ pub fn sample_video(
         count: 0,
         ..Default::default()
     });
-    let mut dec = ctx
-        .decoder()
-        .video()
-        .map_err(|e| bad(path, format!("cannot open the {codec_id:?} decoder: {e}"), "re-encode the video to H.264"))?;
+    let mut dec = ctx.decoder().video().map_err(|e| {
+        bad(
+            path,
+            format!("cannot open the {codec_id:?} decoder: {e}"),
+            "re-encode the video to H.264",
+        )
+    })?;
 
     let mut report = VideoReport {
         codec: format!("{codec_id:?}").to_lowercase(),
@@ -137,7 +156,11 @@ pub fn sample_video(
     let mut picks = Vec::new();
 
     let corrupt = |e: ff::Error| {
-        bad(path, format!("corrupt or truncated video data ({e})"), "re-export or re-copy the video; the file is damaged")
+        bad(
+            path,
+            format!("corrupt or truncated video data ({e})"),
+            "re-export or re-copy the video; the file is damaged",
+        )
     };
     let mut handle = |dec: &mut ff::decoder::Video,
                       prev: &mut ff::frame::Video,
@@ -152,7 +175,9 @@ pub fn sample_video(
                 Err(ff::Error::Other { errno }) if errno == ff::error::EAGAIN => return Ok(()),
                 Err(e) => return Err(corrupt(e)),
             }
-            let Some(ts) = cur.timestamp().or(cur.pts()) else { continue };
+            let Some(ts) = cur.timestamp().or(cur.pts()) else {
+                continue;
+            };
             let t = ts as f64 * tb_s;
             if prev_t.is_some_and(|p| t <= p) {
                 continue;
@@ -200,14 +225,20 @@ pub fn sample_video(
     report.grid_without_frame = std::mem::take(&mut sampler.missing);
 
     if report.frames_decoded == 0 {
-        return Err(bad(path, "no frame could be decoded".into(), "the video is empty or damaged"));
+        return Err(bad(
+            path,
+            "no frame could be decoded".into(),
+            "the video is empty or damaged",
+        ));
     }
     if let (Some(d), Some(last)) = (duration_s, report.last_pts_s) {
         // The container promises `d` seconds; decoding that stops well short means lost data.
         if last + 1.0 < d {
             return Err(bad(
                 path,
-                format!("truncated video: frames stop at {last:.2} s but the container says {d:.2} s"),
+                format!(
+                    "truncated video: frames stop at {last:.2} s but the container says {d:.2} s"
+                ),
                 "re-copy the complete file",
             ));
         }
@@ -227,7 +258,13 @@ struct Scaler {
 
 impl Scaler {
     fn new(o: &SampleOptions, orientation: Orientation) -> Scaler {
-        Scaler { size: o.size, fit: o.fit, orientation, ctx: None, out: ff::frame::Video::empty() }
+        Scaler {
+            size: o.size,
+            fit: o.fit,
+            orientation,
+            ctx: None,
+            out: ff::frame::Video::empty(),
+        }
     }
 
     /// Output size before rotation and cropping.
@@ -237,9 +274,15 @@ impl Scaler {
             Fit::Crop => {
                 let s = self.size as f64;
                 if w >= h {
-                    (((s * w as f64 / h as f64).round() as u32).max(self.size), self.size)
+                    (
+                        ((s * w as f64 / h as f64).round() as u32).max(self.size),
+                        self.size,
+                    )
                 } else {
-                    (self.size, ((s * h as f64 / w as f64).round() as u32).max(self.size))
+                    (
+                        self.size,
+                        ((s * h as f64 / w as f64).round() as u32).max(self.size),
+                    )
                 }
             }
         }
@@ -259,16 +302,24 @@ impl Scaler {
                 th,
                 ff::software::scaling::Flags::AREA,
             )
-            .map_err(|e| bad(path, format!("cannot scale {fmt:?} {w}x{h} frames: {e}"), ""))?;
+            .map_err(|e| {
+                bad(
+                    path,
+                    format!("cannot scale {fmt:?} {w}x{h} frames: {e}"),
+                    "",
+                )
+            })?;
             self.ctx = Some((fmt, w, h, ctx));
         }
         let (_, _, _, ctx) = self.ctx.as_mut().unwrap();
-        ctx.run(f, &mut self.out).map_err(|e| bad(path, format!("scaling failed: {e}"), ""))?;
+        ctx.run(f, &mut self.out)
+            .map_err(|e| bad(path, format!("scaling failed: {e}"), ""))?;
         let stride = self.out.stride(0);
         let data = self.out.data(0);
         let mut g = Gray::new(tw as usize, th as usize);
         for y in 0..th as usize {
-            g.data[y * tw as usize..(y + 1) * tw as usize].copy_from_slice(&data[y * stride..y * stride + tw as usize]);
+            g.data[y * tw as usize..(y + 1) * tw as usize]
+                .copy_from_slice(&data[y * stride..y * stride + tw as usize]);
         }
         let g = orient(&g, self.orientation);
         Ok(match self.fit {

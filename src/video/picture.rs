@@ -13,7 +13,11 @@ pub struct Gray {
 
 impl Gray {
     pub fn new(width: usize, height: usize) -> Gray {
-        Gray { width, height, data: vec![0; width * height] }
+        Gray {
+            width,
+            height,
+            data: vec![0; width * height],
+        }
     }
     pub fn get(&self, x: usize, y: usize) -> u8 {
         self.data[y * self.width + x]
@@ -40,12 +44,17 @@ pub fn orientation_from_display_matrix(m: &[i32; 9]) -> Orientation {
         return Orientation::default();
     }
     // av_display_rotation_get: counter-clockwise rotation of the matrix.
-    let ccw = -(conv(m[1]) / scale1).atan2(conv(m[0]) / scale0).to_degrees();
+    let ccw = -(conv(m[1]) / scale1)
+        .atan2(conv(m[0]) / scale0)
+        .to_degrees();
     // ffmpeg turns the frame by theta = -rotation, clockwise.
     let theta = (-ccw).round().rem_euclid(360.0);
     let quarter = (((theta + 45.0) / 90.0).floor() as u16 % 4) * 90;
     let det = conv(m[0]) * conv(m[4]) - conv(m[1]) * conv(m[3]);
-    Orientation { clockwise: quarter, hflip: det < 0.0 }
+    Orientation {
+        clockwise: quarter,
+        hflip: det < 0.0,
+    }
 }
 
 /// Turns a picture clockwise by a multiple of 90°, then flips it horizontally if asked.
@@ -61,7 +70,11 @@ pub fn orient(p: &Gray, o: Orientation) -> Gray {
             }
             q
         }
-        180 => Gray { width: w, height: h, data: p.data.iter().rev().copied().collect() },
+        180 => Gray {
+            width: w,
+            height: h,
+            data: p.data.iter().rev().copied().collect(),
+        },
         270 => {
             let mut q = Gray::new(h, w);
             for y in 0..h {
@@ -102,8 +115,16 @@ pub fn png(p: &Gray, path_for_errors: &Path) -> Result<Vec<u8>> {
         image::codecs::png::CompressionType::Default,
         image::codecs::png::FilterType::Adaptive,
     )
-    .write_image(&p.data, p.width as u32, p.height as u32, image::ExtendedColorType::L8)
-    .map_err(|e| Error::Write { path: path_for_errors.to_path_buf(), message: format!("PNG encoding: {e}") })?;
+    .write_image(
+        &p.data,
+        p.width as u32,
+        p.height as u32,
+        image::ExtendedColorType::L8,
+    )
+    .map_err(|e| Error::Write {
+        path: path_for_errors.to_path_buf(),
+        message: format!("PNG encoding: {e}"),
+    })?;
     Ok(out)
 }
 
@@ -113,50 +134,102 @@ mod tests {
 
     fn pic() -> Gray {
         // 3 wide, 2 high:  1 2 3 / 4 5 6
-        Gray { width: 3, height: 2, data: vec![1, 2, 3, 4, 5, 6] }
+        Gray {
+            width: 3,
+            height: 2,
+            data: vec![1, 2, 3, 4, 5, 6],
+        }
     }
 
     #[test]
     fn quarter_turns() {
-        let cw = orient(&pic(), Orientation { clockwise: 90, hflip: false });
+        let cw = orient(
+            &pic(),
+            Orientation {
+                clockwise: 90,
+                hflip: false,
+            },
+        );
         assert_eq!((cw.width, cw.height), (2, 3));
         assert_eq!(cw.data, vec![4, 1, 5, 2, 6, 3]);
-        let ccw = orient(&pic(), Orientation { clockwise: 270, hflip: false });
+        let ccw = orient(
+            &pic(),
+            Orientation {
+                clockwise: 270,
+                hflip: false,
+            },
+        );
         assert_eq!(ccw.data, vec![3, 6, 2, 5, 1, 4]);
-        let half = orient(&pic(), Orientation { clockwise: 180, hflip: false });
+        let half = orient(
+            &pic(),
+            Orientation {
+                clockwise: 180,
+                hflip: false,
+            },
+        );
         assert_eq!(half.data, vec![6, 5, 4, 3, 2, 1]);
-        let flip = orient(&pic(), Orientation { clockwise: 0, hflip: true });
+        let flip = orient(
+            &pic(),
+            Orientation {
+                clockwise: 0,
+                hflip: true,
+            },
+        );
         assert_eq!(flip.data, vec![3, 2, 1, 6, 5, 4]);
     }
 
-    /// av_display_rotation_set(m, angle), as libavutil writes it.
-    fn matrix(angle_ccw: f64) -> [i32; 9] {
-        let r = -angle_ccw.to_radians();
-        let (s, c) = r.sin_cos();
+    /// A display matrix whose rotation, as ffprobe reports it (av_display_rotation_get), is
+    /// `ccw` degrees counter-clockwise.
+    fn matrix(ccw: f64) -> [i32; 9] {
+        let (s, c) = ccw.to_radians().sin_cos();
         let fp = |v: f64| (v * 65536.0).round() as i32;
         [fp(c), fp(-s), 0, fp(s), fp(c), 0, 0, 0, 1 << 30]
     }
 
     #[test]
     fn display_matrix_quarter_turns() {
+        // What FFmpeg 5.1 writes for `-metadata:s:v:0 rotate=90`; ffprobe says rotation=90.
+        let rotate90 = [0, -65536, 0, 65536, 0, 0, 0, 0, 1 << 30];
+        assert_eq!(matrix(90.0), rotate90);
+        assert_eq!(orientation_from_display_matrix(&rotate90).clockwise, 270);
+        // An iPhone portrait clip (ffprobe: rotation=-90) is shown turned 90° clockwise.
+        assert_eq!(
+            orientation_from_display_matrix(&matrix(-90.0)).clockwise,
+            90
+        );
+        assert_eq!(
+            orientation_from_display_matrix(&matrix(180.0)).clockwise,
+            180
+        );
         assert_eq!(orientation_from_display_matrix(&matrix(0.0)).clockwise, 0);
-        // A clip whose matrix says -90 (what `rotate=90` writes) is shown turned 90° clockwise.
-        assert_eq!(orientation_from_display_matrix(&matrix(-90.0)).clockwise, 90);
-        assert_eq!(orientation_from_display_matrix(&matrix(90.0)).clockwise, 270);
-        assert_eq!(orientation_from_display_matrix(&matrix(180.0)).clockwise, 180);
         assert!(!orientation_from_display_matrix(&matrix(90.0)).hflip);
-        assert_eq!(orientation_from_display_matrix(&[0; 9]), Orientation::default());
+        // A mirrored matrix (negative determinant) is flipped.
+        let mut mirrored = matrix(0.0);
+        mirrored[0] = -mirrored[0];
+        assert!(orientation_from_display_matrix(&mirrored).hflip);
+        assert_eq!(
+            orientation_from_display_matrix(&[0; 9]),
+            Orientation::default()
+        );
     }
 
     #[test]
     fn crop_takes_the_centre() {
-        let p = Gray { width: 4, height: 2, data: vec![1, 2, 3, 4, 5, 6, 7, 8] };
+        let p = Gray {
+            width: 4,
+            height: 2,
+            data: vec![1, 2, 3, 4, 5, 6, 7, 8],
+        };
         assert_eq!(centre_crop(&p, 2).data, vec![2, 3, 6, 7]);
     }
 
     #[test]
     fn png_round_trips() {
-        let p = Gray { width: 4, height: 3, data: (0..12).map(|v| v * 20).collect() };
+        let p = Gray {
+            width: 4,
+            height: 3,
+            data: (0..12).map(|v| v * 20).collect(),
+        };
         let bytes = png(&p, Path::new("x")).unwrap();
         let back = image::load_from_memory(&bytes).unwrap().into_luma8();
         assert_eq!(back.as_raw(), &p.data);

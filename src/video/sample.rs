@@ -23,7 +23,12 @@ pub struct Sampler {
 
 impl Sampler {
     pub fn new(fps: f64, max_offset_s: f64) -> Sampler {
-        Sampler { fps, max_offset_s, next_k: 0, missing: Vec::new() }
+        Sampler {
+            fps,
+            max_offset_s,
+            next_k: 0,
+            missing: Vec::new(),
+        }
     }
 
     fn grid(&self, k: u32) -> f64 {
@@ -95,7 +100,10 @@ mod tests {
         (0..n)
             .filter_map(|k| {
                 let g = k as f64 / fps;
-                let best = times.iter().copied().min_by(|a, b| (a - g).abs().total_cmp(&(b - g).abs()))?;
+                let best = times
+                    .iter()
+                    .copied()
+                    .min_by(|a, b| (a - g).abs().total_cmp(&(b - g).abs()))?;
                 ((best - g).abs() <= 0.1).then_some((k, best))
             })
             .collect()

@@ -80,7 +80,12 @@ pub fn frames_schema() -> Schema {
 
 /// A frames table built from parallel columns: `image` is struct{bytes: PNG, path: null}, the
 /// layout Hugging Face `datasets` reads as an Image.
-pub fn frames_frame(session_id: &str, index: &[u32], t: &[f64], png: &[Vec<u8>]) -> PolarsResult<DataFrame> {
+pub fn frames_frame(
+    session_id: &str,
+    index: &[u32],
+    t: &[f64],
+    png: &[Vec<u8>],
+) -> PolarsResult<DataFrame> {
     let n = index.len();
     let bytes = Series::new("bytes".into(), png);
     let path = Series::full_null("path".into(), n, &DataType::String);
@@ -121,7 +126,10 @@ impl FramesWriter {
             )])))
             .set_parallel(false)
             .batched(&frames_schema())
-            .map_err(|e| Error::Write { path: path.to_path_buf(), message: e.to_string() })?;
+            .map_err(|e| Error::Write {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })?;
         Ok(FramesWriter {
             path: path.to_path_buf(),
             session_id: session_id.to_string(),
@@ -147,7 +155,10 @@ impl FramesWriter {
         if self.index.is_empty() {
             return Ok(());
         }
-        let werr = |e: PolarsError| Error::Write { path: self.path.clone(), message: e.to_string() };
+        let werr = |e: PolarsError| Error::Write {
+            path: self.path.clone(),
+            message: e.to_string(),
+        };
         let df = frames_frame(&self.session_id, &self.index, &self.t, &self.png).map_err(werr)?;
         self.writer.write_batch(&df).map_err(werr)?;
         self.rows += self.index.len();
@@ -160,7 +171,10 @@ impl FramesWriter {
     /// Writes the last row group and the footer; returns the number of rows.
     pub fn finish(mut self) -> Result<usize> {
         self.flush()?;
-        self.writer.finish().map_err(|e| Error::Write { path: self.path.clone(), message: e.to_string() })?;
+        self.writer.finish().map_err(|e| Error::Write {
+            path: self.path.clone(),
+            message: e.to_string(),
+        })?;
         Ok(self.rows)
     }
 }
