@@ -10,20 +10,17 @@ default:
 build:
     cargo build --bin aigd
 
-# Label the bundled fixture sessions into out/demo and print a summary
+# Ingest the bundled fixture sessions (labels and frames) into out/demo and print a summary
 demo: build
-    #!/usr/bin/env bash
-    set -euo pipefail
-    bin="${CARGO_TARGET_DIR:-target}/debug/aigd"
-    mkdir -p out/demo
-    for s in fixtures/sessions/*/; do
-        "$bin" label "$s" -o "out/demo/$(basename "$s")" --force
-    done
-    echo "labels written under out/demo/<session_id>/labels.parquet"
+    "${CARGO_TARGET_DIR:-target}/debug/aigd" ingest fixtures/sessions/* -o out/demo --force
 
 # Run the whole test suite: unit, property and integration tests, with the Python readers
 test:
     cargo test --no-fail-fast
+
+# Benchmark video ingest against ffmpeg (speed ratio, peak memory); see docs/performance.md
+bench runs="5": build
+    bench/video.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
 
 # Print the label accuracy figures on synthetic sessions and the real hallway walk
 eval:

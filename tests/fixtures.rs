@@ -54,7 +54,7 @@ fn walk_size(p: &std::path::Path) -> u64 {
 #[test]
 fn fixtures_label_to_their_truth() {
     let dir = tempfile::tempdir().unwrap();
-    for n in ["synth-11", "synth-12", "synth-13"] {
+    for n in ["synth-11", "synth-12", "synth-13", "synth-14"] {
         let sd = root().join("fixtures/sessions").join(n);
         let out = dir.path().join(n);
         ok(&["label", sd.to_str().unwrap(), "-o", out.to_str().unwrap()]);

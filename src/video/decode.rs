@@ -199,8 +199,10 @@ pub fn sample_video(
         }
     };
 
-    let mut packet = ff::Packet::empty();
     loop {
+        // A fresh packet each time: av_read_frame does not release the previous packet's data,
+        // so reusing one would leak every packet of the file.
+        let mut packet = ff::Packet::empty();
         match packet.read(&mut ictx) {
             Ok(()) => {}
             Err(ff::Error::Eof) => break,
