@@ -9,6 +9,7 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     // clap exits with 2 on usage errors and 0 for --help / --version.
     let cli = cli::Cli::parse();
+    aigd::video::set_ffmpeg_logging(cli.verbose);
     let result = match &cli.command {
         cli::Command::Label(a) => cmd::label::run(a, cli.verbose).map(|_| true),
         cli::Command::Ingest(a) => cmd::ingest::run(a),

@@ -178,8 +178,8 @@ fn hallway_session(dir: &Path) -> std::path::PathBuf {
 }
 
 /// Corners and straight stretches of the hallway walk found without aigd's heading code: the
-/// raw gyroscope z (the phone is held flat) integrated, and smoothed over 2 s.
-fn reference_heading(t0: f64) -> impl Fn(f64) -> f64 {
+/// raw gyroscope z (the phone is held flat) integrated, and averaged over ±`half` s.
+fn reference_heading(t0: f64, half: f64) -> impl Fn(f64) -> f64 {
     let tr = aigd::import::phyphox::read_track(
         &realdata("phyphox-hallway-loop").join("Gyroscope.csv"),
         "rad/s",
@@ -192,8 +192,8 @@ fn reference_heading(t0: f64) -> impl Fn(f64) -> f64 {
     }
     let times: Vec<f64> = tr.t.iter().map(|x| x + t0).collect();
     move |t: f64| {
-        let lo = times.partition_point(|&x| x < t - 1.0).min(h.len() - 1);
-        let hi = times.partition_point(|&x| x <= t + 1.0).max(lo + 1);
+        let lo = times.partition_point(|&x| x < t - half).min(h.len() - 1);
+        let hi = times.partition_point(|&x| x <= t + half).max(lo + 1);
         h[lo..hi].iter().sum::<f64>() / (hi - lo) as f64
     }
 }
@@ -206,7 +206,10 @@ fn real_hallway_walk_has_sustained_left_corners_and_quiet_straights() {
     ok(&["label", sd.to_str().unwrap(), "-o", out.to_str().unwrap()]);
     let rows = labels(&out.join("labels.parquet"));
     let s: String = rows.iter().map(|r| r.letter()).collect();
-    let ref_h = reference_heading(1_700_000_000.0);
+    // ±1 s (over two steps) for the straight stretches; ±0.5 s, about one step, for the corner
+    // frames, whose onset a wider average would move earlier.
+    let ref_h = reference_heading(1_700_000_000.0, 1.0);
+    let ref_c = reference_heading(1_700_000_000.0, 0.5);
 
     // Runs of turn labels.
     let mut runs = Vec::new();
@@ -241,10 +244,11 @@ fn real_hallway_walk_has_sustained_left_corners_and_quiet_straights() {
         if straight && r.letter() != 'F' {
             spurious.push(r.frame_index);
         }
-        // Corner: the reference turns by more than 15° within the label's window region.
-        let ahead = ref_h(r.t + 1.25) - ref_h(r.t + 0.25);
-        n_corner += (ahead < -15.0) as usize;
-        if ahead < -15.0 && r.letter() != 'L' {
+        // Clear corner frame: the reference turns left by 8° or more over the label's own
+        // window [t+H-W, t+H], the "clear turn" of the synthetic figures.
+        let ahead = ref_c(r.t + 1.0) - ref_c(r.t + 0.5);
+        n_corner += (ahead <= -8.0) as usize;
+        if ahead <= -8.0 && r.letter() != 'L' {
             corners_missed.push(r.frame_index);
         }
     }

@@ -21,7 +21,7 @@ fn fixtures_match_their_regeneration_script() {
         .map(|e| e.unwrap().file_name())
         .collect();
     names.sort();
-    assert_eq!(names.len(), 3);
+    assert_eq!(names.len(), 4);
     for n in &names {
         for f in ["session.json", "sensors.csv", "truth.csv"] {
             let a = std::fs::read(bundled.join(n).join(f)).unwrap();

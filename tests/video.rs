@@ -401,6 +401,29 @@ fn damaged_videos_fail_clearly_and_the_others_finish() {
     let fast = std::fs::read(fast).unwrap();
     let cut_fast = make("cutfast", &fast[..fast.len() * 6 / 10]);
     let text = make("text", b"this is not a video\n");
+    // A QuickTime file whose sample entry names a codec no decoder knows: PNG frames in MOV
+    // (fourcc 'png ', no decoder config box), the fourcc renamed.
+    let mov = d.path().join("png.mov");
+    ffmpeg(&[
+        "-i",
+        good.join("clip.mp4").to_str().unwrap(),
+        "-t",
+        "2",
+        "-c:v",
+        "png",
+        "-f",
+        "mov",
+        mov.to_str().unwrap(),
+    ]);
+    let mut odd = std::fs::read(&mov).unwrap();
+    // The sample entry: fourcc, six reserved zero bytes, data reference index 1.
+    let entry = b"png \0\0\0\0\0\0\0\x01";
+    let pos = odd
+        .windows(entry.len())
+        .position(|w| w == entry)
+        .expect("a PNG sample entry");
+    odd[pos..pos + 4].copy_from_slice(b"zzzz");
+    let codec = make("codec", &odd);
     let late = make("late", &clip);
     let meta = std::fs::read_to_string(late.join("session.json")).unwrap();
     let meta = meta.replace(
@@ -412,7 +435,7 @@ fn damaged_videos_fail_clearly_and_the_others_finish() {
 
     let work = d.path().join("work");
     let (o, s) = ingest(
-        &[&good, &cut, &cut_fast, &text, &late],
+        &[&good, &cut, &cut_fast, &text, &codec, &late],
         &work,
         &["--jobs", "2"],
     );
@@ -422,6 +445,7 @@ fn damaged_videos_fail_clearly_and_the_others_finish() {
         ("cut/clip.mp4", "not a readable video container"),
         ("cutfast/clip.mp4", "truncated"),
         ("text/clip.mp4", "not a readable video container"),
+        ("codec/clip.mp4", "unsupported video codec"),
         (
             "late/session.json",
             "video.start_time 1700005000.3 is after the last sensor sample",
@@ -432,9 +456,12 @@ fn damaged_videos_fail_clearly_and_the_others_finish() {
             "no {needle:?} for {name}:\n{err}"
         );
     }
-    assert_eq!(s["failed"], 4);
+    assert_eq!(s["failed"], 5);
     assert_eq!(s["sessions"][0]["status"], "done");
-    for (i, name) in ["cut", "cutfast", "text", "late"].iter().enumerate() {
+    for (i, name) in ["cut", "cutfast", "text", "codec", "late"]
+        .iter()
+        .enumerate()
+    {
         assert_eq!(s["sessions"][i + 1]["status"], "error");
         assert!(!work.join(name).exists(), "{name} left a work dir");
     }
@@ -497,4 +524,28 @@ fn ingest_is_byte_identical_across_runs() {
     assert!(
         std::fs::read(sd.join("clip.mp4")).unwrap() == std::fs::read(sd2.join("clip.mp4")).unwrap()
     );
+}
+
+#[test]
+fn progress_bar_only_on_a_terminal() {
+    let d = tempfile::tempdir().unwrap();
+    let sd = synth(d.path(), 43, &["--duration", "10"]);
+    // `script` runs the command on a pseudo-terminal and copies what it draws to stdout.
+    let cmd = format!(
+        "{} ingest {} -o {}",
+        env!("CARGO_BIN_EXE_aigd"),
+        sd.display(),
+        d.path().join("work").display()
+    );
+    let o = Command::new("script")
+        .args(["-qec", &cmd, "/dev/null"])
+        .output()
+        .expect("script (util-linux)");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("/1 sessions"),
+        "no progress bar drawn on a terminal: {:?}",
+        stdout(&o)
+    );
+    // Off a terminal stderr stays empty (checked in picks_the_nearest_frame_at_29_97_fps).
 }

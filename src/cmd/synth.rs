@@ -22,6 +22,7 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
             noise: a.noise,
             hard_iron: !a.no_hard_iron,
             disturbances: !a.no_disturbances,
+            grid_offset_s: if a.video { a.video_offset } else { 0.0 },
             ..SynthParams::default()
         };
         let id = format!("synth-{}", p.seed);

@@ -46,6 +46,9 @@ pub struct SynthParams {
     pub disturbances: bool,
     /// Random jitter of sample times, as a fraction of the nominal interval.
     pub jitter: f64,
+    /// Where the frame grid starts, seconds after the first sample: the video's first frame
+    /// when the session has video (may be negative), else 0.
+    pub grid_offset_s: f64,
 }
 
 impl Default for SynthParams {
@@ -65,6 +68,7 @@ impl Default for SynthParams {
             hard_iron: true,
             disturbances: true,
             jitter: 0.2,
+            grid_offset_s: 0.0,
         }
     }
 }
@@ -262,7 +266,8 @@ pub fn mount_rotation(m: Mount, tilt_deg: f64) -> Rotation3<f64> {
     tilt * base
 }
 
-/// Expected labels on the grid from the first sample, for frames whose window fits.
+/// Expected labels on the grid (from the first sample, or the video's first frame), for frames
+/// whose time and window lie in the recording.
 pub fn truth_labels(
     turns: &[TurnEvent],
     p: &SynthParams,
@@ -272,9 +277,14 @@ pub fn truth_labels(
     let mut out = Vec::new();
     let mut k = 0u32;
     loop {
-        let t = frame_time(p.start_time, k, lp.fps);
+        let t = frame_time(p.start_time + p.grid_offset_s, k, lp.fps);
         if t + lp.horizon_s > t_last {
             break;
+        }
+        // Frames before the first sample have no label (see docs/labels.md, coverage).
+        if t < p.start_time {
+            k += 1;
+            continue;
         }
         let rel = t - p.start_time;
         let (h_now, _) = body_heading(turns, p.heading0_deg, rel);

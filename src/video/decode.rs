@@ -64,6 +64,17 @@ fn bad(path: &Path, problem: String, fix: &str) -> Error {
     Error::input(Location::file(path), problem, fix)
 }
 
+/// Sets how much FFmpeg itself logs to stderr: its warnings with `verbose`, else nothing (every
+/// failure comes back as an error naming the file).
+pub fn set_ffmpeg_logging(verbose: bool) {
+    let _ = ff::init();
+    ff::util::log::set_level(if verbose {
+        ff::util::log::Level::Warning
+    } else {
+        ff::util::log::Level::Quiet
+    });
+}
+
 /// Decodes `path` once. For every grid index k (time k / fps from pts 0) that has a frame
 /// within `max_offset_s` and for which `want(k)` holds, calls `sink(k, picture)` in order.
 pub fn sample_video(

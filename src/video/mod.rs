@@ -4,4 +4,4 @@ pub mod decode;
 pub mod picture;
 pub mod sample;
 
-pub use decode::{sample_video, Fit, SampleOptions, VideoReport};
+pub use decode::{sample_video, set_ffmpeg_logging, Fit, SampleOptions, VideoReport};

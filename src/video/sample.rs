@@ -113,8 +113,8 @@ mod tests {
     fn ntsc_rate_picks_the_nearest_frame() {
         let times: Vec<f64> = (0..300).map(|i| i as f64 * 1001.0 / 30000.0).collect();
         let (got, missing) = pick_all(&times, 2.0);
-        assert_eq!(got, nearest(&times, 2.0, 30));
-        assert_eq!(got.len(), 20); // 0.0 .. 9.5 s; the last frame is at 9.977 s
+        assert_eq!(got, nearest(&times, 2.0, 100));
+        assert_eq!(got.len(), 21); // 0.0 .. 10.0 s; the last frame, at 9.980 s, serves 10.0 s
         assert!(missing.is_empty());
     }
 
@@ -127,7 +127,7 @@ mod tests {
             .filter(|t| !(1.8..2.2).contains(t))
             .collect();
         let (got, missing) = pick_all(&times, 2.0);
-        assert_eq!(got, nearest(&times, 2.0, 10));
+        assert_eq!(got, nearest(&times, 2.0, 100));
         assert_eq!(missing, vec![4]);
     }
 
