@@ -122,10 +122,10 @@ fn join_across_turns(v: &[f64], turn: &[bool]) -> (Vec<f64>, f64) {
             shift =
                 median_of(&out[e.saturating_sub(2).max(s0)..=e]) - median_of(&v[i..(i + 3).min(j)]);
         }
-        for k in i..j {
-            out[k] = v[k] + shift;
-            shifts.push(shift);
+        for (o, x) in out[i..j].iter_mut().zip(&v[i..j]) {
+            *o = x + shift;
         }
+        shifts.extend(std::iter::repeat_n(shift, j - i));
         prev = Some((i, j - 1));
         i = j;
     }
@@ -136,9 +136,9 @@ fn join_across_turns(v: &[f64], turn: &[bool]) -> (Vec<f64>, f64) {
     let known: Vec<usize> = (0..n).filter(|&k| !out[k].is_nan()).collect();
     let kt: Vec<f64> = known.iter().map(|&k| k as f64).collect();
     let kv: Vec<f64> = known.iter().map(|&k| out[k]).collect();
-    for k in 0..n {
-        if out[k].is_nan() {
-            out[k] = interp(&kt, &kv, k as f64);
+    for (k, o) in out.iter_mut().enumerate() {
+        if o.is_nan() {
+            *o = interp(&kt, &kv, k as f64);
         }
     }
     let offset = -median_in_place(&mut shifts);
