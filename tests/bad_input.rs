@@ -344,12 +344,7 @@ fn session_json_that_fails_the_schema() {
         fails(&sd, &n);
         // The JSON Schema rejects it too, except for what only the data can tell.
         let schema_sees_it = !json.contains("none.mp4") && !json.contains("\"+y\"");
-        let o = std::process::Command::new("python3")
-            .arg(root().join("tests/readers/validate_json.py"))
-            .arg(root().join("schemas/session.schema.json"))
-            .arg(sd.join("session.json"))
-            .output()
-            .unwrap();
+        let o = validate_session_json(&sd.join("session.json"));
         assert_eq!(
             !o.status.success(),
             schema_sees_it,

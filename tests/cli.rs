@@ -280,12 +280,7 @@ fn rates_from_5_to_200_hz_label() {
 fn synthetic_session_json_matches_the_schema() {
     let dir = tempfile::tempdir().unwrap();
     let sd = synth(dir.path(), 17, &["--duration", "10"]);
-    let o = std::process::Command::new("python3")
-        .arg(root().join("tests/readers/validate_json.py"))
-        .arg(root().join("schemas/session.schema.json"))
-        .arg(sd.join("session.json"))
-        .output()
-        .unwrap();
+    let o = validate_session_json(&sd.join("session.json"));
     assert!(o.status.success(), "{}", stderr(&o));
 }
 

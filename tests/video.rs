@@ -185,12 +185,13 @@ fn picks_the_nearest_frame_at_29_97_fps() {
     assert_eq!(s["sessions"][0]["status"], "done");
     assert_right_frames(&sd, &d.path().join("work"), 30000.0 / 1001.0);
     // The pictures read independently: pyarrow, DuckDB, polars and Pillow.
-    let o = Command::new("python3")
-        .arg(root().join("tests/readers/check_table.py"))
-        .arg(d.path().join("work/synth-31/frames.parquet"))
-        .arg(root().join("schemas/frames.parquet.json"))
-        .output()
-        .unwrap();
+    let o = reader(
+        "check_table.py",
+        &[
+            &d.path().join("work/synth-31/frames.parquet"),
+            &root().join("schemas/frames.parquet.json"),
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
 }
 

@@ -74,15 +74,30 @@ impl LabelRow {
     }
 }
 
+/// Runs one of the Python readers in tests/readers with its arguments.
+pub fn reader(script: &str, args: &[&Path]) -> Output {
+    Command::new("python3")
+        .arg(root().join("tests/readers").join(script))
+        .args(args)
+        .output()
+        .expect("python3 runs; ./dev installs the readers")
+}
+
+/// Validates a session.json against schemas/session.schema.json with `jsonschema`.
+pub fn validate_session_json(path: &Path) -> Output {
+    reader(
+        "validate_json.py",
+        &[&root().join("schemas/session.schema.json"), path],
+    )
+}
+
 /// Reads labels.parquet through the independent Python readers (pyarrow, DuckDB, polars), which
 /// also check it against schemas/labels.parquet.json. Returns the rows and the 'aigd' metadata.
 pub fn read_labels(path: &Path) -> (Vec<LabelRow>, serde_json::Value) {
-    let o = Command::new("python3")
-        .arg(root().join("tests/readers/check_table.py"))
-        .arg(path)
-        .arg(root().join("schemas/labels.parquet.json"))
-        .output()
-        .expect("python3 runs; ./dev installs the readers");
+    let o = reader(
+        "check_table.py",
+        &[path, &root().join("schemas/labels.parquet.json")],
+    );
     assert!(
         o.status.success(),
         "reader check failed for {}: {}",
