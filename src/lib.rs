@@ -6,6 +6,7 @@ pub mod error;
 pub mod heading;
 pub mod import;
 pub mod ingest;
+pub mod intent;
 pub mod labels;
 pub mod pipeline;
 pub mod sensors;

@@ -1,0 +1,106 @@
+//! Google's encoded polyline format (precision 1e-5), as in the Directions API's
+//! `polyline.points`.
+
+/// A point in degrees.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LatLon {
+    pub lat: f64,
+    pub lon: f64,
+}
+
+/// Decodes an encoded polyline. Errors say at which character the encoding breaks.
+pub fn decode(s: &str) -> Result<Vec<LatLon>, String> {
+    let bytes = s.as_bytes();
+    let mut i = 0;
+    let mut next = |i: &mut usize| -> Result<i64, String> {
+        let (mut shift, mut result) = (0u32, 0i64);
+        loop {
+            let Some(&b) = bytes.get(*i) else {
+                return Err(format!("ends inside a number at character {}", *i + 1));
+            };
+            if !(63..=126).contains(&b) {
+                return Err(format!(
+                    "character {} ({:?}) is not in the polyline alphabet",
+                    *i + 1,
+                    b as char
+                ));
+            }
+            if shift > 30 {
+                return Err(format!("number too long at character {}", *i + 1));
+            }
+            let chunk = (b - 63) as i64;
+            result |= (chunk & 0x1f) << shift;
+            shift += 5;
+            *i += 1;
+            if chunk < 0x20 {
+                break;
+            }
+        }
+        Ok(if result & 1 == 1 {
+            !(result >> 1)
+        } else {
+            result >> 1
+        })
+    };
+    let (mut lat, mut lon) = (0i64, 0i64);
+    let mut out = Vec::new();
+    while i < bytes.len() {
+        lat += next(&mut i)?;
+        if i >= bytes.len() {
+            return Err(format!("a latitude without its longitude at character {i}"));
+        }
+        lon += next(&mut i)?;
+        let p = LatLon {
+            lat: lat as f64 * 1e-5,
+            lon: lon as f64 * 1e-5,
+        };
+        if !(-90.0..=90.0).contains(&p.lat) || !(-180.0..=180.0).contains(&p.lon) {
+            return Err(format!(
+                "point {} ({}, {}) is outside the globe",
+                out.len() + 1,
+                p.lat,
+                p.lon
+            ));
+        }
+        out.push(p);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn googles_documented_example() {
+        // developers.google.com/maps/documentation/utilities/polylinealgorithm
+        let p = decode("_p~iF~ps|U_ulLnnqC_mqNvxq`@").unwrap();
+        let want = [(38.5, -120.2), (40.7, -120.95), (43.252, -126.453)];
+        assert_eq!(p.len(), 3);
+        for (got, (lat, lon)) in p.iter().zip(want) {
+            assert!(
+                (got.lat - lat).abs() < 1e-9 && (got.lon - lon).abs() < 1e-9,
+                "{got:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn empty_is_no_points() {
+        assert_eq!(decode("").unwrap(), vec![]);
+    }
+
+    #[test]
+    fn malformed() {
+        assert!(decode("_p~iF~ps|")
+            .unwrap_err()
+            .contains("ends inside a number"));
+        assert!(decode("_p~iF")
+            .unwrap_err()
+            .contains("without its longitude"));
+        assert!(decode("_p~iF~ps|U\u{7f}")
+            .unwrap_err()
+            .contains("not in the polyline alphabet"));
+        assert!(decode("ab cd").unwrap_err().contains("character 3"));
+    }
+}
