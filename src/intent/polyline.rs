@@ -12,7 +12,7 @@ pub struct LatLon {
 pub fn decode(s: &str) -> Result<Vec<LatLon>, String> {
     let bytes = s.as_bytes();
     let mut i = 0;
-    let mut next = |i: &mut usize| -> Result<i64, String> {
+    let next = |i: &mut usize| -> Result<i64, String> {
         let (mut shift, mut result) = (0u32, 0i64);
         loop {
             let Some(&b) = bytes.get(*i) else {
