@@ -68,14 +68,14 @@ fn mtime(p: &Path) -> Option<SystemTime> {
     std::fs::metadata(p).and_then(|m| m.modified()).ok()
 }
 
-/// Whether `out` holds outputs made from these inputs with these parameters: every output newer
+/// The ingest record of `out` when it holds outputs made from these inputs with these parameters: every output newer
 /// than every input, and the same recorded parameters and tool.
 fn up_to_date(
     dir: &Path,
     meta: &SessionMeta,
     out: &Path,
     params: &Value,
-) -> std::result::Result<bool, String> {
+) -> std::result::Result<Value, String> {
     let record: Value = match std::fs::read(out.join(INGEST_FILE))
         .ok()
         .and_then(|b| serde_json::from_slice(&b).ok())
@@ -99,7 +99,7 @@ fn up_to_date(
         .collect::<Option<Vec<_>>>()
         .and_then(|v| v.into_iter().min());
     match (newest_in, oldest_out) {
-        (Some(i), Some(o)) if o >= i => Ok(true),
+        (Some(i), Some(o)) if o >= i => Ok(record),
         (_, None) => Err("some outputs are missing".into()),
         _ => Err("its inputs changed after it was made".into()),
     }
@@ -130,13 +130,13 @@ pub fn ingest_session(
     };
     if out.exists() && !force {
         match up_to_date(dir, &meta, &out, &params) {
-            Ok(_) => {
-                let rec: Value = serde_json::from_slice(
-                    &std::fs::read(out.join(INGEST_FILE)).unwrap_or_default(),
-                )
-                .unwrap_or(Value::Null);
+            Ok(rec) => {
+                let n = |k: &str| rec[k].as_u64().unwrap_or(0) as usize;
                 report.status = "skipped";
-                report.frames = rec["frames"].as_u64().unwrap_or(0) as usize;
+                report.frames = n("frames");
+                report.dropped_outside_coverage = n("dropped_outside_coverage");
+                report.dropped_no_video = n("dropped_no_video");
+                report.dropped_no_sensors = n("dropped_no_sensors");
                 return Ok(report);
             }
             Err(why) => {
@@ -169,7 +169,6 @@ pub fn ingest_session(
                 let (kept, vr) =
                     frames_for(&path, v.start_time, &labelled.frames, &tmp, &id, o, &params)?;
                 report.video_seconds = t0.elapsed().as_secs_f64();
-                let kept_set: HashSet<u32> = kept.iter().map(|f| f.frame_index).collect();
                 let label_set: HashSet<u32> =
                     labelled.frames.iter().map(|f| f.frame_index).collect();
                 report.dropped_no_video = labelled.frames.len() - kept.len();
@@ -178,7 +177,6 @@ pub fn ingest_session(
                     .iter()
                     .filter(|k| !label_set.contains(k))
                     .count();
-                debug_assert!(kept.iter().all(|f| kept_set.contains(&f.frame_index)));
                 if kept.is_empty() {
                     let (a, b) = (
                         v.start_time + vr.first_pts_s.unwrap_or(0.0),
