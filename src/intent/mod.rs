@@ -5,4 +5,5 @@
 //! the intent columns are not built yet, and no command uses this module.
 
 pub mod directions;
+pub mod gps;
 pub mod polyline;

@@ -1,0 +1,234 @@
+//! `gps.csv`: fixes, cleaned of poor accuracy and impossible jumps, interpolated to frame times
+//! with the geo crate (haversine great-circle interpolation).
+
+use crate::error::{Error, Location, Result};
+use geo::{Distance, Haversine, InterpolatePoint, Point};
+use std::path::Path;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fix {
+    /// Unix seconds.
+    pub t: f64,
+    pub lat: f64,
+    pub lon: f64,
+    pub accuracy_m: f64,
+}
+
+impl Fix {
+    fn point(&self) -> Point<f64> {
+        Point::new(self.lon, self.lat)
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GpsCleaning {
+    /// Fixes with a worse horizontal accuracy are dropped.
+    pub max_accuracy_m: f64,
+    /// Fixes that imply a faster walk from the last kept fix are dropped.
+    pub max_speed_mps: f64,
+    /// After this long without a kept fix, the next fix is accepted whatever the jump.
+    pub reanchor_s: f64,
+    /// A frame further than this from the nearest kept fix has no position.
+    pub max_gap_s: f64,
+}
+
+impl Default for GpsCleaning {
+    fn default() -> Self {
+        GpsCleaning {
+            max_accuracy_m: 25.0,
+            max_speed_mps: 3.0,
+            reanchor_s: 30.0,
+            max_gap_s: 5.0,
+        }
+    }
+}
+
+/// Kept fixes and what was dropped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GpsTrack {
+    pub fixes: Vec<Fix>,
+    pub dropped_accuracy: usize,
+    pub dropped_jumps: usize,
+}
+
+/// Reads gps.csv: `time`, `lat`, `lon`, `accuracy_m` (other columns, such as `altitude_m`,
+/// `speed_mps` and `course_deg`, are allowed and not used).
+pub fn read_gps(path: &Path) -> Result<Vec<Fix>> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(file);
+    let headers = rdr
+        .headers()
+        .map_err(|e| Error::input(Location::line(path, 1), e.to_string(), ""))?
+        .clone();
+    let want = ["time", "lat", "lon", "accuracy_m"];
+    let mut idx = [0usize; 4];
+    for (k, w) in want.iter().enumerate() {
+        idx[k] = headers.iter().position(|h| h == *w).ok_or_else(|| {
+            Error::input(
+                Location::line(path, 1),
+                format!(
+                    "missing column {w:?}; the header has {}",
+                    headers.iter().collect::<Vec<_>>().join(",")
+                ),
+                "gps.csv needs time,lat,lon,accuracy_m (see docs/session-format.md)",
+            )
+        })?;
+    }
+    let mut out: Vec<Fix> = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| {
+            Error::input(
+                Location::line(path, e.position().map(|p| p.line()).unwrap_or(0)),
+                e.to_string(),
+                "",
+            )
+        })?;
+        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+        let mut v = [0f64; 4];
+        for k in 0..4 {
+            let cell = rec.get(idx[k]).unwrap_or("");
+            v[k] = cell
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| {
+                    Error::input(
+                        Location::at(path, line, idx[k] as u64 + 1),
+                        format!("{cell:?} in column {:?} is not a finite number", want[k]),
+                        "drop the row or fix the value",
+                    )
+                })?;
+        }
+        let fix = Fix {
+            t: v[0],
+            lat: v[1],
+            lon: v[2],
+            accuracy_m: v[3],
+        };
+        if !(-90.0..=90.0).contains(&fix.lat) || !(-180.0..=180.0).contains(&fix.lon) {
+            return Err(Error::input(
+                Location::at(path, line, idx[1] as u64 + 1),
+                format!(
+                    "({}, {}) is not a latitude and longitude in degrees",
+                    fix.lat, fix.lon
+                ),
+                "write lat and lon in decimal degrees (WGS 84)",
+            ));
+        }
+        if let Some(prev) = out.last() {
+            if fix.t <= prev.t {
+                return Err(Error::input(
+                    Location::at(path, line, idx[0] as u64 + 1),
+                    format!("time {} does not increase after {}", fix.t, prev.t),
+                    "sort the fixes by time and drop repeated ones",
+                ));
+            }
+        }
+        out.push(fix);
+    }
+    Ok(out)
+}
+
+/// Drops fixes with poor accuracy, then fixes that imply walking faster than `max_speed_mps`
+/// from the last kept fix (unless that one is more than `reanchor_s` old).
+pub fn clean(fixes: &[Fix], c: &GpsCleaning) -> GpsTrack {
+    let mut t = GpsTrack {
+        fixes: Vec::new(),
+        dropped_accuracy: 0,
+        dropped_jumps: 0,
+    };
+    for f in fixes {
+        if f.accuracy_m.is_nan() || f.accuracy_m < 0.0 || f.accuracy_m > c.max_accuracy_m {
+            t.dropped_accuracy += 1;
+            continue;
+        }
+        if let Some(last) = t.fixes.last() {
+            let dt = f.t - last.t;
+            let speed = Haversine.distance(last.point(), f.point()) / dt;
+            if speed > c.max_speed_mps && dt < c.reanchor_s {
+                t.dropped_jumps += 1;
+                continue;
+            }
+        }
+        t.fixes.push(*f);
+    }
+    t
+}
+
+/// Position and accuracy at `t`: great-circle interpolation between the kept fixes around it;
+/// `None` when the nearest kept fix is more than `max_gap_s` away.
+pub fn position_at(track: &GpsTrack, t: f64, max_gap_s: f64) -> Option<(f64, f64, f64)> {
+    let f = &track.fixes;
+    if f.is_empty() {
+        return None;
+    }
+    let j = f.partition_point(|x| x.t <= t);
+    let near = |x: &Fix| (x.t - t).abs() <= max_gap_s;
+    match (j.checked_sub(1).map(|i| &f[i]), f.get(j)) {
+        (Some(a), Some(b)) => {
+            if !near(a) && !near(b) {
+                return None;
+            }
+            let r = (t - a.t) / (b.t - a.t);
+            let p = Haversine.point_at_ratio_between(a.point(), b.point(), r);
+            Some((
+                p.y(),
+                p.x(),
+                a.accuracy_m + r * (b.accuracy_m - a.accuracy_m),
+            ))
+        }
+        (Some(a), None) if near(a) => Some((a.lat, a.lon, a.accuracy_m)),
+        (None, Some(b)) if near(b) => Some((b.lat, b.lon, b.accuracy_m)),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fix(t: f64, north_m: f64, acc: f64) -> Fix {
+        // 1e-5 degrees of latitude is 1.11 m.
+        Fix {
+            t,
+            lat: 40.0 + north_m / 111_195.0,
+            lon: -80.0,
+            accuracy_m: acc,
+        }
+    }
+
+    #[test]
+    fn drops_poor_accuracy_and_jumps() {
+        let fixes = [
+            fix(0.0, 0.0, 5.0),
+            fix(1.0, 1.2, 40.0), // poor accuracy
+            fix(2.0, 2.4, 5.0),
+            fix(3.0, 50.0, 5.0), // 47 m in 1 s
+            fix(4.0, 4.8, 5.0),
+            fix(60.0, 500.0, 5.0), // a jump, but after 56 s without a fix: accepted
+        ];
+        let t = clean(&fixes, &GpsCleaning::default());
+        assert_eq!(t.dropped_accuracy, 1);
+        assert_eq!(t.dropped_jumps, 1);
+        let kept: Vec<f64> = t.fixes.iter().map(|f| f.t).collect();
+        assert_eq!(kept, vec![0.0, 2.0, 4.0, 60.0]);
+    }
+
+    #[test]
+    fn interpolates_and_leaves_gaps_null() {
+        let t = clean(
+            &[fix(0.0, 0.0, 4.0), fix(2.0, 2.0, 6.0), fix(20.0, 20.0, 4.0)],
+            &GpsCleaning::default(),
+        );
+        let (lat, lon, acc) = position_at(&t, 1.0, 5.0).unwrap();
+        assert!((Haversine.distance(Point::new(lon, lat), fix(1.0, 1.0, 0.0).point())) < 0.01);
+        assert!((acc - 5.0).abs() < 1e-9);
+        assert!(position_at(&t, 11.0, 5.0).is_none(), "9 s from both fixes");
+        assert!(position_at(&t, 6.5, 5.0).is_some(), "4.5 s after a fix");
+        assert!(position_at(&t, -4.0, 5.0).is_some());
+        assert!(position_at(&t, -6.0, 5.0).is_none());
+        assert!(position_at(&t, 26.0, 5.0).is_none());
+    }
+}
