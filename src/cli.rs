@@ -50,6 +50,9 @@ pub struct LabelParamArgs {
     /// Cut-off of the fused heading's zero-phase low-pass, Hz (below gait sway).
     #[arg(long = "smooth-hz", default_value_t = 0.5, value_parser = positive)]
     pub smooth_hz: f64,
+    /// Drop GPS fixes whose horizontal accuracy is worse than this, metres.
+    #[arg(long = "gps-max-accuracy", default_value_t = 25.0, value_parser = positive)]
+    pub gps_max_accuracy_m: f64,
     /// Accept an up axis of -y or -z (phone upside down or face down) instead of reporting the
     /// iOS sign convention.
     #[arg(long)]

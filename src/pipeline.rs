@@ -2,6 +2,7 @@
 
 use crate::error::{Error, Location, Result};
 use crate::heading::{compass, fused, FusedParams, HeadingMethod, HeadingTrack};
+use crate::intent::{frame_intents, gps::GpsCleaning, IntentReport};
 use crate::labels::{label_grid, LabelParams, Labelled};
 use crate::sensors::{resample, segments, working_rate, world::detect_forward};
 use crate::session::{Axis, Session};
@@ -16,6 +17,7 @@ pub struct LabelOptions {
     pub labels: LabelParams,
     pub method: HeadingMethod,
     pub fused: FusedParams,
+    pub gps: GpsCleaning,
 }
 
 /// What labelling found besides the frames, for summaries and the Parquet metadata.
@@ -32,6 +34,8 @@ pub struct LabelReport {
     /// Segments whose hard-iron offset was estimated and removed (fused only).
     pub hard_iron_applied: usize,
     pub ignored_columns: Vec<String>,
+    /// GPS and Maps steps (outdoor sessions with gps.csv / directions.json).
+    pub intent: IntentReport,
 }
 
 /// Labels a session on its frame grid: from the video's first frame when it has video,
@@ -85,7 +89,7 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         .as_ref()
         .map(|v| v.start_time)
         .unwrap_or(t_first);
-    let labelled = label_grid(&tracks, start, t_last, &o.labels);
+    let mut labelled = label_grid(&tracks, start, t_last, &o.labels);
     if labelled.frames.is_empty() {
         let why = if start > t_last {
             format!("video.start_time {start} is after the last sensor sample at {t_last}")
@@ -98,6 +102,11 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
             "check video.start_time against the sensor times, both in Unix seconds",
         ));
     }
+    let times: Vec<f64> = labelled.frames.iter().map(|f| f.t).collect();
+    let (intents, intent) = frame_intents(&times, s.gps.as_deref(), s.route.as_ref(), &o.gps);
+    for (f, i) in labelled.frames.iter_mut().zip(intents) {
+        f.intent = i;
+    }
     let report = LabelReport {
         forward_axis: axis.to_string(),
         forward_axis_detected: detected,
@@ -108,6 +117,7 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         working_rate_hz: fs,
         hard_iron_applied,
         ignored_columns: sn.ignored_columns.clone(),
+        intent,
     };
     Ok((labelled, report))
 }

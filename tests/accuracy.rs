@@ -149,6 +149,7 @@ fn hallway_session(dir: &Path) -> std::path::PathBuf {
         environment: aigd::session::Environment::Indoor,
         forward_axis: None,
         video: None,
+        route_index: None,
         notes: None,
     };
     let csv = aigd::write::session::sensors_csv(

@@ -24,12 +24,15 @@ fn labels_of(p: &SynthParams) -> Vec<Frame> {
         environment: Environment::Indoor,
         forward_axis: None,
         video: None,
+        route_index: None,
         notes: None,
     };
     let session = Session {
         dir: ".".into(),
         meta,
         sensors,
+        gps: None,
+        route: None,
     };
     label_session(&session, &LabelOptions::default())
         .unwrap()

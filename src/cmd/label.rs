@@ -1,5 +1,6 @@
 use crate::cli::{LabelArgs, LabelParamArgs};
 use aigd::heading::FusedParams;
+use aigd::intent::gps::GpsCleaning;
 use aigd::labels::{turn_runs, LabelParams, Turn};
 use aigd::pipeline::{label_session, LabelOptions};
 use aigd::session::{read_session, SensorChecks};
@@ -19,6 +20,10 @@ impl LabelParamArgs {
             fused: FusedParams {
                 smooth_hz: self.smooth_hz,
                 ..FusedParams::default()
+            },
+            gps: GpsCleaning {
+                max_accuracy_m: self.gps_max_accuracy_m,
+                ..GpsCleaning::default()
             },
         }
     }
@@ -42,6 +47,9 @@ pub fn params_json(o: &LabelOptions) -> serde_json::Value {
         "gravity_hz": o.fused.gravity_hz,
         "mag_median_s": o.fused.mag_median_s,
         "mag_mean_s": o.fused.mag_mean_s,
+        "gps_max_accuracy_m": o.gps.max_accuracy_m,
+        "gps_max_speed_mps": o.gps.max_speed_mps,
+        "gps_max_gap_s": o.gps.max_gap_s,
     })
 }
 

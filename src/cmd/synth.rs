@@ -33,6 +33,7 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
             scene: a.scene.clone(),
             environment: a.environment,
             forward_axis: None,
+            route_index: None,
             video: a.video.then(|| VideoRef {
                 path: "clip.mp4".into(),
                 start_time: p.start_time + a.video_offset,

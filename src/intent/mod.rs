@@ -11,8 +11,91 @@ pub mod gps;
 pub mod polyline;
 pub mod select;
 
-use directions::{upcoming, Step, WalkClass};
+use directions::{upcoming, Route, Step, WalkClass};
+use gps::{clean, position_at, Fix, GpsCleaning};
 use polyline::LatLon;
+use select::{select_steps, SelectParams};
+use serde::Serialize;
+
+/// The outdoor columns of one frame; all `None` indoors or without GPS.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FrameIntent {
+    /// Latitude, longitude and accuracy (m) interpolated to the frame time.
+    pub gps: Option<(f64, f64, f64)>,
+    pub step_index: Option<u32>,
+    /// The upcoming maneuver class name (`WalkClass::name`).
+    pub maneuver: Option<&'static str>,
+    pub dist_to_step_end_m: Option<f64>,
+    /// `intent_vector`, `INTENT_LEN` long.
+    pub intent: Option<Vec<f32>>,
+}
+
+/// What the intent stage found, for summaries and metadata.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct IntentReport {
+    pub gps_fixes: usize,
+    pub gps_dropped_accuracy: usize,
+    pub gps_dropped_jumps: usize,
+    pub frames_with_gps: usize,
+    pub frames_with_step: usize,
+    pub steps: usize,
+    pub warnings: Vec<String>,
+}
+
+/// Intent columns for frames at `times` (in order) from the session's GPS fixes and route.
+pub fn frame_intents(
+    times: &[f64],
+    fixes: Option<&[Fix]>,
+    route: Option<&Route>,
+    c: &GpsCleaning,
+) -> (Vec<FrameIntent>, IntentReport) {
+    let mut rep = IntentReport::default();
+    let mut out = vec![FrameIntent::default(); times.len()];
+    let Some(fixes) = fixes else {
+        if route.is_some() {
+            rep.warnings
+                .push("directions.json without gps.csv: no step can be chosen".into());
+        }
+        return (out, rep);
+    };
+    let track = clean(fixes, c);
+    rep.gps_fixes = fixes.len();
+    rep.gps_dropped_accuracy = track.dropped_accuracy;
+    rep.gps_dropped_jumps = track.dropped_jumps;
+    let pos: Vec<Option<LatLon>> = times
+        .iter()
+        .map(|&t| position_at(&track, t, c.max_gap_s).map(|(lat, lon, _)| LatLon { lat, lon }))
+        .collect();
+    for (o, &t) in out.iter_mut().zip(times) {
+        o.gps = position_at(&track, t, c.max_gap_s);
+    }
+    rep.frames_with_gps = out.iter().filter(|o| o.gps.is_some()).count();
+    if let Some(route) = route {
+        rep.steps = route.steps.len();
+        for m in &route.unknown_maneuvers {
+            rep.warnings
+                .push(format!("unknown maneuver {m:?} mapped to \"other\""));
+        }
+        let sel = select_steps(&route.steps, &pos, &SelectParams::default());
+        for ((o, s), p) in out.iter_mut().zip(&sel).zip(&pos) {
+            if let (Some(s), Some(p)) = (s, p) {
+                let k = s.step_index as usize;
+                o.step_index = Some(s.step_index);
+                o.maneuver = Some(upcoming(&route.steps, k).name());
+                o.dist_to_step_end_m = Some(s.dist_to_step_end_m);
+                o.intent = Some(intent_vector(&route.steps, k, *p));
+            }
+        }
+        rep.frames_with_step = out.iter().filter(|o| o.step_index.is_some()).count();
+        if rep.frames_with_gps > 0 && rep.frames_with_step == 0 {
+            rep.warnings.push(format!(
+                "GPS never comes within {} m of the route: intent left null",
+                SelectParams::default().max_distance_m
+            ));
+        }
+    }
+    (out, rep)
+}
 
 /// Length of the intent vector: 9 one-hot maneuver classes, then step start lat/lng, step end
 /// lat/lng and the current lat/lng.

@@ -80,6 +80,8 @@ pub struct Frame {
     pub heading_deg: f64,
     pub delta_deg: f64,
     pub turn: Turn,
+    /// Outdoor GPS and Maps columns; empty indoors.
+    pub intent: crate::intent::FrameIntent,
 }
 
 /// Frames of one session, and how many grid frames were dropped for lack of sensor coverage.
@@ -116,6 +118,7 @@ pub fn label_grid(tracks: &[HeadingTrack], start: f64, end: f64, p: &LabelParams
                     heading_deg: tr.compass_at(t),
                     delta_deg: delta,
                     turn: classify(delta, p.threshold_deg),
+                    intent: Default::default(),
                 });
             }
             None => dropped += 1,

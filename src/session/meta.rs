@@ -108,6 +108,9 @@ pub struct SessionMeta {
     pub forward_axis: Option<Axis>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub video: Option<VideoRef>,
+    /// Which route of directions.json to follow (0-based; default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub route_index: Option<u32>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub notes: Option<String>,
 }

@@ -8,6 +8,8 @@ pub use meta::{read_meta, Axis, Environment, SessionMeta, VideoRef, FORMAT};
 pub use sensors_csv::{read_sensors, read_sensors_with, SensorChecks, Sensors, SENSOR_COLUMNS};
 
 use crate::error::Result;
+use crate::intent::directions::{read_directions, Route};
+use crate::intent::gps::{read_gps, Fix};
 use std::path::{Path, PathBuf};
 
 /// A session directory, read and validated.
@@ -16,15 +18,37 @@ pub struct Session {
     pub dir: PathBuf,
     pub meta: SessionMeta,
     pub sensors: Sensors,
+    /// `gps.csv`, when the session has one.
+    pub gps: Option<Vec<Fix>>,
+    /// `directions.json` (route `route_index`), when the session has one.
+    pub route: Option<Route>,
 }
 
-/// Reads `session.json` and `sensors.csv` from `dir`, and checks that files named there exist.
+/// Reads `session.json`, `sensors.csv` and, when present, `gps.csv` and `directions.json` from
+/// `dir`, and checks that files named in session.json exist.
 pub fn read_session(dir: &Path, checks: SensorChecks) -> Result<Session> {
     let meta = read_meta(dir)?;
     let sensors = read_sensors_with(&dir.join("sensors.csv"), checks)?;
+    let gps_path = dir.join("gps.csv");
+    let gps = if gps_path.is_file() {
+        Some(read_gps(&gps_path)?)
+    } else {
+        None
+    };
+    let dir_path = dir.join("directions.json");
+    let route = if dir_path.is_file() {
+        Some(read_directions(
+            &dir_path,
+            meta.route_index.unwrap_or(0) as usize,
+        )?)
+    } else {
+        None
+    };
     Ok(Session {
         dir: dir.to_path_buf(),
         meta,
         sensors,
+        gps,
+        route,
     })
 }

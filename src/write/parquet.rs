@@ -34,8 +34,69 @@ pub fn labels_frame(session_id: &str, frames: &[Frame]) -> PolarsResult<DataFram
             Column::new("right".into(), is(Turn::Right)),
             Column::new("front".into(), is(Turn::Front)),
             Column::new("label_source".into(), vec!["auto"; n]),
+            Column::new(
+                "gps_lat".into(),
+                frames
+                    .iter()
+                    .map(|f| f.intent.gps.map(|g| g.0))
+                    .collect::<Vec<Option<f64>>>(),
+            ),
+            Column::new(
+                "gps_lon".into(),
+                frames
+                    .iter()
+                    .map(|f| f.intent.gps.map(|g| g.1))
+                    .collect::<Vec<Option<f64>>>(),
+            ),
+            Column::new(
+                "gps_accuracy_m".into(),
+                frames
+                    .iter()
+                    .map(|f| f.intent.gps.map(|g| g.2))
+                    .collect::<Vec<Option<f64>>>(),
+            ),
+            Column::new(
+                "step_index".into(),
+                frames
+                    .iter()
+                    .map(|f| f.intent.step_index)
+                    .collect::<Vec<Option<u32>>>(),
+            ),
+            Column::new(
+                "maneuver".into(),
+                frames
+                    .iter()
+                    .map(|f| f.intent.maneuver)
+                    .collect::<Vec<Option<&str>>>(),
+            ),
+            Column::new(
+                "dist_to_step_end_m".into(),
+                frames
+                    .iter()
+                    .map(|f| f.intent.dist_to_step_end_m)
+                    .collect::<Vec<Option<f64>>>(),
+            ),
+            intent_column(frames).into(),
         ],
     )
+}
+
+/// `intent` as list<f32>, null where a frame has no step.
+fn intent_column(frames: &[Frame]) -> Series {
+    let dtype = DataType::List(Box::new(DataType::Float32));
+    if frames.iter().all(|f| f.intent.intent.is_none()) {
+        return Series::full_null("intent".into(), frames.len(), &dtype);
+    }
+    let lists: ListChunked = frames
+        .iter()
+        .map(|f| {
+            f.intent
+                .intent
+                .as_ref()
+                .map(|v| Series::new("".into(), v.as_slice()))
+        })
+        .collect();
+    lists.into_series().with_name("intent".into())
 }
 
 /// Writes `df` to `path` atomically, with `metadata_json` under the `aigd` key.

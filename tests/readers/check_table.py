@@ -29,6 +29,16 @@ TYPES = {
 }
 
 
+def check_list_f32(name, col, length):
+    """list<float32> with exactly `length` values wherever not null."""
+    t = col.type
+    if not (pa.types.is_list(t) or pa.types.is_large_list(t) or pa.types.is_list_view(t)) or t.value_type != pa.float32():
+        fail(f"column {name} has type {t}, expected list<float32>")
+    for i, v in enumerate(col.to_pylist()):
+        if v is not None and len(v) != length:
+            fail(f"row {i}: {name} has {len(v)} values, expected {length}")
+
+
 def check_image(name, col):
     """struct{bytes: binary PNG, path: string, always null}; each PNG 128x128 8-bit grey."""
     t = col.type
@@ -61,6 +71,8 @@ def main(path, schema_path):
         col = table.column(c["name"])
         if c["type"] == "image":
             check_image(c["name"], col)
+        elif c["type"] == "list<float32>":
+            check_list_f32(c["name"], col, 15)
         elif col.type not in TYPES[c["type"]]:
             fail(f"column {c['name']} has type {col.type}, expected {c['type']}")
         if not c["nullable"] and col.null_count:
