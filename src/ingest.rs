@@ -155,6 +155,9 @@ pub fn ingest_session(
     let started = Instant::now();
     let session = read_session(dir, o.checks)?;
     let (labelled, label_report) = label_session(&session, &o.label)?;
+    for w in &label_report.intent.warnings {
+        eprintln!("warning: {id}: {w}");
+    }
     report.dropped_outside_coverage = labelled.dropped;
     report.label_seconds = started.elapsed().as_secs_f64();
 

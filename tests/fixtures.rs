@@ -23,13 +23,30 @@ fn fixtures_match_their_regeneration_script() {
     names.sort();
     assert_eq!(names.len(), 4);
     for n in &names {
-        for f in ["session.json", "sensors.csv", "truth.csv"] {
+        let mut files: Vec<_> = std::fs::read_dir(bundled.join(n))
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        files.sort();
+        let mut fresh: Vec<_> = std::fs::read_dir(out.join(n))
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        fresh.sort();
+        assert_eq!(
+            files,
+            fresh,
+            "fixtures/sessions/{} holds other files than a fresh `aigd synth`",
+            n.to_string_lossy()
+        );
+        for f in files.iter().filter(|f| *f != "clip.mp4") {
             let a = std::fs::read(bundled.join(n).join(f)).unwrap();
             let b = std::fs::read(out.join(n).join(f)).unwrap();
             assert!(
                 a == b,
-                "fixtures/sessions/{}/{f} differs from a fresh `aigd synth`; run `just fixtures`",
-                n.to_string_lossy()
+                "fixtures/sessions/{}/{} differs from a fresh `aigd synth`; run `just fixtures`",
+                n.to_string_lossy(),
+                f.to_string_lossy()
             );
         }
     }

@@ -60,6 +60,9 @@ pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
     let opts = a.params.options();
     let (labelled, report) = label_session(&session, &opts)?;
     let id = &session.meta.session_id;
+    for w in &report.intent.warnings {
+        eprintln!("warning: {id}: {w}");
+    }
     if verbose {
         if !report.ignored_columns.is_empty() {
             eprintln!(

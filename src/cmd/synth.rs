@@ -23,6 +23,7 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
             hard_iron: !a.no_hard_iron,
             disturbances: !a.no_disturbances,
             grid_offset_s: if a.video { a.video_offset } else { 0.0 },
+            outdoor: a.environment == aigd::session::Environment::Outdoor,
             ..SynthParams::default()
         };
         let id = format!("synth-{}", p.seed);
@@ -49,12 +50,24 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
                 .map(|r| (r.t, r.acc.into(), r.gyr.into(), r.mag.into(), Some(r.steps))),
             true,
         );
-        let mut truth = String::from("frame_index,t,heading_deg,delta_deg,label\n");
+        let street = p
+            .outdoor
+            .then(|| aigd::synth::outdoor::street(&p, &s.turns));
+        let mut truth = String::from("frame_index,t,heading_deg,delta_deg,label");
+        if street.is_some() {
+            truth.push_str(",step_index,maneuver,dist_to_boundary_m");
+        }
+        truth.push('\n');
         for f in &s.truth {
             truth.push_str(&format!(
-                "{},{:.6},{:.4},{:.4},{}\n",
+                "{},{:.6},{:.4},{:.4},{}",
                 f.frame_index, f.t, f.heading_deg, f.delta_deg, f.turn
             ));
+            if let Some(st) = &street {
+                let (k, m, d) = aigd::synth::outdoor::truth_at(st, f.t - p.start_time);
+                truth.push_str(&format!(",{k},{m},{d:.2}"));
+            }
+            truth.push('\n');
         }
         let dir = a.out_dir.join(&id);
         let mut files = vec![
@@ -67,6 +80,23 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
                 bytes: truth.into_bytes(),
             },
         ];
+        if let Some(st) = &street {
+            let mut gps = String::from("time,lat,lon,accuracy_m\n");
+            for f in &st.gps {
+                gps.push_str(&format!(
+                    "{:.3},{:.7},{:.7},{:.2}\n",
+                    f.t, f.lat, f.lon, f.accuracy_m
+                ));
+            }
+            files.push(SessionFile {
+                name: "gps.csv".into(),
+                bytes: gps.into_bytes(),
+            });
+            files.push(SessionFile {
+                name: "directions.json".into(),
+                bytes: st.directions_json.clone().into_bytes(),
+            });
+        }
         if a.video {
             files.push(SessionFile {
                 name: "clip.mp4".into(),

@@ -132,7 +132,9 @@ pub fn read_gps(path: &Path) -> Result<Vec<Fix>> {
 }
 
 /// Drops fixes with poor accuracy, then fixes that imply walking faster than `max_speed_mps`
-/// from the last kept fix (unless that one is more than `reanchor_s` old).
+/// from the last kept fix (unless that one is more than `reanchor_s` old). The distance is
+/// first reduced by both fixes' accuracy radii: 5 m noise at 1 Hz alone moves fixes 7 m or
+/// more apart, which is not a jump.
 pub fn clean(fixes: &[Fix], c: &GpsCleaning) -> GpsTrack {
     let mut t = GpsTrack {
         fixes: Vec::new(),
@@ -146,7 +148,8 @@ pub fn clean(fixes: &[Fix], c: &GpsCleaning) -> GpsTrack {
         }
         if let Some(last) = t.fixes.last() {
             let dt = f.t - last.t;
-            let speed = Haversine.distance(last.point(), f.point()) / dt;
+            let d = Haversine.distance(last.point(), f.point()) - last.accuracy_m - f.accuracy_m;
+            let speed = d.max(0.0) / dt;
             if speed > c.max_speed_mps && dt < c.reanchor_s {
                 t.dropped_jumps += 1;
                 continue;

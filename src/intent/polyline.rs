@@ -67,9 +67,51 @@ pub fn decode(s: &str) -> Result<Vec<LatLon>, String> {
     Ok(out)
 }
 
+/// Encodes points (rounded to 1e-5 degrees) as a polyline.
+pub fn encode(points: &[LatLon]) -> String {
+    let mut out = String::new();
+    let (mut plat, mut plon) = (0i64, 0i64);
+    let put = |v: i64, out: &mut String| {
+        let mut u = if v < 0 { !(v << 1) } else { v << 1 };
+        while u >= 0x20 {
+            out.push((((u & 0x1f) | 0x20) as u8 + 63) as char);
+            u >>= 5;
+        }
+        out.push((u as u8 + 63) as char);
+    };
+    for p in points {
+        let (lat, lon) = ((p.lat * 1e5).round() as i64, (p.lon * 1e5).round() as i64);
+        put(lat - plat, &mut out);
+        put(lon - plon, &mut out);
+        (plat, plon) = (lat, lon);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn encode_round_trips_and_matches_google() {
+        let pts = [
+            LatLon {
+                lat: 38.5,
+                lon: -120.2,
+            },
+            LatLon {
+                lat: 40.7,
+                lon: -120.95,
+            },
+            LatLon {
+                lat: 43.252,
+                lon: -126.453,
+            },
+        ];
+        assert_eq!(encode(&pts), "_p~iF~ps|U_ulLnnqC_mqNvxq`@");
+        let back = decode(&encode(&pts)).unwrap();
+        assert_eq!(back.len(), 3);
+    }
 
     #[test]
     fn googles_documented_example() {

@@ -5,6 +5,7 @@
 //! sensor noise and gyro bias, a hard-iron offset, and optional indoor magnetic disturbances.
 //! The expected labels come from the body heading alone.
 
+pub mod outdoor;
 mod rng;
 pub mod video;
 
@@ -49,6 +50,9 @@ pub struct SynthParams {
     /// Where the frame grid starts, seconds after the first sample: the video's first frame
     /// when the session has video (may be negative), else 0.
     pub grid_offset_s: f64,
+    /// A street walk: blocks of 25-45 s between turns of ±30/45/90° (no U-turns, as Maps
+    /// routes have none), with gps.csv and directions.json.
+    pub outdoor: bool,
 }
 
 impl Default for SynthParams {
@@ -69,6 +73,7 @@ impl Default for SynthParams {
             disturbances: true,
             jitter: 0.2,
             grid_offset_s: 0.0,
+            outdoor: false,
         }
     }
 }
@@ -109,11 +114,20 @@ pub struct Synthetic {
 }
 
 /// The planned walk: straight stretches of 4–9 s between turns.
-pub fn plan_turns(rng: &mut Rng, duration: f64) -> Vec<TurnEvent> {
+pub fn plan_turns(rng: &mut Rng, duration: f64, outdoor: bool) -> Vec<TurnEvent> {
     let mut turns = Vec::new();
-    let mut t = rng.range(4.0, 8.0);
+    let (first, gap) = if outdoor {
+        ((15.0, 25.0), (25.0, 45.0))
+    } else {
+        ((4.0, 8.0), (4.0, 9.0))
+    };
+    let mut t = rng.range(first.0, first.1);
     loop {
-        let mag = rng.pick(&[30.0, 45.0, 90.0, 90.0, 180.0]);
+        let mag = if outdoor {
+            rng.pick(&[30.0, 45.0, 90.0, 90.0])
+        } else {
+            rng.pick(&[30.0, 45.0, 90.0, 90.0, 180.0])
+        };
         let dur = match mag as i64 {
             30 | 45 => rng.range(1.5, 2.5),
             90 => rng.range(1.8, 3.0),
@@ -128,7 +142,7 @@ pub fn plan_turns(rng: &mut Rng, duration: f64) -> Vec<TurnEvent> {
             dur,
             angle: sign * mag,
         });
-        t += dur + rng.range(4.0, 9.0);
+        t += dur + rng.range(gap.0, gap.1);
     }
     turns
 }
@@ -164,7 +178,7 @@ const G: f64 = 9.81;
 
 pub fn generate(p: &SynthParams) -> Synthetic {
     let mut rng = Rng::new(p.seed);
-    let turns = plan_turns(&mut rng, p.duration_s);
+    let turns = plan_turns(&mut rng, p.duration_s, p.outdoor);
     let sway_phase = rng.range(0.0, 2.0 * PI);
     let gyro_bias = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 0.01 * p.noise;
     let hard_iron = if p.hard_iron {

@@ -132,9 +132,10 @@ pub struct TruthRow {
 pub fn read_truth(path: &Path) -> Vec<TruthRow> {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
-    assert_eq!(
-        lines.next(),
-        Some("frame_index,t,heading_deg,delta_deg,label")
+    let header = lines.next().unwrap();
+    assert!(
+        header.starts_with("frame_index,t,heading_deg,delta_deg,label"),
+        "{header}"
     );
     lines
         .map(|l| {
