@@ -1,10 +1,9 @@
 //! Outdoor intent (paper, "Intent-based Navigation"): Google Maps walking steps.
 //!
-//! In progress (issue 4), used by no command yet: directions.json into steps with decoded
-//! paths and walking classes (`directions`, `polyline`), gps.csv cleaning and interpolation
-//! (`gps`), step selection with forward-only hysteresis (`select`) and the intent vector. Still
-//! to do: the columns in labels.parquet from `aigd label` and `aigd ingest`, synthetic outdoor
-//! GPS and directions in `aigd synth`, docs/intent.md and the measured figures.
+//! directions.json into steps with decoded paths and walking classes (`directions`,
+//! `polyline`), gps.csv cleaning and interpolation (`gps`), step selection with forward-only
+//! hysteresis (`select`), and the per-frame columns and intent vector (here). See
+//! docs/intent.md.
 
 pub mod directions;
 pub mod gps;
