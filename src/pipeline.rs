@@ -103,7 +103,19 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         ));
     }
     let times: Vec<f64> = labelled.frames.iter().map(|f| f.t).collect();
-    let (intents, intent) = frame_intents(&times, s.gps.as_deref(), s.route.as_ref(), &o.gps);
+    // Indoor sessions have no intent, whatever files they carry (indoor GPS is noise).
+    let (intents, mut intent) = if s.meta.environment == crate::session::Environment::Outdoor {
+        frame_intents(&times, s.gps.as_deref(), s.route.as_ref(), &o.gps)
+    } else {
+        frame_intents(&times, None, None, &o.gps)
+    };
+    if s.meta.environment == crate::session::Environment::Indoor
+        && (s.gps.is_some() || s.route.is_some())
+    {
+        intent
+            .warnings
+            .push("indoor session: gps.csv and directions.json are ignored".into());
+    }
     for (f, i) in labelled.frames.iter_mut().zip(intents) {
         f.intent = i;
     }

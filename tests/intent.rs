@@ -143,10 +143,26 @@ fn intent_vector_layout_and_indoor_nulls() {
         };
         assert_eq!(c["maneuver"][i], want.as_str());
     }
-    // Indoor sessions have null outdoor columns.
+    // aigd ingest writes the same columns.
+    let work = d.path().join("work");
+    ok(&["ingest", sd.to_str().unwrap(), "-o", work.to_str().unwrap()]);
+    let ci = intent_columns(&work.join("synth-310/labels.parquet"));
+    for col in ["step_index", "maneuver", "intent", "gps_lat"] {
+        assert_eq!(ci[col], c[col], "{col}");
+    }
+    // Indoor sessions have null outdoor columns, even with GPS files beside them.
     let si = synth(d.path(), 311, &["--duration", "30"]);
+    for f in ["gps.csv", "directions.json"] {
+        std::fs::copy(sd.join(f), si.join(f)).unwrap();
+    }
     let oi = d.path().join("oi");
-    ok(&["label", si.to_str().unwrap(), "-o", oi.to_str().unwrap()]);
+    let o = run(&["label", si.to_str().unwrap(), "-o", oi.to_str().unwrap()]);
+    assert!(o.status.success());
+    assert!(
+        stderr(&o).contains("indoor session: gps.csv and directions.json are ignored"),
+        "{}",
+        stderr(&o)
+    );
     let c = intent_columns(&oi.join("labels.parquet"));
     for col in [
         "gps_lat",
@@ -239,6 +255,24 @@ fn bad_directions_and_gps() {
         &sd,
         "directions.json",
         "steps[0].polyline.points is malformed",
+    );
+
+    // An unknown maneuver is read as "other", with a warning; not an error.
+    let sd = outdoor(&d.path().join("u"), 327);
+    edit_directions(&sd, |v| {
+        v["routes"][0]["legs"][0]["steps"][1]["maneuver"] = "teleport-left".into()
+    });
+    let o = run(&[
+        "label",
+        sd.to_str().unwrap(),
+        "-o",
+        d.path().join("uo").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("unknown maneuver \"teleport-left\" mapped to \"other\""),
+        "{}",
+        stderr(&o)
     );
 
     let sd = outdoor(&d.path().join("h"), 326);
