@@ -247,6 +247,20 @@ fn accelerometer_with_ios_sign() {
 }
 
 #[test]
+fn gyroscope_in_degrees_per_second() {
+    let d = tempfile::tempdir().unwrap();
+    let (sd, t) = good(d.path());
+    write_csv(
+        &sd,
+        &map_columns(&t, |_, v| v.to_degrees(), &["gx", "gy", "gz"]),
+    );
+    fails(
+        &sd,
+        &["sensors.csv", "looks like deg/s, expected rad/s", "pi/180"],
+    );
+}
+
+#[test]
 fn magnetometer_out_of_range() {
     let d = tempfile::tempdir().unwrap();
     let (sd, t) = good(d.path());

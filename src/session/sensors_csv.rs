@@ -282,6 +282,16 @@ fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
             "this is the iOS sign convention: negate ax, ay, az; if the phone really was upside down or face down, pass --allow-inverted",
         ));
     }
+    // Walking turns the phone at well under 1 rad/s most of the time; a median of several
+    // "rad/s" is a file in deg/s.
+    let gmag = median(s.gyr.iter().map(|g| g.norm()).collect());
+    if gmag > 4.0 {
+        return Err(Error::input(
+            loc(),
+            format!("median |gyro| is {gmag:.1}, which looks like deg/s, expected rad/s"),
+            "multiply gx, gy, gz by pi/180 (0.0174533)",
+        ));
+    }
     let mmag = median(s.mag.iter().map(|m| m.norm()).collect());
     if !(10.0..=150.0).contains(&mmag) {
         let hint = if (0.1..1.5).contains(&mmag) {
