@@ -5,6 +5,7 @@
 
 use crate::error::{Error, Location, Result};
 use crate::sensors::filter::interp;
+use crate::session::csv_error;
 use crate::session::Sensors;
 use nalgebra::Vector3;
 use std::path::Path;
@@ -23,10 +24,7 @@ pub fn read_track(path: &Path, unit: &str) -> Result<Track> {
         .has_headers(true)
         .trim(csv::Trim::All)
         .from_reader(file);
-    let headers = rdr
-        .headers()
-        .map_err(|e| Error::input(Location::line(path, 1), e.to_string(), ""))?
-        .clone();
+    let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
     let want = [
         "Time (s)".to_string(),
         format!("X ({unit})"),
@@ -48,10 +46,7 @@ pub fn read_track(path: &Path, unit: &str) -> Result<Track> {
         v: Vec::new(),
     };
     for rec in rdr.records() {
-        let rec = rec.map_err(|e| {
-            let line = e.position().map(|p| p.line()).unwrap_or(0);
-            Error::input(Location::line(path, line), e.to_string(), "")
-        })?;
+        let rec = rec.map_err(|e| csv_error(path, e))?;
         let line = rec.position().map(|p| p.line()).unwrap_or(0);
         let mut x = [0.0; 4];
         for (i, slot) in x.iter_mut().enumerate() {

@@ -2,6 +2,7 @@
 //! with the geo crate (haversine great-circle interpolation).
 
 use crate::error::{Error, Location, Result};
+use crate::session::csv_error;
 use geo::{Distance, Haversine, InterpolatePoint, Point};
 use std::path::Path;
 
@@ -58,10 +59,7 @@ pub fn read_gps(path: &Path) -> Result<Vec<Fix>> {
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_reader(file);
-    let headers = rdr
-        .headers()
-        .map_err(|e| Error::input(Location::line(path, 1), e.to_string(), ""))?
-        .clone();
+    let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
     let want = ["time", "lat", "lon", "accuracy_m"];
     let mut idx = [0usize; 4];
     for (k, w) in want.iter().enumerate() {
@@ -78,13 +76,7 @@ pub fn read_gps(path: &Path) -> Result<Vec<Fix>> {
     }
     let mut out: Vec<Fix> = Vec::new();
     for rec in rdr.records() {
-        let rec = rec.map_err(|e| {
-            Error::input(
-                Location::line(path, e.position().map(|p| p.line()).unwrap_or(0)),
-                e.to_string(),
-                "",
-            )
-        })?;
+        let rec = rec.map_err(|e| csv_error(path, e))?;
         let line = rec.position().map(|p| p.line()).unwrap_or(0);
         let mut v = [0f64; 4];
         for k in 0..4 {

@@ -140,7 +140,9 @@ pub fn read_sensors_with(path: &Path, checks: SensorChecks) -> Result<Sensors> {
     Ok(s)
 }
 
-fn csv_error(path: &Path, e: csv::Error) -> Error {
+/// A csv crate error as an input error at its line, with a fix where one is known. Shared by
+/// every CSV reader.
+pub(crate) fn csv_error(path: &Path, e: csv::Error) -> Error {
     let loc = match e.position() {
         Some(p) => Location::line(path, p.line()),
         None => Location::file(path),
