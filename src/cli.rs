@@ -26,6 +26,8 @@ pub enum Command {
     /// Label sessions and sample their video to 2 fps 128×128 grayscale frames, into
     /// WORK_DIR/<session_id>/ (labels.parquet, frames.parquet, ingest.json).
     Ingest(IngestArgs),
+    /// List turn events (runs of LEFT or RIGHT frames), the annotators' worklist.
+    Turns(TurnsArgs),
     /// Write synthetic sessions with a known heading trajectory and their expected labels.
     Synth(SynthArgs),
 }
@@ -98,6 +100,22 @@ pub struct IngestArgs {
     pub crop: bool,
     #[command(flatten)]
     pub params: LabelParamArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct TurnsArgs {
+    /// Work directories from aigd ingest (or directories holding one labels.parquet).
+    #[arg(required = true)]
+    pub work_dirs: Vec<PathBuf>,
+    /// Write the worklist to this CSV file instead of printing it.
+    #[arg(short, long = "out")]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing --out file.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the events as a JSON array.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]

@@ -13,6 +13,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         cli::Command::Label(a) => cmd::label::run(a, cli.verbose).map(|_| true),
         cli::Command::Ingest(a) => cmd::ingest::run(a),
+        cli::Command::Turns(a) => cmd::turns::run(a).map(|_| true),
         cli::Command::Synth(a) => cmd::synth::run(a).map(|_| true),
     };
     match result {

@@ -3,6 +3,7 @@
 pub mod ingest;
 pub mod label;
 pub mod synth;
+pub mod turns;
 
 use std::io::Write;
 

@@ -2,6 +2,8 @@
 //!
 //! Δ(t) = wrap(ψ(t+H) − ψ(t+H−W)); RIGHT if Δ > θ, LEFT if Δ < −θ, FRONT otherwise.
 
+pub mod turns;
+
 use crate::angle::wrap180;
 use crate::heading::HeadingTrack;
 use serde::Serialize;

@@ -239,3 +239,73 @@ impl FramesWriter {
         Ok(self.rows)
     }
 }
+
+/// Reads labels.parquet back: the session id, the frames (in file order) and the `aigd`
+/// metadata (parameters), for the worklist and relabelling.
+pub fn read_labels(
+    path: &Path,
+) -> Result<(
+    String,
+    Vec<crate::labels::turns::LabelledFrame>,
+    serde_json::Value,
+)> {
+    use crate::labels::{turns::LabelledFrame, Turn};
+    let bad = |m: String| {
+        Error::input(
+            crate::error::Location::file(path),
+            m,
+            "rebuild it with aigd label or aigd ingest",
+        )
+    };
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut reader = ParquetReader::new(file);
+    let meta: serde_json::Value = reader
+        .get_metadata()
+        .ok()
+        .and_then(|m| m.key_value_metadata().clone())
+        .and_then(|kv| {
+            kv.into_iter()
+                .find(|k| k.key == METADATA_KEY)
+                .and_then(|k| k.value)
+        })
+        .and_then(|v| serde_json::from_str(&v).ok())
+        .ok_or_else(|| bad("no aigd metadata: not written by aigd".into()))?;
+    let df = reader
+        .finish()
+        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
+    let col = |n: &str| -> Result<Series> {
+        Ok(df
+            .column(n)
+            .map_err(|_| bad(format!("no column {n:?}")))?
+            .as_materialized_series()
+            .clone())
+    };
+    let (fi, t, d, l, r) = (
+        col("frame_index")?,
+        col("t")?,
+        col("delta_deg")?,
+        col("left")?,
+        col("right")?,
+    );
+    let typed = |e: PolarsError| bad(format!("unexpected column type: {e}"));
+    let (fi, t, d) = (
+        fi.u32().map_err(typed)?,
+        t.f64().map_err(typed)?,
+        d.f64().map_err(typed)?,
+    );
+    let (l, r) = (l.bool().map_err(typed)?, r.bool().map_err(typed)?);
+    let frames = (0..df.height())
+        .map(|i| LabelledFrame {
+            frame_index: fi.get(i).unwrap_or(0),
+            t: t.get(i).unwrap_or(f64::NAN),
+            delta_deg: d.get(i).unwrap_or(0.0),
+            turn: match (l.get(i), r.get(i)) {
+                (Some(true), _) => Turn::Left,
+                (_, Some(true)) => Turn::Right,
+                _ => Turn::Front,
+            },
+        })
+        .collect();
+    let id = meta["session_id"].as_str().unwrap_or_default().to_string();
+    Ok((id, frames, meta))
+}

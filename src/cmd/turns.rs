@@ -1,0 +1,83 @@
+use crate::cli::TurnsArgs;
+use aigd::labels::turns::{turn_events, TurnEvent};
+use aigd::write::{atomic::write_atomic, parquet::read_labels};
+use anyhow::Context;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::PathBuf;
+
+/// The labels.parquet files under the arguments: a directory holding one, or a work dir whose
+/// subdirectories hold one each (sorted by name).
+fn label_files(dirs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for d in dirs {
+        let own = d.join("labels.parquet");
+        if own.is_file() {
+            out.push(own);
+            continue;
+        }
+        let mut subs: Vec<PathBuf> = std::fs::read_dir(d)
+            .with_context(|| format!("{}: cannot read the directory", d.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path().join("labels.parquet")))
+            .filter(|p| p.is_file())
+            .collect();
+        if subs.is_empty() {
+            anyhow::bail!(
+                "{}: no labels.parquet in it or in its subdirectories; run aigd ingest first",
+                d.display()
+            );
+        }
+        subs.sort();
+        out.extend(subs);
+    }
+    Ok(out)
+}
+
+fn csv(events: &[TurnEvent]) -> String {
+    let mut s = String::from(
+        "session_id,turn_id,t_start,t_end,direction,angle_deg,first_frame,last_frame\n",
+    );
+    for e in events {
+        let _ = writeln!(
+            s,
+            "{},{},{:.3},{:.3},{},{:.1},{},{}",
+            e.session_id,
+            e.turn_id,
+            e.t_start,
+            e.t_end,
+            e.direction,
+            e.angle_deg,
+            e.first_frame,
+            e.last_frame
+        );
+    }
+    s
+}
+
+pub fn run(a: &TurnsArgs) -> anyhow::Result<()> {
+    let mut events = Vec::new();
+    for f in label_files(&a.work_dirs)? {
+        let (id, frames, meta) = read_labels(&f)?;
+        let fps = meta["params"]["fps"].as_f64().unwrap_or(2.0);
+        let w = meta["params"]["window_s"].as_f64().unwrap_or(0.5);
+        events.extend(turn_events(&id, &frames, fps, w));
+    }
+    if let Some(out) = &a.out {
+        let text = csv(&events);
+        write_atomic(out, a.force, |w| {
+            w.write_all(text.as_bytes())
+                .map_err(|e| aigd::Error::io(out, e))
+        })?;
+    }
+    if a.json {
+        super::emit(&serde_json::to_string(&events)?)
+    } else if a.out.is_none() {
+        super::emit(csv(&events).trim_end())
+    } else {
+        super::emit(&format!(
+            "{} turn events -> {}",
+            events.len(),
+            a.out.as_ref().unwrap().display()
+        ))
+    }
+}
