@@ -34,6 +34,9 @@ pub fn labels_frame(session_id: &str, frames: &[Frame]) -> PolarsResult<DataFram
             Column::new("right".into(), is(Turn::Right)),
             Column::new("front".into(), is(Turn::Front)),
             Column::new("label_source".into(), vec!["auto"; n]),
+            Column::new("auto_left".into(), is(Turn::Left)),
+            Column::new("auto_right".into(), is(Turn::Right)),
+            Column::new("auto_front".into(), is(Turn::Front)),
             Column::new(
                 "gps_lat".into(),
                 frames
@@ -240,7 +243,8 @@ impl FramesWriter {
     }
 }
 
-/// Reads labels.parquet back: the session id, the frames (in file order) and the `aigd`
+/// Reads labels.parquet back: the session id, the frames (in file order, with their automatic
+/// labels, so turn ids survive relabelling) and the `aigd`
 /// metadata (parameters), for the worklist and relabelling.
 pub fn read_labels(
     path: &Path,
@@ -284,8 +288,8 @@ pub fn read_labels(
         col("frame_index")?,
         col("t")?,
         col("delta_deg")?,
-        col("left")?,
-        col("right")?,
+        col("auto_left")?,
+        col("auto_right")?,
     );
     let typed = |e: PolarsError| bad(format!("unexpected column type: {e}"));
     let (fi, t, d) = (
