@@ -28,6 +28,8 @@ pub enum Command {
     Ingest(IngestArgs),
     /// List turn events (runs of LEFT or RIGHT frames), the annotators' worklist.
     Turns(TurnsArgs),
+    /// Apply an annotators' relabel file (multi-label turns) to labels.parquet in work dirs.
+    Relabel(RelabelArgs),
     /// Write synthetic sessions with a known heading trajectory and their expected labels.
     Synth(SynthArgs),
 }
@@ -114,6 +116,31 @@ pub struct TurnsArgs {
     #[arg(long)]
     pub force: bool,
     /// Print the events as a JSON array.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct RelabelArgs {
+    /// Work directories from aigd ingest (or directories holding one labels.parquet).
+    #[arg(required = true)]
+    pub work_dirs: Vec<PathBuf>,
+    /// The relabel file: CSV, or JSON Lines (docs/relabel.md).
+    #[arg(long)]
+    pub file: Option<PathBuf>,
+    /// Print the changes and write nothing.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Remove every relabel first (alone: restore the automatic labels).
+    #[arg(long)]
+    pub clear: bool,
+    /// Accept label sets that drop the walker's actual direction (warned).
+    #[arg(long)]
+    pub allow_drop: bool,
+    /// Seconds from a turn's start that a turn_id row covers (the paper's 2 s).
+    #[arg(long, default_value_t = 2.0, value_parser = positive)]
+    pub window: f64,
+    /// Print a JSON summary.
     #[arg(long)]
     pub json: bool,
 }

@@ -2,6 +2,7 @@
 
 pub mod ingest;
 pub mod label;
+pub mod relabel;
 pub mod synth;
 pub mod turns;
 

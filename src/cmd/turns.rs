@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 /// The labels.parquet files under the arguments: a directory holding one, or a work dir whose
 /// subdirectories hold one each (sorted by name).
-fn label_files(dirs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+pub fn label_files(dirs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for d in dirs {
         let own = d.join("labels.parquet");

@@ -2,6 +2,7 @@
 //!
 //! Δ(t) = wrap(ψ(t+H) − ψ(t+H−W)); RIGHT if Δ > θ, LEFT if Δ < −θ, FRONT otherwise.
 
+pub mod relabel;
 pub mod turns;
 
 use crate::angle::wrap180;

@@ -1,0 +1,403 @@
+//! Relabel files (docs/relabel.md, schemas/relabel.schema.json): parsing, and checking them
+//! against the sessions' turn events before anything is written.
+
+use super::turns::{LabelledFrame, TurnEvent};
+use super::Turn;
+use serde_json::Value;
+use std::collections::HashMap;
+
+/// A label set as (left, right, front).
+pub type LabelSet = [bool; 3];
+
+pub fn set_name(s: &LabelSet) -> String {
+    let names: Vec<&str> = ["LEFT", "RIGHT", "FRONT"]
+        .iter()
+        .zip(s)
+        .filter(|(_, on)| **on)
+        .map(|(n, _)| *n)
+        .collect();
+    names.join("|")
+}
+
+fn one_hot(t: Turn) -> LabelSet {
+    [t == Turn::Left, t == Turn::Right, t == Turn::Front]
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Target {
+    Turn(String),
+    /// [t_start, t_end), Unix seconds.
+    Range(f64, f64),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct RelabelRow {
+    /// 1-based line in the file.
+    pub line: u64,
+    pub session_id: String,
+    pub target: Target,
+    pub labels: LabelSet,
+    pub annotator: Option<String>,
+    pub note: Option<String>,
+}
+
+/// A problem with a row of the relabel file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    pub line: u64,
+    pub message: String,
+}
+
+fn parse_set(s: &str) -> Result<LabelSet, String> {
+    let mut set = [false; 3];
+    for part in s.split('|').map(str::trim).filter(|p| !p.is_empty()) {
+        match part.to_ascii_uppercase().as_str() {
+            "LEFT" => set[0] = true,
+            "RIGHT" => set[1] = true,
+            "FRONT" => set[2] = true,
+            _ => {
+                return Err(format!(
+                    "unknown label {part:?}: use LEFT, RIGHT and FRONT joined by |"
+                ))
+            }
+        }
+    }
+    if set == [false; 3] {
+        return Err("empty label set: give at least one of LEFT, RIGHT, FRONT".into());
+    }
+    Ok(set)
+}
+
+fn row_from(line: u64, get: &dyn Fn(&str) -> Option<String>) -> Result<RelabelRow, String> {
+    let session_id = get("session_id")
+        .filter(|s| !s.is_empty())
+        .ok_or("session_id is empty")?;
+    let labels = parse_set(&get("labels").unwrap_or_default())?;
+    let target = match get("turn_id").filter(|s| !s.is_empty()) {
+        Some(id) => Target::Turn(id),
+        None => {
+            let num = |k: &str| -> Result<f64, String> {
+                let v = get(k).unwrap_or_default();
+                v.parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or(format!(
+                        "{k} {v:?} is not a number (give turn_id, or t_start and t_end)"
+                    ))
+            };
+            let (a, b) = (num("t_start")?, num("t_end")?);
+            if b <= a {
+                return Err(format!("t_end {b} <= t_start {a}"));
+            }
+            Target::Range(a, b)
+        }
+    };
+    let opt = |k: &str| get(k).filter(|s| !s.is_empty());
+    Ok(RelabelRow {
+        line,
+        session_id,
+        target,
+        labels,
+        annotator: opt("annotator"),
+        note: opt("note"),
+    })
+}
+
+/// Parses a relabel file: CSV with a header, or JSON Lines (one object per line) when the
+/// first non-blank character is `{`. Returns the rows, or every problem found.
+pub fn parse_relabels(text: &str) -> Result<Vec<RelabelRow>, Vec<Problem>> {
+    let mut rows = Vec::new();
+    let mut problems = Vec::new();
+    if text.trim_start().starts_with('{') {
+        for (i, l) in text.lines().enumerate() {
+            let line = i as u64 + 1;
+            if l.trim().is_empty() {
+                continue;
+            }
+            let v: Value = match serde_json::from_str(l) {
+                Ok(v) => v,
+                Err(e) => {
+                    problems.push(Problem {
+                        line,
+                        message: format!("not a JSON object: {e}"),
+                    });
+                    continue;
+                }
+            };
+            let get = |k: &str| -> Option<String> {
+                match v.get(k)? {
+                    Value::String(s) => Some(s.clone()),
+                    Value::Number(n) => Some(n.to_string()),
+                    Value::Array(a) => Some(
+                        a.iter()
+                            .filter_map(Value::as_str)
+                            .collect::<Vec<_>>()
+                            .join("|"),
+                    ),
+                    _ => None,
+                }
+            };
+            match row_from(line, &get) {
+                Ok(r) => rows.push(r),
+                Err(m) => problems.push(Problem { line, message: m }),
+            }
+        }
+    } else {
+        let mut rdr = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        let headers = match rdr.headers() {
+            Ok(h) => h.clone(),
+            Err(e) => {
+                return Err(vec![Problem {
+                    line: 1,
+                    message: e.to_string(),
+                }])
+            }
+        };
+        for need in ["session_id", "labels"] {
+            if !headers.iter().any(|h| h == need) {
+                problems.push(Problem {
+                    line: 1,
+                    message: format!("missing column {need:?}"),
+                });
+            }
+        }
+        let has = |k: &str| headers.iter().any(|h| h == k);
+        let targets = has("turn_id") || (has("t_start") && has("t_end"));
+        if !targets {
+            problems.push(Problem {
+                line: 1,
+                message: "needs a turn_id column, or t_start and t_end".into(),
+            });
+        }
+        if !problems.is_empty() {
+            return Err(problems);
+        }
+        for rec in rdr.records() {
+            let rec = match rec {
+                Ok(r) => r,
+                Err(e) => {
+                    let line = e.position().map(|p| p.line()).unwrap_or(0);
+                    problems.push(Problem {
+                        line,
+                        message: e.to_string(),
+                    });
+                    continue;
+                }
+            };
+            let line = rec.position().map(|p| p.line()).unwrap_or(0);
+            let get = |k: &str| {
+                headers
+                    .iter()
+                    .position(|h| h == k)
+                    .and_then(|i| rec.get(i))
+                    .map(String::from)
+            };
+            match row_from(line, &get) {
+                Ok(r) => rows.push(r),
+                Err(m) => problems.push(Problem { line, message: m }),
+            }
+        }
+    }
+    if problems.is_empty() {
+        Ok(rows)
+    } else {
+        Err(problems)
+    }
+}
+
+/// What one session offers to a relabel file.
+#[derive(Debug, Clone)]
+pub struct SessionInfo {
+    pub frames: Vec<LabelledFrame>,
+    pub events: Vec<TurnEvent>,
+    pub fps: f64,
+}
+
+/// A frame to set, from a row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Change {
+    pub line: u64,
+    pub frame_index: u32,
+    pub to: LabelSet,
+    pub annotator: Option<String>,
+}
+
+/// Checks every row against the sessions and plans the changes, per session. A turn_id row
+/// covers the first `window_s` of its turn (within the turn). Errors stop everything; warnings
+/// (exact duplicates, and with `allow_drop` sets that drop the actual direction) do not.
+#[allow(clippy::type_complexity)]
+pub fn plan(
+    rows: &[RelabelRow],
+    sessions: &HashMap<String, SessionInfo>,
+    window_s: f64,
+    allow_drop: bool,
+) -> (HashMap<String, Vec<Change>>, Vec<Problem>, Vec<Problem>) {
+    let (mut errors, mut warnings) = (Vec::new(), Vec::new());
+    let mut changes: HashMap<String, Vec<Change>> = HashMap::new();
+    // frame → (line, set) of the row that first set it, per session.
+    let mut owner: HashMap<(String, u32), (u64, LabelSet)> = HashMap::new();
+    for (i, r) in rows.iter().enumerate() {
+        if rows[..i].iter().any(|p| {
+            p.session_id == r.session_id
+                && p.target == r.target
+                && p.labels == r.labels
+                && p.annotator == r.annotator
+                && p.note == r.note
+        }) {
+            warnings.push(Problem {
+                line: r.line,
+                message: "exact duplicate of an earlier row; ignored".into(),
+            });
+            continue;
+        }
+        let Some(s) = sessions.get(&r.session_id) else {
+            errors.push(Problem {
+                line: r.line,
+                message: format!("unknown session {:?}", r.session_id),
+            });
+            continue;
+        };
+        let (a, b, direction) = match &r.target {
+            Target::Turn(id) => match s.events.iter().find(|e| &e.turn_id == id) {
+                Some(e) => (
+                    e.t_start,
+                    (e.t_start + window_s).min(e.t_end),
+                    Some(e.direction),
+                ),
+                None => {
+                    errors.push(Problem {
+                        line: r.line,
+                        message: format!("unknown turn_id {id:?} in session {:?}", r.session_id),
+                    });
+                    continue;
+                }
+            },
+            Target::Range(a, b) => (*a, *b, None),
+        };
+        let (first, last) = (
+            s.frames.first().map(|f| f.t),
+            s.frames.last().map(|f| f.t + 1.0 / s.fps),
+        );
+        if let (Some(f0), Some(f1)) = (first, last) {
+            if a < f0 - 1e-6 || b > f1 + 1e-6 {
+                errors.push(Problem {
+                    line: r.line,
+                    message: format!(
+                        "range {a:.3}..{b:.3} is outside session {:?} ({f0:.3}..{f1:.3})",
+                        r.session_id
+                    ),
+                });
+                continue;
+            }
+        }
+        let covered: Vec<&LabelledFrame> = s
+            .frames
+            .iter()
+            .filter(|f| f.t >= a - 1e-6 && f.t < b - 1e-6)
+            .collect();
+        if covered.is_empty() {
+            errors.push(Problem {
+                line: r.line,
+                message: format!("range {a:.3}..{b:.3} covers no frame"),
+            });
+            continue;
+        }
+        let dropped = match direction {
+            Some(d) => {
+                !r.labels[match d {
+                    Turn::Left => 0,
+                    Turn::Right => 1,
+                    Turn::Front => 2,
+                }]
+            }
+            None => covered.iter().any(|f| {
+                one_hot(f.turn)
+                    .iter()
+                    .zip(&r.labels)
+                    .any(|(auto, set)| *auto && !*set)
+            }),
+        };
+        if dropped {
+            let p = Problem {
+                line: r.line,
+                message: format!(
+                    "{} drops the walker's actual direction",
+                    set_name(&r.labels)
+                ),
+            };
+            if allow_drop {
+                warnings.push(p);
+            } else {
+                errors.push(Problem {
+                    message: format!("{} (pass --allow-drop to accept)", p.message),
+                    ..p
+                });
+                continue;
+            }
+        }
+        let mut clash = false;
+        for f in &covered {
+            match owner.get(&(r.session_id.clone(), f.frame_index)) {
+                Some((line, set)) if *set != r.labels => {
+                    errors.push(Problem {
+                        line: r.line,
+                        message: format!(
+                            "overlaps line {line} on frame {} with another label set",
+                            f.frame_index
+                        ),
+                    });
+                    clash = true;
+                    break;
+                }
+                _ => {}
+            }
+        }
+        if clash {
+            continue;
+        }
+        for f in covered {
+            owner.insert((r.session_id.clone(), f.frame_index), (r.line, r.labels));
+            changes
+                .entry(r.session_id.clone())
+                .or_default()
+                .push(Change {
+                    line: r.line,
+                    frame_index: f.frame_index,
+                    to: r.labels,
+                    annotator: r.annotator.clone(),
+                });
+        }
+    }
+    (changes, errors, warnings)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_and_jsonl() {
+        let csv = "session_id,turn_id,t_start,t_end,labels,annotator,note\ns,s-f3,,,LEFT|RIGHT,ann,T junction\ns,,10,12,front|left,,\n";
+        let rows = parse_relabels(csv).unwrap();
+        assert_eq!(rows[0].target, Target::Turn("s-f3".into()));
+        assert_eq!(rows[0].labels, [true, true, false]);
+        assert_eq!(rows[0].annotator.as_deref(), Some("ann"));
+        assert_eq!(rows[1].target, Target::Range(10.0, 12.0));
+        assert_eq!(rows[1].line, 3);
+        let jl = "{\"session_id\": \"s\", \"turn_id\": \"s-f3\", \"labels\": [\"LEFT\", \"FRONT\", \"RIGHT\"]}\n";
+        assert_eq!(parse_relabels(jl).unwrap()[0].labels, [true, true, true]);
+    }
+
+    #[test]
+    fn every_row_problem_is_listed() {
+        let csv = "session_id,turn_id,t_start,t_end,labels\ns,,12,10,LEFT\ns,x,,,UP\ns,x,,,\n";
+        let p = parse_relabels(csv).unwrap_err();
+        let lines: Vec<u64> = p.iter().map(|p| p.line).collect();
+        assert_eq!(lines, vec![2, 3, 4]);
+        assert!(p[0].message.contains("t_end 10 <= t_start 12"));
+        assert!(p[1].message.contains("unknown label \"UP\""));
+        assert!(p[2].message.contains("empty label set"));
+    }
+}

@@ -1,0 +1,279 @@
+//! `aigd relabel`: the annotators' multi-label round trip, idempotence, --clear, and every
+//! validation error.
+
+mod common;
+
+use common::*;
+use std::path::{Path, PathBuf};
+
+/// A work dir with one synthetic session and its worklist rows (turn_id, direction, t_start).
+fn setup(d: &Path, seed: u64) -> (PathBuf, Vec<(String, String, f64)>) {
+    let sd = synth(d, seed, &["--duration", "90"]);
+    let work = d.join("work");
+    ok(&["ingest", sd.to_str().unwrap(), "-o", work.to_str().unwrap()]);
+    let events: serde_json::Value =
+        serde_json::from_str(&ok(&["turns", work.to_str().unwrap(), "--json"])).unwrap();
+    let rows = events
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            (
+                e["turn_id"].as_str().unwrap().to_string(),
+                e["direction"].as_str().unwrap().to_string(),
+                e["t_start"].as_f64().unwrap(),
+            )
+        })
+        .collect::<Vec<_>>();
+    assert!(rows.len() >= 4);
+    (work, rows)
+}
+
+fn labels_of(work: &Path, seed: u64) -> serde_json::Value {
+    let o = reader(
+        "check_table.py",
+        &[
+            &work.join(format!("synth-{seed}/labels.parquet")),
+            &root().join("schemas/labels.parquet.json"),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["columns"].clone()
+}
+
+#[test]
+fn round_trip_idempotence_and_clear() {
+    let d = tempfile::tempdir().unwrap();
+    let (work, ev) = setup(d.path(), 600);
+    let other = |dir: &str| if dir == "LEFT" { "RIGHT" } else { "LEFT" };
+    let file = d.path().join("relabels.csv");
+    let text = format!(
+        "session_id,turn_id,t_start,t_end,labels,annotator,note\n\
+         synth-600,{},,,{}|{},ann,T junction\n\
+         synth-600,{},,,LEFT|FRONT|RIGHT,ann,crossing\n",
+        ev[0].0,
+        ev[0].1,
+        other(&ev[0].1),
+        ev[1].0
+    );
+    std::fs::write(&file, text).unwrap();
+    let out = ok(&[
+        "relabel",
+        work.to_str().unwrap(),
+        "--file",
+        file.to_str().unwrap(),
+        "--json",
+    ]);
+    let s: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let changed = s["sessions"][0]["frames_changed"].as_u64().unwrap();
+    assert!(changed >= 4, "{s}");
+
+    let c = labels_of(&work, 600);
+    let n = c["frame_index"].as_array().unwrap().len();
+    let mut multi = 0;
+    for i in 0..n {
+        let t = c["t"][i].as_f64().unwrap();
+        let on = |k: &str| c[k][i].as_bool().unwrap();
+        let in_first = t >= ev[0].2 && t < ev[0].2 + 2.0 - 1e-6;
+        let in_second = t >= ev[1].2 && t < ev[1].2 + 2.0 - 1e-6;
+        if c["label_source"][i] == "relabel" {
+            assert!(in_first || in_second, "relabel outside the rows at {t}");
+            multi += 1;
+            assert!(on("left") && on("right"));
+            assert_eq!(on("front"), in_second);
+        } else {
+            for k in ["left", "right", "front"] {
+                assert_eq!(
+                    on(k),
+                    on(&format!("auto_{k}")),
+                    "untouched frames keep their labels"
+                );
+            }
+        }
+        // Automatic labels are kept one-hot.
+        assert_eq!(
+            ["auto_left", "auto_right", "auto_front"]
+                .iter()
+                .filter(|k| on(k))
+                .count(),
+            1
+        );
+    }
+    assert_eq!(multi as u64, changed);
+    let audit = std::fs::read_to_string(work.join("synth-600/relabel_audit.jsonl")).unwrap();
+    assert_eq!(audit.lines().count() as u64, changed);
+    assert!(audit
+        .lines()
+        .all(|l| l.contains("\"annotator\":\"ann\"") && l.contains("relabels.csv")));
+
+    // Idempotent: the same file again changes nothing.
+    let after = std::fs::read(work.join("synth-600/labels.parquet")).unwrap();
+    let out = ok(&[
+        "relabel",
+        work.to_str().unwrap(),
+        "--file",
+        file.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(out.contains("\"frames_changed\":0"), "{out}");
+    assert!(std::fs::read(work.join("synth-600/labels.parquet")).unwrap() == after);
+    // The turn ids still resolve after relabelling (they come from the automatic labels).
+    assert!(ok(&["turns", work.to_str().unwrap()]).contains(&ev[0].0));
+    // An up-to-date ingest still skips the session, keeping the relabels.
+    let sd = d.path().join("synth-600");
+    let o = ok(&[
+        "ingest",
+        sd.to_str().unwrap(),
+        "-o",
+        work.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.contains("\"status\":\"skipped\""), "{o}");
+    // --dry-run of --clear lists the frames and writes nothing; --clear restores the labels.
+    let o = ok(&["relabel", work.to_str().unwrap(), "--clear", "--dry-run"]);
+    assert_eq!(
+        o.lines().filter(|l| l.contains(" -> ")).count() as u64,
+        changed
+    );
+    ok(&["relabel", work.to_str().unwrap(), "--clear"]);
+    let c = labels_of(&work, 600);
+    assert!(c["label_source"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|v| v == "auto"));
+}
+
+#[test]
+fn every_validation_problem_is_listed_and_nothing_is_written() {
+    let d = tempfile::tempdir().unwrap();
+    let (work, ev) = setup(d.path(), 610);
+    let labels = work.join("synth-610/labels.parquet");
+    let before = std::fs::read(&labels).unwrap();
+    let t0 = ev[2].2;
+    let drop = if ev[2].1 == "LEFT" { "RIGHT" } else { "LEFT" };
+    let text = format!(
+        "session_id,turn_id,t_start,t_end,labels,annotator,note\n\
+         nobody,{a},,,LEFT|RIGHT,,\n\
+         synth-610,synth-610-f9999,,,LEFT|RIGHT,,\n\
+         synth-610,,{t1},{t0},LEFT|RIGHT,,\n\
+         synth-610,,1600000000,1600000001,LEFT,,\n\
+         synth-610,{a},,,LEFT|UP,,\n\
+         synth-610,{a},,,,,\n\
+         synth-610,{c},,,{drop},,\n\
+         synth-610,{b},,,LEFT|RIGHT,,\n\
+         synth-610,,{b0},{b1},LEFT|FRONT|RIGHT,,\n\
+         synth-610,{b},,,LEFT|RIGHT,,\n",
+        a = ev[0].0,
+        b = ev[1].0,
+        c = ev[2].0,
+        t0 = t0,
+        t1 = t0 + 1.0,
+        b0 = ev[1].2,
+        b1 = ev[1].2 + 1.0,
+    );
+    let file = d.path().join("bad.csv");
+    std::fs::write(&file, &text).unwrap();
+    let o = run(&[
+        "relabel",
+        work.to_str().unwrap(),
+        "--file",
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    // Row problems are found first, all of them, with their lines.
+    for (line, needle) in [
+        (4, "t_end"),
+        (6, "unknown label \"UP\""),
+        (7, "empty label set"),
+    ] {
+        assert!(
+            err.contains(&format!("bad.csv:{line}: ")) && err.contains(needle),
+            "line {line} {needle:?}:\n{err}"
+        );
+    }
+    assert!(std::fs::read(&labels).unwrap() == before);
+
+    // With the malformed rows removed, the checks against the sessions run.
+    let kept: Vec<&str> = text
+        .lines()
+        .enumerate()
+        .filter(|(i, _)| ![3usize, 5, 6].contains(i))
+        .map(|(_, l)| l)
+        .collect();
+    std::fs::write(&file, kept.join("\n") + "\n").unwrap();
+    let o = run(&[
+        "relabel",
+        work.to_str().unwrap(),
+        "--file",
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    for (line, needle) in [
+        (2, "unknown session \"nobody\""),
+        (3, "unknown turn_id \"synth-610-f9999\""),
+        (4, "is outside session"),
+        (5, "drops the walker's actual direction"),
+        (7, "overlaps line 6"),
+    ] {
+        assert!(
+            err.contains(&format!("bad.csv:{line}: ")) && err.contains(needle),
+            "line {line} {needle:?}:\n{err}"
+        );
+    }
+    assert!(
+        err.contains("warning: ") && err.contains("bad.csv:8: exact duplicate"),
+        "{err}"
+    );
+    assert!(std::fs::read(&labels).unwrap() == before, "nothing written");
+    assert!(!work.join("synth-610/relabel_audit.jsonl").exists());
+}
+
+#[test]
+fn json_lines_and_allow_drop() {
+    let d = tempfile::tempdir().unwrap();
+    let (work, ev) = setup(d.path(), 620);
+    let other = if ev[0].1 == "LEFT" { "RIGHT" } else { "LEFT" };
+    let file = d.path().join("r.jsonl");
+    std::fs::write(
+        &file,
+        format!(
+            "{{\"session_id\": \"synth-620\", \"turn_id\": \"{}\", \"labels\": [\"{other}\"]}}\n",
+            ev[0].0
+        ),
+    )
+    .unwrap();
+    let o = run(&[
+        "relabel",
+        work.to_str().unwrap(),
+        "--file",
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "dropping the actual direction needs --allow-drop"
+    );
+    let o = run(&[
+        "relabel",
+        work.to_str().unwrap(),
+        "--file",
+        file.to_str().unwrap(),
+        "--allow-drop",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: ")
+            && stderr(&o).contains("drops the walker's actual direction")
+    );
+    let c = labels_of(&work, 620);
+    let relabelled = c["label_source"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|v| *v == "relabel")
+        .count();
+    assert!(relabelled >= 2);
+}
