@@ -28,6 +28,8 @@ pub enum Command {
     Ingest(IngestArgs),
     /// List turn events (runs of LEFT or RIGHT frames), the annotators' worklist.
     Turns(TurnsArgs),
+    /// Write review sheets (PNG per turn, frames and heading) and an offline index.html.
+    Review(ReviewArgs),
     /// Apply an annotators' relabel file (multi-label turns) to labels.parquet in work dirs.
     Relabel(RelabelArgs),
     /// Write synthetic sessions with a known heading trajectory and their expected labels.
@@ -118,6 +120,19 @@ pub struct TurnsArgs {
     /// Print the events as a JSON array.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ReviewArgs {
+    /// Work directories from aigd ingest (or directories holding one labels.parquet).
+    #[arg(required = true)]
+    pub work_dirs: Vec<PathBuf>,
+    /// Directory to write the sheets and index.html into.
+    #[arg(short, long = "out")]
+    pub out_dir: PathBuf,
+    /// Replace an existing review directory.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Debug, Args)]

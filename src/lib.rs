@@ -9,6 +9,7 @@ pub mod ingest;
 pub mod intent;
 pub mod labels;
 pub mod pipeline;
+pub mod review;
 pub mod sensors;
 pub mod session;
 pub mod synth;

@@ -3,6 +3,7 @@
 pub mod ingest;
 pub mod label;
 pub mod relabel;
+pub mod review;
 pub mod synth;
 pub mod turns;
 

@@ -9,6 +9,7 @@ use serde::Serialize;
 pub struct LabelledFrame {
     pub frame_index: u32,
     pub t: f64,
+    pub heading_deg: f64,
     pub delta_deg: f64,
     pub turn: Turn,
 }
@@ -90,6 +91,7 @@ mod tests {
                 LabelledFrame {
                     frame_index: i as u32,
                     t: 100.0 + i as f64 / 2.0,
+                    heading_deg: 0.0,
                     delta_deg: d,
                     turn,
                 }

@@ -284,17 +284,19 @@ pub fn read_labels(
             .as_materialized_series()
             .clone())
     };
-    let (fi, t, d, l, r) = (
+    let (fi, t, h, d, l, r) = (
         col("frame_index")?,
         col("t")?,
+        col("heading_deg")?,
         col("delta_deg")?,
         col("auto_left")?,
         col("auto_right")?,
     );
     let typed = |e: PolarsError| bad(format!("unexpected column type: {e}"));
-    let (fi, t, d) = (
+    let (fi, t, h, d) = (
         fi.u32().map_err(typed)?,
         t.f64().map_err(typed)?,
+        h.f64().map_err(typed)?,
         d.f64().map_err(typed)?,
     );
     let (l, r) = (l.bool().map_err(typed)?, r.bool().map_err(typed)?);
@@ -302,6 +304,7 @@ pub fn read_labels(
         .map(|i| LabelledFrame {
             frame_index: fi.get(i).unwrap_or(0),
             t: t.get(i).unwrap_or(f64::NAN),
+            heading_deg: h.get(i).unwrap_or(f64::NAN),
             delta_deg: d.get(i).unwrap_or(0.0),
             turn: match (l.get(i), r.get(i)) {
                 (Some(true), _) => Turn::Left,
@@ -312,4 +315,41 @@ pub fn read_labels(
         .collect();
     let id = meta["session_id"].as_str().unwrap_or_default().to_string();
     Ok((id, frames, meta))
+}
+
+/// The PNG of every frame in frames.parquet, by frame index.
+pub fn read_frame_pngs(path: &Path) -> Result<Vec<(u32, Vec<u8>)>> {
+    let bad = |m: String| {
+        Error::input(
+            crate::error::Location::file(path),
+            m,
+            "rebuild it with aigd ingest",
+        )
+    };
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let df = ParquetReader::new(file)
+        .finish()
+        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
+    let fi = df
+        .column("frame_index")
+        .map_err(|e| bad(e.to_string()))?
+        .as_materialized_series()
+        .clone();
+    let img = df
+        .column("image")
+        .map_err(|e| bad(e.to_string()))?
+        .as_materialized_series()
+        .clone();
+    let bytes = img
+        .struct_()
+        .map_err(|e| bad(e.to_string()))?
+        .field_by_name("bytes")
+        .map_err(|e| bad(e.to_string()))?;
+    let (fi, bytes) = (
+        fi.u32().map_err(|e| bad(e.to_string()))?,
+        bytes.binary().map_err(|e| bad(e.to_string()))?,
+    );
+    Ok((0..df.height())
+        .filter_map(|i| Some((fi.get(i)?, bytes.get(i)?.to_vec())))
+        .collect())
 }

@@ -1,0 +1,80 @@
+//! `aigd review`: a sheet per turn event and an offline index page with copy-ready relabel rows.
+
+mod common;
+
+use common::*;
+
+#[test]
+fn sheets_and_index_for_every_turn() {
+    let d = tempfile::tempdir().unwrap();
+    let sd = synth(d.path(), 700, &["--duration", "40", "--video"]);
+    let work = d.path().join("work");
+    ok(&["ingest", sd.to_str().unwrap(), "-o", work.to_str().unwrap()]);
+    let review = d.path().join("review");
+    ok(&[
+        "review",
+        work.to_str().unwrap(),
+        "-o",
+        review.to_str().unwrap(),
+    ]);
+    let events: serde_json::Value =
+        serde_json::from_str(&ok(&["turns", work.to_str().unwrap(), "--json"])).unwrap();
+    let events = events.as_array().unwrap();
+    assert!(events.len() >= 3);
+    let html = std::fs::read_to_string(review.join("index.html")).unwrap();
+    let mut rows = String::from("session_id,turn_id,t_start,t_end,labels,annotator,note\n");
+    for e in events {
+        let id = e["turn_id"].as_str().unwrap();
+        assert!(
+            html.contains(&format!("<img src=\"{id}.png\"")),
+            "{id} not on the page"
+        );
+        let row = format!("synth-700,{id},,,{},,", e["direction"].as_str().unwrap());
+        assert!(
+            html.contains(&format!("<code>{row}</code>")),
+            "no relabel row for {id}"
+        );
+        rows.push_str(&row);
+        rows.push('\n');
+        let img = image::open(review.join(format!("{id}.png")))
+            .unwrap()
+            .into_luma8();
+        // Frames from 2 s (4 frames) before onset to the end, 8 to a row of 128 px tiles.
+        let n = (e["last_frame"].as_u64().unwrap() - e["first_frame"].as_u64().unwrap() + 1 + 4)
+            .min(8) as u32;
+        assert_eq!(img.width(), n * 128, "{id}");
+        // The pictures are the test pattern: both bright and dark cells appear.
+        let bright = img.pixels().filter(|p| p.0[0] > 190).count();
+        let dark = img.pixels().filter(|p| p.0[0] < 60).count();
+        assert!(bright > 1000 && dark > 1000, "{id}: a blank sheet");
+    }
+    // The rows copied from the page form a valid relabel file that applies cleanly.
+    let file = d.path().join("copied.csv");
+    std::fs::write(&file, rows).unwrap();
+    ok(&[
+        "relabel",
+        work.to_str().unwrap(),
+        "--file",
+        file.to_str().unwrap(),
+        "--dry-run",
+    ]);
+    // Existing output needs --force.
+    assert_eq!(
+        run(&[
+            "review",
+            work.to_str().unwrap(),
+            "-o",
+            review.to_str().unwrap()
+        ])
+        .status
+        .code(),
+        Some(1)
+    );
+    ok(&[
+        "review",
+        work.to_str().unwrap(),
+        "-o",
+        review.to_str().unwrap(),
+        "--force",
+    ]);
+}
