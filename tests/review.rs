@@ -78,3 +78,49 @@ fn sheets_and_index_for_every_turn() {
         "--force",
     ]);
 }
+
+#[test]
+fn review_page_renders_in_headless_chromium() {
+    let d = tempfile::tempdir().unwrap();
+    let sd = synth(d.path(), 701, &["--duration", "40", "--video"]);
+    let work = d.path().join("work");
+    ok(&["ingest", sd.to_str().unwrap(), "-o", work.to_str().unwrap()]);
+    let review = d.path().join("review");
+    ok(&[
+        "review",
+        work.to_str().unwrap(),
+        "-o",
+        review.to_str().unwrap(),
+    ]);
+    let shot = d.path().join("shot.png");
+    let o = std::process::Command::new("chromium")
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--window-size=1000,1400",
+        ])
+        .arg(format!(
+            "--user-data-dir={}",
+            d.path().join("chromium").display()
+        ))
+        .arg(format!("--screenshot={}", shot.display()))
+        .arg(format!("file://{}", review.join("index.html").display()))
+        .output()
+        .expect("chromium is installed by ./dev");
+    assert!(shot.is_file(), "no screenshot: {}", stderr(&o));
+    let img = image::open(&shot).unwrap().into_luma8();
+    let n = (img.width() * img.height()) as usize;
+    let page = img.pixels().filter(|p| p.0[0] > 240).count();
+    let sheets = img.pixels().filter(|p| p.0[0] < 40).count();
+    // A light page with dark sheets on it: the images loaded and are shown.
+    assert!(
+        page * 4 > n && sheets * 10 > n,
+        "page {page}, sheets {sheets} of {n} pixels"
+    );
+}
