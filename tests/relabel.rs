@@ -144,6 +144,28 @@ fn round_trip_idempotence_and_clear() {
         .all(|v| v == "auto"));
 }
 
+/// Runs `aigd relabel` expecting exit code 1; returns stderr.
+fn relabel_fails(work: &Path, file: &Path) -> String {
+    let o = run(&[
+        "relabel",
+        work.to_str().unwrap(),
+        "--file",
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    stderr(&o)
+}
+
+/// Asserts that every (line, message) problem of bad.csv is reported.
+fn assert_lines(err: &str, want: &[(u32, &str)]) {
+    for (line, needle) in want {
+        assert!(
+            err.contains(&format!("bad.csv:{line}: ")) && err.contains(needle),
+            "line {line} {needle:?}:\n{err}"
+        );
+    }
+}
+
 #[test]
 fn every_validation_problem_is_listed_and_nothing_is_written() {
     let d = tempfile::tempdir().unwrap();
@@ -174,25 +196,16 @@ fn every_validation_problem_is_listed_and_nothing_is_written() {
     );
     let file = d.path().join("bad.csv");
     std::fs::write(&file, &text).unwrap();
-    let o = run(&[
-        "relabel",
-        work.to_str().unwrap(),
-        "--file",
-        file.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    let err = stderr(&o);
+    let err = relabel_fails(&work, &file);
     // Row problems are found first, all of them, with their lines.
-    for (line, needle) in [
-        (4, "t_end"),
-        (6, "unknown label \"UP\""),
-        (7, "empty label set"),
-    ] {
-        assert!(
-            err.contains(&format!("bad.csv:{line}: ")) && err.contains(needle),
-            "line {line} {needle:?}:\n{err}"
-        );
-    }
+    assert_lines(
+        &err,
+        &[
+            (4, "t_end"),
+            (6, "unknown label \"UP\""),
+            (7, "empty label set"),
+        ],
+    );
     assert!(std::fs::read(&labels).unwrap() == before);
 
     // With the malformed rows removed, the checks against the sessions run.
@@ -203,26 +216,17 @@ fn every_validation_problem_is_listed_and_nothing_is_written() {
         .map(|(_, l)| l)
         .collect();
     std::fs::write(&file, kept.join("\n") + "\n").unwrap();
-    let o = run(&[
-        "relabel",
-        work.to_str().unwrap(),
-        "--file",
-        file.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    let err = stderr(&o);
-    for (line, needle) in [
-        (2, "unknown session \"nobody\""),
-        (3, "unknown turn_id \"synth-610-f9999\""),
-        (4, "is outside session"),
-        (5, "drops the walker's actual direction"),
-        (7, "overlaps line 6"),
-    ] {
-        assert!(
-            err.contains(&format!("bad.csv:{line}: ")) && err.contains(needle),
-            "line {line} {needle:?}:\n{err}"
-        );
-    }
+    let err = relabel_fails(&work, &file);
+    assert_lines(
+        &err,
+        &[
+            (2, "unknown session \"nobody\""),
+            (3, "unknown turn_id \"synth-610-f9999\""),
+            (4, "is outside session"),
+            (5, "drops the walker's actual direction"),
+            (7, "overlaps line 6"),
+        ],
+    );
     assert!(
         err.contains("warning: ") && err.contains("bad.csv:8: exact duplicate"),
         "{err}"

@@ -3,11 +3,12 @@
 mod common;
 
 use common::*;
+use std::path::PathBuf;
 
-#[test]
-fn sheets_and_index_for_every_turn() {
+/// A synthetic session with video, ingested and reviewed: (temp dir, work dir, review dir).
+fn reviewed(seed: u64) -> (tempfile::TempDir, PathBuf, PathBuf) {
     let d = tempfile::tempdir().unwrap();
-    let sd = synth(d.path(), 700, &["--duration", "40", "--video"]);
+    let sd = synth(d.path(), seed, &["--duration", "40", "--video"]);
     let work = d.path().join("work");
     ok(&["ingest", sd.to_str().unwrap(), "-o", work.to_str().unwrap()]);
     let review = d.path().join("review");
@@ -17,6 +18,12 @@ fn sheets_and_index_for_every_turn() {
         "-o",
         review.to_str().unwrap(),
     ]);
+    (d, work, review)
+}
+
+#[test]
+fn sheets_and_index_for_every_turn() {
+    let (d, work, review) = reviewed(700);
     let events: serde_json::Value =
         serde_json::from_str(&ok(&["turns", work.to_str().unwrap(), "--json"])).unwrap();
     let events = events.as_array().unwrap();
@@ -81,17 +88,7 @@ fn sheets_and_index_for_every_turn() {
 
 #[test]
 fn review_page_renders_in_headless_chromium() {
-    let d = tempfile::tempdir().unwrap();
-    let sd = synth(d.path(), 701, &["--duration", "40", "--video"]);
-    let work = d.path().join("work");
-    ok(&["ingest", sd.to_str().unwrap(), "-o", work.to_str().unwrap()]);
-    let review = d.path().join("review");
-    ok(&[
-        "review",
-        work.to_str().unwrap(),
-        "-o",
-        review.to_str().unwrap(),
-    ]);
+    let (d, _work, review) = reviewed(701);
     let shot = d.path().join("shot.png");
     let o = std::process::Command::new("chromium")
         .args([

@@ -115,13 +115,16 @@ pub fn sheet(
                 110,
             );
         }
+        // Two pixels thick, so that the line survives a browser scaling the sheet down.
         for i in 1..psi.len() {
-            line(
-                &mut img,
-                (px(i - 1), py(psi[i - 1])),
-                (px(i), py(psi[i])),
-                255,
-            );
+            for dy in 0..2 {
+                line(
+                    &mut img,
+                    (px(i - 1), py(psi[i - 1]) + dy),
+                    (px(i), py(psi[i]) + dy),
+                    255,
+                );
+            }
         }
         draw_text(&mut img, 4, top + 4, &format!("{:.0}", span), 150, 1);
     }
