@@ -32,8 +32,78 @@ pub enum Command {
     Review(ReviewArgs),
     /// Apply an annotators' relabel file (multi-label turns) to labels.parquet in work dirs.
     Relabel(RelabelArgs),
+    /// Assemble work dirs into a dataset: examples with 10 frames of context, scene-disjoint
+    /// 60:20:20 splits per environment, Parquet, MCAP, manifest and dataset card.
+    Split(SplitArgs),
+    /// Check a dataset against its manifest: checksums, schemas, references, disjointness,
+    /// counts, MCAP CRCs. Exit 0 only when everything holds.
+    Validate(ValidateArgs),
+    /// Print a dataset's class distribution per split and environment, turn events and hours.
+    Stats(StatsArgs),
     /// Write synthetic sessions with a known heading trajectory and their expected labels.
     Synth(SynthArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct SplitArgs {
+    /// Work directories from aigd ingest (or session work dirs holding labels.parquet).
+    #[arg(required = true)]
+    pub work_dirs: Vec<PathBuf>,
+    /// The dataset directory to create.
+    #[arg(short, long = "out")]
+    pub out_dir: PathBuf,
+    /// Seed of the split search: picks among equally good assignments.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// CSV of scene,split rows (session_id,split with --group session) pinning groups.
+    #[arg(long)]
+    pub assign: Option<PathBuf>,
+    /// What must not straddle splits: scene, or session (the paper's park case).
+    #[arg(long, value_enum, default_value = "scene")]
+    pub group: GroupArg,
+    /// Keep the first 10 frames of each session, repeating the first frame as context, instead
+    /// of dropping them.
+    #[arg(long)]
+    pub pad: bool,
+    /// Sessions prepared at once (default: the number of cores).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    pub jobs: Option<u16>,
+    /// Replace an existing dataset directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum GroupArg {
+    Scene,
+    Session,
+}
+
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// A dataset directory written by aigd split.
+    pub dataset_dir: PathBuf,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct StatsArgs {
+    /// A dataset directory written by aigd split.
+    pub dataset_dir: PathBuf,
+    /// Print the figures as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Also draw the class distribution as a bar chart PNG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Overwrite an existing --plot file.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Debug, Args)]

@@ -201,7 +201,7 @@ pub fn ingest_session(
             }
         };
         report.frames = kept.len();
-        let label_meta = json!({ "tool": crate::TOOL, "session_id": id, "params": params, "report": label_report });
+        let label_meta = json!({ "tool": crate::TOOL, "session_id": id, "scene": meta.scene, "environment": meta.environment, "params": params, "report": label_report });
         let mut df = labels_frame(&id, &kept).map_err(|e| Error::Write {
             path: tmp.join(LABELS_FILE),
             message: e.to_string(),
@@ -212,7 +212,7 @@ pub fn ingest_session(
             &mut df,
             &label_meta.to_string(),
         )?;
-        write_record(&tmp, &id, &params, &report, &label_report, video.as_ref())?;
+        write_record(&tmp, &meta, &params, &report, &label_report, video.as_ref())?;
         replace_dir(&tmp, &out)
     })();
     if result.is_err() {
@@ -264,7 +264,7 @@ fn frames_for(
 
 fn write_record(
     tmp: &Path,
-    id: &str,
+    meta: &SessionMeta,
     params: &Value,
     r: &IngestReport,
     label: &LabelReport,
@@ -282,7 +282,9 @@ fn write_record(
     });
     let rec = json!({
         "tool": crate::TOOL,
-        "session_id": id,
+        "session_id": meta.session_id,
+        "scene": meta.scene,
+        "environment": meta.environment,
         "params": params,
         "frames": r.frames,
         "dropped_outside_coverage": r.dropped_outside_coverage,

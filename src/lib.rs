@@ -2,6 +2,7 @@
 //! recordings. See docs/ARCHITECTURE.md for the module map and data flow.
 
 pub mod angle;
+pub mod dataset;
 pub mod error;
 pub mod heading;
 pub mod import;

@@ -17,6 +17,9 @@ fn main() -> ExitCode {
         cli::Command::Relabel(a) => cmd::relabel::run(a).map(|_| true),
         cli::Command::Review(a) => cmd::review::run(a).map(|_| true),
         cli::Command::Synth(a) => cmd::synth::run(a).map(|_| true),
+        cli::Command::Split(a) => cmd::split::run(a).map(|_| true),
+        cli::Command::Validate(a) => cmd::validate::run(a),
+        cli::Command::Stats(a) => cmd::stats::run(a).map(|_| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

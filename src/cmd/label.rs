@@ -81,7 +81,7 @@ pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
         );
     }
     let params = params_json(&opts);
-    let meta = json!({ "tool": aigd::TOOL, "session_id": id, "params": params, "report": report });
+    let meta = json!({ "tool": aigd::TOOL, "session_id": id, "scene": session.meta.scene, "environment": session.meta.environment, "params": params, "report": report });
     let mut df = parquet::labels_frame(id, &labelled.frames)?;
     parquet::write_parquet(&out, a.force, &mut df, &meta.to_string())?;
 

@@ -4,8 +4,11 @@ pub mod ingest;
 pub mod label;
 pub mod relabel;
 pub mod review;
+pub mod split;
+pub mod stats;
 pub mod synth;
 pub mod turns;
+pub mod validate;
 
 use std::io::Write;
 

@@ -6,7 +6,7 @@
 //! The expected labels come from the body heading alone.
 
 pub mod outdoor;
-mod rng;
+pub(crate) mod rng;
 pub mod video;
 
 pub use rng::Rng;

@@ -1,0 +1,596 @@
+//! `aigd split`: work dirs from `aigd ingest` become a dataset directory, built in a temporary
+//! sibling and renamed into place whole. Two passes over the sessions: the first counts examples
+//! (for the split search), the second copies them split by split, a few sessions at a time, so
+//! memory holds at most `jobs` sessions whatever the corpus size.
+
+use super::assign::{assign, Group, TARGET_TENTHS};
+use super::examples::{build_examples, examples_frame, examples_schema, read_session_labels};
+use super::examples::{Example, SessionLabels};
+use super::manifest::*;
+use super::mcap_out::{write_session_mcap, GrayFrame, McapCounts};
+use super::*;
+use crate::error::{Error, Location, Result};
+use crate::write::parquet::{frames_schema, METADATA_KEY};
+use polars::prelude::*;
+use serde_json::{json, Value};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, Default)]
+pub struct SplitOptions {
+    pub seed: u64,
+    pub group: Grouping,
+    pub pad: bool,
+    pub force: bool,
+    /// Sessions prepared at once.
+    pub jobs: usize,
+    /// CSV of `scene,split` (or `session_id,split` with `group: session`) pins.
+    pub assign: Option<PathBuf>,
+}
+
+/// What the first pass learns of a session.
+#[derive(Debug, Clone)]
+struct Scanned {
+    dir: PathBuf,
+    session_id: String,
+    scene: String,
+    environment: String,
+    params: Value,
+    has_frames: bool,
+    examples: u64,
+    dropped: u64,
+}
+
+fn labels_path(dir: &Path) -> PathBuf {
+    dir.join(crate::ingest::LABELS_FILE)
+}
+
+fn scan(dir: &Path, pad: bool) -> Result<Scanned> {
+    let s = read_session_labels(&labels_path(dir))?;
+    let (ex, dropped) = build_examples(&s.rows, pad);
+    Ok(Scanned {
+        dir: dir.to_path_buf(),
+        session_id: s.session_id,
+        scene: s.scene,
+        environment: s.environment,
+        params: s.meta["params"].clone(),
+        has_frames: dir.join(crate::ingest::FRAMES_FILE).is_file(),
+        examples: ex.len() as u64,
+        dropped: dropped as u64,
+    })
+}
+
+/// Runs `f` over `items`, `jobs` at a time, keeping the input order.
+fn par_map<T: Sync, R: Send>(
+    items: &[T],
+    jobs: usize,
+    f: impl Fn(&T) -> R + Sync,
+) -> Vec<R> {
+    let mut out = Vec::with_capacity(items.len());
+    for chunk in items.chunks(jobs.max(1)) {
+        let got: Vec<R> = std::thread::scope(|sc| {
+            let hs: Vec<_> = chunk.iter().map(|x| sc.spawn(|| f(x))).collect();
+            hs.into_iter()
+                .map(|h| h.join().expect("worker panicked"))
+                .collect()
+        });
+        out.extend(got);
+    }
+    out
+}
+
+/// The parameters every session must share: a dataset mixes no labelling settings.
+fn check_params(sessions: &[Scanned]) -> Result<()> {
+    let Some(first) = sessions.first() else {
+        return Ok(());
+    };
+    for s in &sessions[1..] {
+        if s.params != first.params {
+            let keys: BTreeSet<&String> = first
+                .params
+                .as_object()
+                .into_iter()
+                .chain(s.params.as_object())
+                .flat_map(|m| m.keys())
+                .collect();
+            let k = keys
+                .into_iter()
+                .find(|k| first.params[k.as_str()] != s.params[k.as_str()])
+                .map(|k| k.as_str())
+                .unwrap_or("params");
+            return Err(Error::input(
+                Location::file(&labels_path(&s.dir)),
+                format!(
+                    "made with {k} = {} but {} was made with {k} = {}",
+                    s.params[k],
+                    first.session_id,
+                    first.params[k]
+                ),
+                "ingest every session with the same parameters (aigd ingest --force)",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Reads `--assign`: a header of `scene,split` (or `session_id,split`), then one pin per row.
+pub fn read_pins(path: &Path, group: Grouping, known: &BTreeSet<String>) -> Result<BTreeMap<String, Split>> {
+    let key = match group {
+        Grouping::Scene => "scene",
+        Grouping::Session => "session_id",
+    };
+    let mut rd = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| crate::session::csv_error(path, e))?;
+    let headers = rd
+        .headers()
+        .map_err(|e| crate::session::csv_error(path, e))?
+        .clone();
+    if headers.iter().collect::<Vec<_>>() != [key, "split"] {
+        return Err(Error::input(
+            Location::line(path, 1),
+            format!(
+                "header is {:?}; expected \"{key},split\" (grouping by {group})",
+                headers.iter().collect::<Vec<_>>().join(",")
+            ),
+            "",
+        ));
+    }
+    let mut pins = BTreeMap::new();
+    let mut problems = Vec::new();
+    for rec in rd.records() {
+        let rec = rec.map_err(|e| crate::session::csv_error(path, e))?;
+        let line = rec.position().map_or(0, |p| p.line());
+        let (name, split) = (&rec[0], &rec[1]);
+        match split.parse::<Split>() {
+            Err(e) => problems.push(format!("{}:{line}:2: {e}", path.display())),
+            Ok(s) => {
+                if !known.contains(name) {
+                    problems.push(format!(
+                        "{}:{line}:1: {key} {name:?} is not in the inputs",
+                        path.display()
+                    ));
+                } else if let Some(prev) = pins.insert(name.to_string(), s) {
+                    if prev != s {
+                        problems.push(format!(
+                            "{}:{line}: {key} {name:?} pinned to {prev} and to {s}",
+                            path.display()
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    if !problems.is_empty() {
+        return Err(Error::input(
+            Location::file(path),
+            format!("{} problem(s):\n  {}", problems.len(), problems.join("\n  ")),
+            "",
+        ));
+    }
+    Ok(pins)
+}
+
+/// One session's share of its split, ready to append.
+struct Prepared {
+    examples: DataFrame,
+    frames: DataFrame,
+    entry: SessionEntry,
+    classes: ClassCounts,
+    mcap: McapCounts,
+}
+
+fn prepare(sc: &Scanned, split: Split, pad: bool, mcap_path: &Path, mcap_rel: &str) -> Result<Prepared> {
+    let s: SessionLabels = read_session_labels(&labels_path(&sc.dir))?;
+    let (ex, dropped): (Vec<Example>, usize) = build_examples(&s.rows, pad);
+    let frames_path = sc.dir.join(crate::ingest::FRAMES_FILE);
+    let bad = |m: String| Error::input(Location::file(&frames_path), m, "rebuild it with aigd ingest --force");
+    let file = std::fs::File::open(&frames_path).map_err(|e| Error::io(&frames_path, e))?;
+    let df = ParquetReader::new(file)
+        .finish()
+        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
+    // Frames any example uses: the examples' own and their context.
+    let mut used: BTreeSet<u32> = BTreeSet::new();
+    for e in &ex {
+        used.insert(s.rows[e.row].frame_index);
+        used.extend(e.context.iter().map(|&k| s.rows[k].frame_index));
+    }
+    let fi = df
+        .column("frame_index")
+        .and_then(|c| c.u32().cloned())
+        .map_err(|e| bad(format!("frame_index: {e}")))?;
+    let mask: BooleanChunked = fi
+        .iter()
+        .map(|k| Some(k.is_some_and(|k| used.contains(&k))))
+        .collect();
+    let frames = df
+        .filter(&mask)
+        .and_then(|d| d.sort(["frame_index"], Default::default()))
+        .map_err(|e| bad(e.to_string()))?;
+    if frames.height() != used.len() {
+        let have: BTreeSet<u32> = frames
+            .column("frame_index")
+            .and_then(|c| c.u32().cloned())
+            .map(|c| c.into_no_null_iter().collect())
+            .unwrap_or_default();
+        let missing = used.difference(&have).next().copied().unwrap_or(0);
+        return Err(bad(format!(
+            "labelled frame {missing} has no image ({} of {} needed frames found)",
+            frames.height(),
+            used.len()
+        )));
+    }
+    // Gray pixels for the MCAP camera topic.
+    let t = frames.column("t").and_then(|c| c.f64().cloned()).map_err(|e| bad(e.to_string()))?;
+    let idx = frames
+        .column("frame_index")
+        .and_then(|c| c.u32().cloned())
+        .map_err(|e| bad(e.to_string()))?;
+    let img = frames
+        .column("image")
+        .and_then(|c| c.struct_().cloned())
+        .and_then(|s| s.field_by_name("bytes"))
+        .map_err(|e| bad(e.to_string()))?;
+    let bytes = img.binary().map_err(|e| bad(e.to_string()))?;
+    let mut gray = Vec::with_capacity(frames.height());
+    for i in 0..frames.height() {
+        let k = idx.get(i).unwrap_or(0);
+        let png = bytes
+            .get(i)
+            .ok_or_else(|| bad(format!("frame {k}: no image bytes")))?;
+        let pic = image::load_from_memory_with_format(png, image::ImageFormat::Png)
+            .map_err(|e| bad(format!("frame {k}: not a PNG: {e}")))?
+            .into_luma8();
+        gray.push(GrayFrame {
+            frame_index: k,
+            t: t.get(i).unwrap_or(f64::NAN),
+            width: pic.width(),
+            height: pic.height(),
+            pixels: pic.into_raw(),
+        });
+    }
+    let mcap = write_session_mcap(mcap_path, &s, split, &ex, &gray)?;
+    let mut classes = ClassCounts::default();
+    let mut relabeled = 0;
+    for e in &ex {
+        let r = &s.rows[e.row];
+        classes.add(r.left, r.right, r.front);
+        relabeled += (r.label_source == "relabel") as u64;
+    }
+    let examples = examples_frame(&s, &ex).map_err(|e| Error::Write {
+        path: mcap_path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    Ok(Prepared {
+        entry: SessionEntry {
+            session_id: s.session_id.clone(),
+            scene: s.scene.clone(),
+            environment: s.environment.clone(),
+            split,
+            frames: frames.height() as u64,
+            examples: ex.len() as u64,
+            relabeled,
+            dropped_no_context: dropped as u64,
+            mcap: mcap_rel.to_string(),
+        },
+        examples,
+        frames,
+        classes,
+        mcap,
+    })
+}
+
+fn batched(path: &Path, schema: &Schema, meta: &str, compress: bool) -> Result<polars::io::parquet::write::BatchedWriter<std::fs::File>> {
+    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+    ParquetWriter::new(file)
+        .with_compression(if compress {
+            ParquetCompression::Zstd(None)
+        } else {
+            ParquetCompression::Uncompressed
+        })
+        .with_key_value_metadata(Some(KeyValueMetadata::from_static(vec![(
+            METADATA_KEY.to_string(),
+            meta.to_string(),
+        )])))
+        .set_parallel(false)
+        .batched(schema)
+        .map_err(|e| Error::Write {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
+}
+
+/// Rows per Parquet row group of the frames table (≈ 2–5 MB of PNG).
+const FRAME_GROUP_ROWS: usize = 512;
+
+/// Builds the dataset at `out`. Returns its manifest.
+pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<Manifest> {
+    crate::write::atomic::check_new(out, o.force)?;
+    let jobs = o.jobs.max(1);
+    let scanned: Vec<Scanned> = par_map(dirs, jobs, |d| scan(d, o.pad))
+        .into_iter()
+        .collect::<Result<_>>()?;
+    let mut seen: HashMap<&str, &Path> = HashMap::new();
+    for s in &scanned {
+        if let Some(prev) = seen.insert(&s.session_id, &s.dir) {
+            return Err(Error::input(
+                Location::file(&s.dir),
+                format!("session {} is also in {}", s.session_id, prev.display()),
+                "give each session once",
+            ));
+        }
+    }
+    let (mut sessions, without): (Vec<Scanned>, Vec<Scanned>) =
+        scanned.into_iter().partition(|s| s.has_frames);
+    sessions.sort_by(|a, b| a.session_id.cmp(&b.session_id));
+    let mut without: Vec<String> = without.into_iter().map(|s| s.session_id).collect();
+    without.sort();
+    for id in &without {
+        eprintln!("warning: {id}: no frames.parquet (no video); left out of the dataset");
+    }
+    if sessions.is_empty() {
+        return Err(Error::input(
+            Location::file(dirs.first().map(|p| p.as_path()).unwrap_or(Path::new("."))),
+            "no session with frames: every input lacks frames.parquet".to_string(),
+            "ingest sessions that have video",
+        ));
+    }
+    check_params(&sessions)?;
+    // A scene belongs to one environment.
+    let mut scene_env: BTreeMap<&str, &str> = BTreeMap::new();
+    for s in &sessions {
+        if let Some(e) = scene_env.insert(&s.scene, &s.environment) {
+            if e != s.environment {
+                return Err(Error::input(
+                    Location::file(&labels_path(&s.dir)),
+                    format!("scene {:?} has {e} and {} sessions", s.scene, s.environment),
+                    "give the indoor and outdoor parts different scene names in session.json",
+                ));
+            }
+        }
+    }
+    let key = |s: &Scanned| match o.group {
+        Grouping::Scene => s.scene.clone(),
+        Grouping::Session => s.session_id.clone(),
+    };
+    let known: BTreeSet<String> = sessions.iter().map(key).collect();
+    let pins = match &o.assign {
+        Some(p) => read_pins(p, o.group, &known)?,
+        None => BTreeMap::new(),
+    };
+
+    // Search per environment.
+    let mut split_of: BTreeMap<String, Split> = BTreeMap::new();
+    let mut ratios = BTreeMap::new();
+    let envs: BTreeSet<&str> = sessions.iter().map(|s| s.environment.as_str()).collect();
+    for env in envs {
+        let mut sizes: BTreeMap<String, u64> = BTreeMap::new();
+        for s in sessions.iter().filter(|s| s.environment == env) {
+            *sizes.entry(key(s)).or_default() += s.examples;
+        }
+        let groups: Vec<Group> = sizes
+            .iter()
+            .map(|(k, &n)| Group {
+                key: k.clone(),
+                examples: n,
+                pin: pins.get(k).copied(),
+            })
+            .collect();
+        let a = assign(&groups, o.seed);
+        for (g, s) in groups.iter().zip(&a.splits) {
+            split_of.insert(g.key.clone(), *s);
+        }
+        let n: u64 = a.counts.iter().sum();
+        let share = |c: [u64; 3]| c.map(|x| if n == 0 { 0.0 } else { x as f64 / n as f64 });
+        ratios.insert(
+            env.to_string(),
+            RatioReport {
+                groups: groups.len(),
+                examples: n,
+                method: a.method.to_string(),
+                target: TARGET_TENTHS.map(|x| x as f64 / 10.0),
+                achieved: share(a.counts),
+                achieved_max_dev_pp: a.achieved_max_dev_pp,
+                best: a.best_counts.map(share),
+                best_max_dev_pp: a.best_max_dev_pp,
+                best_is_exact: a.best_is_exact,
+            },
+        );
+    }
+
+    let params_src = &sessions[0].params;
+    let params = Params {
+        horizon_s: params_src["horizon_s"].as_f64().unwrap_or(f64::NAN),
+        window_s: params_src["window_s"].as_f64().unwrap_or(f64::NAN),
+        threshold_deg: params_src["threshold_deg"].as_f64().unwrap_or(f64::NAN),
+        fps: params_src["fps"].as_f64().unwrap_or(2.0),
+        heading: params_src["heading"].as_str().unwrap_or("").to_string(),
+        image_size: params_src["image_size"].as_u64().unwrap_or(0) as u32,
+        context_frames: CONTEXT,
+        pad: o.pad,
+        seed: o.seed,
+        group: o.group,
+        assign: o
+            .assign
+            .as_ref()
+            .and_then(|p| p.file_name())
+            .map(|n| n.to_string_lossy().into_owned()),
+        pins: pins.len(),
+    };
+
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "dataset".into());
+    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
+    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = (|| -> Result<Manifest> {
+        if tmp.exists() {
+            std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        }
+        let mut splits = BTreeMap::new();
+        let mut entries = Vec::new();
+        for split in Split::ALL {
+            let (summary, mut es) =
+                write_split(&tmp, split, &sessions, &split_of, &key, &params, o.pad, jobs)?;
+            splits.insert(split, summary);
+            entries.append(&mut es);
+        }
+        let mut scenes: BTreeMap<String, SceneEntry> = BTreeMap::new();
+        for e in &entries {
+            let s = scenes.entry(e.scene.clone()).or_insert_with(|| SceneEntry {
+                scene: e.scene.clone(),
+                environment: e.environment.clone(),
+                splits: Vec::new(),
+                sessions: Vec::new(),
+                examples: 0,
+                pinned: false,
+            });
+            if !s.splits.contains(&e.split) {
+                s.splits.push(e.split);
+                s.splits.sort();
+            }
+            s.sessions.push(e.session_id.clone());
+            s.examples += e.examples;
+            s.pinned |= pins.contains_key(match o.group {
+                Grouping::Scene => &e.scene,
+                Grouping::Session => &e.session_id,
+            });
+        }
+        let mut m = Manifest {
+            format: FORMAT.to_string(),
+            tool: crate::TOOL.to_string(),
+            params,
+            scenes: scenes.into_values().collect(),
+            sessions: entries,
+            ratios,
+            splits,
+            dropped: Dropped {
+                no_context: sessions.iter().map(|s| s.dropped).sum(),
+                sessions_without_video: without.clone(),
+            },
+            files: Vec::new(),
+        };
+        let card = super::card::dataset_card(&m);
+        std::fs::write(tmp.join(CARD_FILE), card).map_err(|e| Error::io(&tmp, e))?;
+        for rel in list_files(&tmp)? {
+            let (sha256, bytes) = hash_file(&tmp.join(&rel))?;
+            m.files.push(FileEntry {
+                path: rel,
+                bytes,
+                sha256,
+            });
+        }
+        let mut text = serde_json::to_string_pretty(&m).expect("manifest serialises");
+        text.push('\n');
+        let mp = tmp.join(MANIFEST_FILE);
+        std::fs::write(&mp, text).map_err(|e| Error::io(&mp, e))?;
+        sync_tree(&tmp)?;
+        crate::write::atomic::check_new(out, o.force)?;
+        replace(&tmp, out)?;
+        Ok(m)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    result
+}
+
+#[allow(clippy::too_many_arguments)]
+fn write_split(
+    root: &Path,
+    split: Split,
+    sessions: &[Scanned],
+    split_of: &BTreeMap<String, Split>,
+    key: &dyn Fn(&Scanned) -> String,
+    params: &Params,
+    pad: bool,
+    jobs: usize,
+) -> Result<(SplitSummary, Vec<SessionEntry>)> {
+    let dir = root.join(split.name());
+    let mdir = dir.join(MCAP_DIR);
+    std::fs::create_dir_all(&mdir).map_err(|e| Error::io(&mdir, e))?;
+    let mine: Vec<&Scanned> = sessions
+        .iter()
+        .filter(|s| split_of.get(&key(s)) == Some(&split))
+        .collect();
+    let meta = json!({ "tool": crate::TOOL, "split": split.name(), "params": params }).to_string();
+    let ep = dir.join(EXAMPLES_FILE);
+    let fp = dir.join(FRAMES_FILE);
+    let mut ew = batched(&ep, &examples_schema(), &meta, true)?;
+    let mut fw = batched(&fp, &frames_schema(), &meta, false)?;
+    let werr = |p: &Path, e: PolarsError| Error::Write {
+        path: p.to_path_buf(),
+        message: e.to_string(),
+    };
+    let mut summary = SplitSummary::default();
+    let mut entries = Vec::new();
+    for chunk in mine.chunks(jobs) {
+        let prepared: Vec<Result<Prepared>> = par_map(chunk, jobs, |s| {
+            let rel = format!("{}/{MCAP_DIR}/{}.mcap", split.name(), s.session_id);
+            prepare(s, split, pad, &root.join(&rel), &rel)
+        });
+        for p in prepared {
+            let p = p?;
+            if p.examples.height() > 0 {
+                ew.write_batch(&p.examples).map_err(|e| werr(&ep, e))?;
+            }
+            let mut off = 0;
+            while off < p.frames.height() {
+                let part = p.frames.slice(off as i64, FRAME_GROUP_ROWS);
+                fw.write_batch(&part).map_err(|e| werr(&fp, e))?;
+                off += FRAME_GROUP_ROWS;
+            }
+            debug_assert_eq!(p.mcap.labels, p.entry.examples);
+            summary.examples += p.entry.examples;
+            summary.frames += p.entry.frames;
+            summary.sessions += 1;
+            summary.relabeled += p.entry.relabeled;
+            summary.classes.merge(&p.classes);
+            let env = summary
+                .by_environment
+                .entry(p.entry.environment.clone())
+                .or_default();
+            env.examples += p.entry.examples;
+            env.sessions += 1;
+            env.relabeled += p.entry.relabeled;
+            env.classes.merge(&p.classes);
+            entries.push(p.entry);
+        }
+    }
+    ew.finish().map_err(|e| werr(&ep, e))?;
+    fw.finish().map_err(|e| werr(&fp, e))?;
+    Ok((summary, entries))
+}
+
+fn sync_tree(root: &Path) -> Result<()> {
+    for rel in list_files(root)? {
+        let p = root.join(rel);
+        std::fs::File::open(&p)
+            .and_then(|f| f.sync_all())
+            .map_err(|e| Error::io(&p, e))?;
+    }
+    Ok(())
+}
+
+/// Moves the finished temporary tree into place, replacing an older dataset (`--force`).
+fn replace(tmp: &Path, out: &Path) -> Result<()> {
+    if out.exists() {
+        let old = out.with_file_name(format!(
+            ".{}.old-{}",
+            out.file_name().unwrap_or_default().to_string_lossy(),
+            std::process::id()
+        ));
+        std::fs::rename(out, &old).map_err(|e| Error::io(out, e))?;
+        std::fs::rename(tmp, out).map_err(|e| Error::io(out, e))?;
+        if old.is_dir() {
+            std::fs::remove_dir_all(&old).map_err(|e| Error::io(&old, e))
+        } else {
+            std::fs::remove_file(&old).map_err(|e| Error::io(&old, e))
+        }
+    } else {
+        std::fs::rename(tmp, out).map_err(|e| Error::io(out, e))
+    }
+}

@@ -1,0 +1,398 @@
+//! One session's labels as rows, the examples they give (a frame plus its 10 context frames),
+//! and the examples.parquet table (schemas/examples.parquet.json).
+
+use super::CONTEXT;
+use crate::error::{Error, Location, Result};
+use crate::write::parquet::METADATA_KEY;
+use polars::prelude::*;
+use std::path::Path;
+
+/// One row of labels.parquet.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LabelRow {
+    pub frame_index: u32,
+    pub t: f64,
+    pub left: bool,
+    pub right: bool,
+    pub front: bool,
+    pub label_source: String,
+    pub auto_left: bool,
+    pub auto_right: bool,
+    pub auto_front: bool,
+    pub gps_lat: Option<f64>,
+    pub gps_lon: Option<f64>,
+    pub gps_accuracy_m: Option<f64>,
+    pub step_index: Option<u32>,
+    pub maneuver: Option<String>,
+    pub intent: Option<Vec<f32>>,
+}
+
+/// A session's labels and the metadata aigd recorded with them.
+#[derive(Debug, Clone)]
+pub struct SessionLabels {
+    pub session_id: String,
+    pub scene: String,
+    pub environment: String,
+    pub meta: serde_json::Value,
+    /// In frame order.
+    pub rows: Vec<LabelRow>,
+}
+
+/// Reads every column the dataset needs from a labels.parquet.
+pub fn read_session_labels(path: &Path) -> Result<SessionLabels> {
+    let bad = |m: String| {
+        Error::input(
+            Location::file(path),
+            m,
+            "rebuild it with aigd ingest --force",
+        )
+    };
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut reader = ParquetReader::new(file);
+    let meta: serde_json::Value = reader
+        .get_metadata()
+        .ok()
+        .and_then(|m| m.key_value_metadata().clone())
+        .and_then(|kv| {
+            kv.into_iter()
+                .find(|k| k.key == METADATA_KEY)
+                .and_then(|k| k.value)
+        })
+        .and_then(|v| serde_json::from_str(&v).ok())
+        .ok_or_else(|| bad("no aigd metadata: not written by aigd".into()))?;
+    let text = |k: &str| -> Result<String> {
+        meta[k].as_str().map(str::to_string).ok_or_else(|| {
+            bad(format!(
+                "its metadata has no {k:?} (written by an aigd before 0.1's dataset support)"
+            ))
+        })
+    };
+    let (session_id, scene, environment) =
+        (text("session_id")?, text("scene")?, text("environment")?);
+    let df = reader
+        .finish()
+        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
+    let col = |n: &str| -> Result<Series> {
+        Ok(df
+            .column(n)
+            .map_err(|_| bad(format!("no column {n:?}")))?
+            .as_materialized_series()
+            .clone())
+    };
+    let typed = |n: &str, e: PolarsError| bad(format!("column {n:?}: unexpected type: {e}"));
+    macro_rules! get {
+        ($name:literal, $kind:ident) => {{
+            let s = col($name)?;
+            let c = s.$kind().map_err(|e| typed($name, e))?.clone();
+            c
+        }};
+    }
+    let fi = get!("frame_index", u32);
+    let t = get!("t", f64);
+    let (l, r, f) = (get!("left", bool), get!("right", bool), get!("front", bool));
+    let (al, ar, af) = (
+        get!("auto_left", bool),
+        get!("auto_right", bool),
+        get!("auto_front", bool),
+    );
+    let src = get!("label_source", str);
+    let (lat, lon, acc) = (
+        get!("gps_lat", f64),
+        get!("gps_lon", f64),
+        get!("gps_accuracy_m", f64),
+    );
+    let step = get!("step_index", u32);
+    let man = get!("maneuver", str);
+    let intent = col("intent")?;
+    let intent: Vec<Option<Vec<f32>>> = match intent.dtype() {
+        DataType::List(_) => {
+            let lc = intent.list().map_err(|e| typed("intent", e))?;
+            (0..lc.len())
+                .map(|i| {
+                    lc.get_as_series(i).map(|s| {
+                        s.cast(&DataType::Float32)
+                            .ok()
+                            .and_then(|s| s.f32().ok().map(|c| c.into_no_null_iter().collect()))
+                            .unwrap_or_default()
+                    })
+                })
+                .collect()
+        }
+        DataType::Null => vec![None; df.height()],
+        d => return Err(bad(format!("column \"intent\": {d} where list<f32> was expected"))),
+    };
+    let mut rows = Vec::with_capacity(df.height());
+    for i in 0..df.height() {
+        let need = |v: Option<bool>, n: &str| {
+            v.ok_or_else(|| bad(format!("row {}: column {n:?} is null", i + 1)))
+        };
+        rows.push(LabelRow {
+            frame_index: fi
+                .get(i)
+                .ok_or_else(|| bad(format!("row {}: frame_index is null", i + 1)))?,
+            t: t.get(i).unwrap_or(f64::NAN),
+            left: need(l.get(i), "left")?,
+            right: need(r.get(i), "right")?,
+            front: need(f.get(i), "front")?,
+            label_source: src.get(i).unwrap_or("auto").to_string(),
+            auto_left: need(al.get(i), "auto_left")?,
+            auto_right: need(ar.get(i), "auto_right")?,
+            auto_front: need(af.get(i), "auto_front")?,
+            gps_lat: lat.get(i),
+            gps_lon: lon.get(i),
+            gps_accuracy_m: acc.get(i),
+            step_index: step.get(i),
+            maneuver: man.get(i).map(str::to_string),
+            intent: intent[i].clone(),
+        });
+    }
+    if rows.windows(2).any(|w| w[1].frame_index <= w[0].frame_index) {
+        return Err(bad("frame_index is not strictly increasing".into()));
+    }
+    Ok(SessionLabels {
+        session_id,
+        scene,
+        environment,
+        meta,
+        rows,
+    })
+}
+
+/// An example: the row of its frame and the rows of its context frames, oldest first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Example {
+    pub row: usize,
+    pub context: [usize; CONTEXT],
+}
+
+/// The examples of a session. Without `pad`, a frame is an example only when all of the
+/// `CONTEXT` grid frames before it exist; the second value counts the frames that were not. With
+/// `pad`, every frame is an example and a missing context frame is replaced by the latest
+/// earlier frame, or the session's first frame before the start.
+pub fn build_examples(rows: &[LabelRow], pad: bool) -> (Vec<Example>, usize) {
+    let idx: Vec<u32> = rows.iter().map(|r| r.frame_index).collect();
+    let mut out = Vec::with_capacity(rows.len());
+    let mut dropped = 0;
+    for (row, r) in rows.iter().enumerate() {
+        let mut context = [0usize; CONTEXT];
+        let mut ok = true;
+        for (j, slot) in context.iter_mut().enumerate() {
+            let want = r.frame_index as i64 - (CONTEXT - j) as i64;
+            let found = if want >= 0 {
+                idx.binary_search(&(want as u32)).ok()
+            } else {
+                None
+            };
+            match found {
+                Some(k) => *slot = k,
+                None if pad => {
+                    // Latest frame before `want`, else the first frame.
+                    let before = if want < 0 {
+                        0
+                    } else {
+                        idx.partition_point(|&x| x < want as u32)
+                    };
+                    *slot = before.saturating_sub(1);
+                }
+                None => {
+                    ok = false;
+                    break;
+                }
+            }
+        }
+        if ok {
+            out.push(Example { row, context });
+        } else {
+            dropped += 1;
+        }
+    }
+    (out, dropped)
+}
+
+/// The arrow schema of examples.parquet.
+pub fn examples_schema() -> Schema {
+    let f32_list = DataType::List(Box::new(DataType::Float32));
+    Schema::from_iter([
+        Field::new("session_id".into(), DataType::String),
+        Field::new("scene".into(), DataType::String),
+        Field::new("environment".into(), DataType::String),
+        Field::new("frame_index".into(), DataType::UInt32),
+        Field::new("t".into(), DataType::Float64),
+        Field::new("left".into(), DataType::Boolean),
+        Field::new("right".into(), DataType::Boolean),
+        Field::new("front".into(), DataType::Boolean),
+        Field::new("label_source".into(), DataType::String),
+        Field::new("auto_left".into(), DataType::Boolean),
+        Field::new("auto_right".into(), DataType::Boolean),
+        Field::new("auto_front".into(), DataType::Boolean),
+        Field::new(
+            "context".into(),
+            DataType::List(Box::new(DataType::UInt32)),
+        ),
+        Field::new("gps_lat".into(), DataType::Float64),
+        Field::new("gps_lon".into(), DataType::Float64),
+        Field::new("step_index".into(), DataType::UInt32),
+        Field::new("maneuver".into(), DataType::String),
+        Field::new("intent".into(), f32_list.clone()),
+        Field::new("context_intent".into(), DataType::List(Box::new(f32_list))),
+    ])
+}
+
+fn f32_series(v: &[f32]) -> Series {
+    Series::new("".into(), v)
+}
+
+/// The examples.parquet rows of one session, in the order of `examples`.
+pub fn examples_frame(s: &SessionLabels, examples: &[Example]) -> PolarsResult<DataFrame> {
+    let n = examples.len();
+    let rows: Vec<&LabelRow> = examples.iter().map(|e| &s.rows[e.row]).collect();
+    let f32_list = DataType::List(Box::new(DataType::Float32));
+    let ll = DataType::List(Box::new(f32_list.clone()));
+    let context: ListChunked = examples
+        .iter()
+        .map(|e| {
+            let v: Vec<u32> = e.context.iter().map(|&k| s.rows[k].frame_index).collect();
+            Some(Series::new("".into(), v))
+        })
+        .collect();
+    let intent: Series = if rows.iter().all(|r| r.intent.is_none()) {
+        Series::full_null("intent".into(), n, &f32_list)
+    } else {
+        let c: ListChunked = rows
+            .iter()
+            .map(|r| r.intent.as_deref().map(f32_series))
+            .collect();
+        c.into_series().cast(&f32_list)?
+    };
+    // The context frames' intent, for outdoor sessions; the whole value is null indoors.
+    let outdoor = s.environment == "outdoor";
+    let context_intent: Series = if !outdoor || rows.iter().all(|r| r.intent.is_none()) {
+        Series::full_null("context_intent".into(), n, &ll)
+    } else {
+        let c: ListChunked = examples
+            .iter()
+            .map(|e| {
+                let inner: ListChunked = e
+                    .context
+                    .iter()
+                    .map(|&k| s.rows[k].intent.as_deref().map(f32_series))
+                    .collect();
+                inner.into_series().cast(&f32_list).ok()
+            })
+            .collect();
+        c.into_series().cast(&ll)?
+    };
+    let b = |f: fn(&LabelRow) -> bool| rows.iter().map(|r| f(r)).collect::<Vec<bool>>();
+    DataFrame::new(
+        n,
+        vec![
+            Column::new("session_id".into(), vec![s.session_id.as_str(); n]),
+            Column::new("scene".into(), vec![s.scene.as_str(); n]),
+            Column::new("environment".into(), vec![s.environment.as_str(); n]),
+            Column::new(
+                "frame_index".into(),
+                rows.iter().map(|r| r.frame_index).collect::<Vec<u32>>(),
+            ),
+            Column::new("t".into(), rows.iter().map(|r| r.t).collect::<Vec<f64>>()),
+            Column::new("left".into(), b(|r| r.left)),
+            Column::new("right".into(), b(|r| r.right)),
+            Column::new("front".into(), b(|r| r.front)),
+            Column::new(
+                "label_source".into(),
+                rows.iter()
+                    .map(|r| r.label_source.as_str())
+                    .collect::<Vec<&str>>(),
+            ),
+            Column::new("auto_left".into(), b(|r| r.auto_left)),
+            Column::new("auto_right".into(), b(|r| r.auto_right)),
+            Column::new("auto_front".into(), b(|r| r.auto_front)),
+            context
+                .into_series()
+                .with_name("context".into())
+                .cast(&DataType::List(Box::new(DataType::UInt32)))?
+                .into(),
+            Column::new(
+                "gps_lat".into(),
+                rows.iter().map(|r| r.gps_lat).collect::<Vec<Option<f64>>>(),
+            ),
+            Column::new(
+                "gps_lon".into(),
+                rows.iter().map(|r| r.gps_lon).collect::<Vec<Option<f64>>>(),
+            ),
+            Column::new(
+                "step_index".into(),
+                rows.iter()
+                    .map(|r| r.step_index)
+                    .collect::<Vec<Option<u32>>>(),
+            ),
+            Column::new(
+                "maneuver".into(),
+                rows.iter()
+                    .map(|r| r.maneuver.as_deref())
+                    .collect::<Vec<Option<&str>>>(),
+            )
+            .cast(&DataType::String)?,
+            intent.with_name("intent".into()).into(),
+            context_intent.with_name("context_intent".into()).into(),
+        ],
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows(idx: &[u32]) -> Vec<LabelRow> {
+        idx.iter()
+            .map(|&k| LabelRow {
+                frame_index: k,
+                t: k as f64 / 2.0,
+                left: false,
+                right: false,
+                front: true,
+                label_source: "auto".into(),
+                auto_left: false,
+                auto_right: false,
+                auto_front: true,
+                gps_lat: None,
+                gps_lon: None,
+                gps_accuracy_m: None,
+                step_index: None,
+                maneuver: None,
+                intent: None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn first_ten_frames_have_no_context() {
+        let r = rows(&(0..25).collect::<Vec<_>>());
+        let (ex, dropped) = build_examples(&r, false);
+        assert_eq!(dropped, 10);
+        assert_eq!(ex.len(), 15);
+        assert_eq!(ex[0].row, 10);
+        assert_eq!(ex[0].context, [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]);
+    }
+
+    #[test]
+    fn a_hole_drops_the_frames_it_starves() {
+        // Frame 15 missing: frames 16..=25 need it.
+        let idx: Vec<u32> = (0..30).filter(|&k| k != 15).collect();
+        let (ex, dropped) = build_examples(&rows(&idx), false);
+        let kept: Vec<u32> = ex.iter().map(|e| idx[e.row]).collect();
+        assert_eq!(dropped, 10 + 10);
+        assert!(kept.contains(&14) && !kept.contains(&16) && !kept.contains(&25));
+        assert!(kept.contains(&26));
+    }
+
+    #[test]
+    fn pad_repeats_the_first_frame_and_holds_over_holes() {
+        let idx: Vec<u32> = [3, 4, 5, 7].to_vec();
+        let (ex, dropped) = build_examples(&rows(&idx), true);
+        assert_eq!((ex.len(), dropped), (4, 0));
+        // Frame 3: all context before the start -> first frame (row 0).
+        assert_eq!(ex[0].context, [0; CONTEXT]);
+        // Frame 7: wants -3..=6; -3..=3 -> row 0 (frame 3), 4 -> 1, 5 -> 2, 6 missing -> 2.
+        assert_eq!(ex[3].context, [0, 0, 0, 0, 0, 0, 0, 1, 2, 2]);
+    }
+}

@@ -1,0 +1,166 @@
+//! manifest.json: what a dataset holds and how it was made (schemas/manifest.schema.json).
+
+use super::{ClassCounts, Grouping, Split};
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::io::Read;
+use std::path::Path;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub format: String,
+    pub tool: String,
+    pub params: Params,
+    /// The scene→split table (with `group: session`, a scene may list several splits).
+    pub scenes: Vec<SceneEntry>,
+    pub sessions: Vec<SessionEntry>,
+    /// Per environment: how the search went.
+    pub ratios: BTreeMap<String, RatioReport>,
+    pub splits: BTreeMap<Split, SplitSummary>,
+    pub dropped: Dropped,
+    /// Every file of the dataset but manifest.json, sorted by path.
+    pub files: Vec<FileEntry>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Params {
+    pub horizon_s: f64,
+    pub window_s: f64,
+    pub threshold_deg: f64,
+    pub fps: f64,
+    pub heading: String,
+    pub image_size: u32,
+    pub context_frames: usize,
+    pub pad: bool,
+    pub seed: u64,
+    pub group: Grouping,
+    /// File name of the `--assign` pins, when given.
+    pub assign: Option<String>,
+    /// Number of pins read from it.
+    pub pins: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SceneEntry {
+    pub scene: String,
+    pub environment: String,
+    pub splits: Vec<Split>,
+    pub sessions: Vec<String>,
+    pub examples: u64,
+    pub pinned: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionEntry {
+    pub session_id: String,
+    pub scene: String,
+    pub environment: String,
+    pub split: Split,
+    /// Frames of the session in its split's frames.parquet.
+    pub frames: u64,
+    pub examples: u64,
+    pub relabeled: u64,
+    /// Labelled frames that had fewer than `context_frames` frames before them.
+    pub dropped_no_context: u64,
+    /// The session's MCAP file, relative to the dataset root.
+    pub mcap: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RatioReport {
+    pub groups: usize,
+    pub examples: u64,
+    /// "exhaustive" or "heuristic".
+    pub method: String,
+    pub target: [f64; 3],
+    /// Shares of train, val and test achieved.
+    pub achieved: [f64; 3],
+    pub achieved_max_dev_pp: f64,
+    /// Shares of the best assignment without pins (exhaustive searches only).
+    pub best: Option<[f64; 3]>,
+    pub best_max_dev_pp: f64,
+    /// False when `best_max_dev_pp` is a lower bound (more than 15 groups).
+    pub best_is_exact: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Counts {
+    pub examples: u64,
+    pub sessions: u64,
+    pub relabeled: u64,
+    pub classes: ClassCounts,
+}
+
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SplitSummary {
+    pub examples: u64,
+    pub frames: u64,
+    pub sessions: u64,
+    pub relabeled: u64,
+    pub classes: ClassCounts,
+    pub by_environment: BTreeMap<String, Counts>,
+}
+
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Dropped {
+    /// Labelled frames without `context_frames` earlier frames (zero with `pad`).
+    pub no_context: u64,
+    /// Work dirs with labels but no frames.parquet (no video): not in the dataset.
+    pub sessions_without_video: Vec<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FileEntry {
+    pub path: String,
+    pub bytes: u64,
+    pub sha256: String,
+}
+
+/// The sha256 (lower-case hex) and size of a file, read in blocks.
+pub fn hash_file(path: &Path) -> Result<(String, u64)> {
+    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; 1 << 16];
+    let mut n = 0u64;
+    loop {
+        let k = f.read(&mut buf).map_err(|e| Error::io(path, e))?;
+        if k == 0 {
+            break;
+        }
+        h.update(&buf[..k]);
+        n += k as u64;
+    }
+    let hex = h
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect::<String>();
+    Ok((hex, n))
+}
+
+/// Every regular file under `root` as a path relative to it with `/` separators, sorted.
+pub fn list_files(root: &Path) -> Result<Vec<String>> {
+    fn walk(root: &Path, dir: &Path, out: &mut Vec<String>) -> Result<()> {
+        for e in std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))? {
+            let p = e.map_err(|e| Error::io(dir, e))?.path();
+            if p.is_dir() {
+                walk(root, &p, out)?;
+            } else {
+                let rel = p.strip_prefix(root).unwrap_or(&p);
+                out.push(
+                    rel.components()
+                        .map(|c| c.as_os_str().to_string_lossy())
+                        .collect::<Vec<_>>()
+                        .join("/"),
+                );
+            }
+        }
+        Ok(())
+    }
+    let mut out = Vec::new();
+    walk(root, root, &mut out)?;
+    out.sort();
+    Ok(out)
+}

@@ -1,0 +1,573 @@
+//! `aigd validate`: re-reads a dataset and lists every way it disagrees with its manifest or
+//! with itself. Nothing is fixed; the report says which file, row or scene is wrong.
+
+use super::examples::examples_schema;
+use super::manifest::{hash_file, list_files, Manifest};
+use super::mcap_out::{TOPIC_CAMERA, TOPIC_GPS, TOPIC_INTENT, TOPIC_LABELS};
+use super::*;
+use crate::write::parquet::frames_schema;
+use foxglove::schemas::RawImage;
+use foxglove::Decode;
+use polars::prelude::*;
+use serde::Serialize;
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
+use std::path::Path;
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Violation {
+    /// Path relative to the dataset root.
+    pub file: String,
+    /// 1-based row of a Parquet file, when one row is at fault.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub row: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scene: Option<String>,
+    pub problem: String,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Checked {
+    pub files: usize,
+    pub examples: u64,
+    pub frames: u64,
+    pub mcap_files: usize,
+    pub mcap_messages: u64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    pub ok: bool,
+    pub checked: Checked,
+    pub violations: Vec<Violation>,
+}
+
+/// At most this many row-level problems per file are listed; the rest are counted.
+const ROW_LIMIT: usize = 50;
+
+struct Sink {
+    v: Vec<Violation>,
+    per_file: HashMap<String, usize>,
+}
+
+impl Sink {
+    fn push(&mut self, file: &str, row: Option<u64>, scene: Option<&str>, problem: String) {
+        if row.is_some() {
+            let n = self.per_file.entry(file.to_string()).or_default();
+            *n += 1;
+            if *n > ROW_LIMIT {
+                return;
+            }
+        }
+        self.v.push(Violation {
+            file: file.to_string(),
+            row,
+            scene: scene.map(str::to_string),
+            problem,
+        });
+    }
+    fn file(&mut self, file: &str, problem: String) {
+        self.push(file, None, None, problem);
+    }
+}
+
+/// What one split's examples hold, per session, for the cross-checks.
+#[derive(Default, Clone, Copy)]
+struct SessionTally {
+    examples: u64,
+    frames: u64,
+    intent: u64,
+    gps: u64,
+}
+
+fn schema_problems(df: &DataFrame, want: &Schema) -> Vec<String> {
+    let mut out = Vec::new();
+    let have = df.schema();
+    for (name, dtype) in want.iter() {
+        match have.get(name) {
+            None => out.push(format!("column {name:?} is missing")),
+            Some(d) if d != dtype => out.push(format!("column {name:?} is {d}, expected {dtype}")),
+            _ => {}
+        }
+    }
+    for name in have.iter_names() {
+        if want.get(name).is_none() {
+            out.push(format!("column {name:?} is not in the schema"));
+        }
+    }
+    out
+}
+
+fn read_parquet(path: &Path) -> std::result::Result<DataFrame, String> {
+    let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    ParquetReader::new(f).finish().map_err(|e| e.to_string())
+}
+
+/// The dimensions in a PNG's IHDR, if `b` starts like a PNG.
+fn png_size(b: &[u8]) -> Option<(u32, u32)> {
+    const SIG: [u8; 8] = [0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
+    if b.len() < 24 || b[..8] != SIG || &b[12..16] != b"IHDR" {
+        return None;
+    }
+    let be = |x: &[u8]| u32::from_be_bytes([x[0], x[1], x[2], x[3]]);
+    Some((be(&b[16..20]), be(&b[20..24])))
+}
+
+pub fn validate(root: &Path) -> crate::Result<Report> {
+    if !root.is_dir() {
+        return Err(crate::Error::input(
+            crate::error::Location::file(root),
+            "not a directory".to_string(),
+            "give the DATASET_DIR that aigd split wrote",
+        ));
+    }
+    let mut sink = Sink {
+        v: Vec::new(),
+        per_file: HashMap::new(),
+    };
+    let mut checked = Checked::default();
+    let m: Manifest = match std::fs::read(root.join(MANIFEST_FILE))
+        .map_err(|e| e.to_string())
+        .and_then(|b| serde_json::from_slice(&b).map_err(|e| e.to_string()))
+    {
+        Ok(m) => m,
+        Err(e) => {
+            sink.file(MANIFEST_FILE, format!("cannot be read: {e}"));
+            return Ok(finish(sink, checked));
+        }
+    };
+    if m.format != FORMAT {
+        sink.file(MANIFEST_FILE, format!("format is {:?}, expected {FORMAT:?}", m.format));
+    }
+
+    // Files and checksums.
+    let listed: BTreeMap<&str, &manifest::FileEntry> =
+        m.files.iter().map(|f| (f.path.as_str(), f)).collect();
+    let present = list_files(root)?;
+    for rel in &present {
+        if rel != MANIFEST_FILE && !listed.contains_key(rel.as_str()) {
+            sink.file(rel, "is not listed in manifest.json".into());
+        }
+    }
+    let present: BTreeSet<&str> = present.iter().map(|s| s.as_str()).collect();
+    for f in &m.files {
+        checked.files += 1;
+        if !present.contains(f.path.as_str()) {
+            sink.file(&f.path, "is listed in manifest.json but missing".into());
+            continue;
+        }
+        let (sha, bytes) = hash_file(&root.join(&f.path))?;
+        if bytes != f.bytes {
+            sink.file(&f.path, format!("is {bytes} bytes; the manifest says {}", f.bytes));
+        }
+        if sha != f.sha256 {
+            sink.file(&f.path, format!("sha256 is {sha}; the manifest says {}", f.sha256));
+        }
+    }
+
+    let session_split: HashMap<&str, Split> = m
+        .sessions
+        .iter()
+        .map(|s| (s.session_id.as_str(), s.split))
+        .collect();
+    let scene_splits: HashMap<&str, &Vec<Split>> =
+        m.scenes.iter().map(|s| (s.scene.as_str(), &s.splits)).collect();
+    // What the data says, per split.
+    let mut seen_scene: BTreeMap<String, BTreeSet<Split>> = BTreeMap::new();
+    let mut seen_session: BTreeMap<String, BTreeSet<Split>> = BTreeMap::new();
+    let mut env_counts: BTreeMap<String, [u64; 3]> = BTreeMap::new();
+    let mut tallies: HashMap<(Split, String), SessionTally> = HashMap::new();
+
+    for split in Split::ALL {
+        let ep = format!("{split}/{EXAMPLES_FILE}");
+        let fp = format!("{split}/{FRAMES_FILE}");
+        let want = m.splits.get(&split).cloned().unwrap_or_default();
+        // Frames first: the set every reference must land in.
+        let mut frame_keys: HashSet<(String, u32)> = HashSet::new();
+        match read_parquet(&root.join(&fp)) {
+            Err(e) => sink.file(&fp, format!("cannot be read as Parquet: {e}")),
+            Ok(df) => {
+                let probs = schema_problems(&df, &frames_schema());
+                let ok = probs.is_empty();
+                for p in probs {
+                    sink.file(&fp, p);
+                }
+                if ok {
+                    let sid = df.column("session_id").and_then(|c| c.str().cloned());
+                    let fi = df.column("frame_index").and_then(|c| c.u32().cloned());
+                    let img = df
+                        .column("image")
+                        .and_then(|c| c.struct_().cloned())
+                        .and_then(|s| s.field_by_name("bytes"));
+                    if let (Ok(sid), Ok(fi), Ok(img)) = (sid, fi, img) {
+                        let bytes = img.binary().ok();
+                        for i in 0..df.height() {
+                            let row = Some(i as u64 + 1);
+                            let (Some(s), Some(k)) = (sid.get(i), fi.get(i)) else {
+                                sink.push(&fp, row, None, "session_id or frame_index is null".into());
+                                continue;
+                            };
+                            if !frame_keys.insert((s.to_string(), k)) {
+                                sink.push(&fp, row, None, format!("frame {s}/{k} appears twice"));
+                            }
+                            tallies.entry((split, s.to_string())).or_default().frames += 1;
+                            let size = bytes.as_ref().and_then(|b| b.get(i)).and_then(png_size);
+                            let px = m.params.image_size;
+                            match size {
+                                None => sink.push(&fp, row, None, format!("frame {s}/{k}: image is not a PNG")),
+                                Some((w, h)) if px > 0 && (w != px || h != px) => sink.push(
+                                    &fp,
+                                    row,
+                                    None,
+                                    format!("frame {s}/{k}: image is {w}×{h}, expected {px}×{px}"),
+                                ),
+                                _ => {}
+                            }
+                        }
+                        checked.frames += df.height() as u64;
+                        if df.height() as u64 != want.frames {
+                            sink.file(&fp, format!("has {} frames; the manifest says {}", df.height(), want.frames));
+                        }
+                    }
+                }
+            }
+        }
+        let mut used: HashSet<(String, u32)> = HashSet::new();
+        match read_parquet(&root.join(&ep)) {
+            Err(e) => sink.file(&ep, format!("cannot be read as Parquet: {e}")),
+            Ok(df) => {
+                let probs = schema_problems(&df, &examples_schema());
+                let ok = probs.is_empty();
+                for p in probs {
+                    sink.file(&ep, p);
+                }
+                if ok {
+                    check_examples(
+                        &df, &ep, split, &m, &frame_keys, &mut used, &session_split, &scene_splits,
+                        &mut seen_scene, &mut seen_session, &mut env_counts, &mut tallies, &mut sink,
+                        &want,
+                    );
+                    checked.examples += df.height() as u64;
+                }
+            }
+        }
+        if !frame_keys.is_empty() && !used.is_empty() {
+            let mut unused: Vec<&(String, u32)> = frame_keys.difference(&used).collect();
+            unused.sort();
+            if let Some((s, k)) = unused.first() {
+                sink.file(&fp, format!("{} frames are used by no example, the first {s}/{k}", unused.len()));
+            }
+        }
+    }
+
+    // Disjointness.
+    for (scene, splits) in &seen_scene {
+        if splits.len() > 1 && m.params.group == Grouping::Scene {
+            let names: Vec<&str> = splits.iter().map(|s| s.name()).collect();
+            sink.push(MANIFEST_FILE, None, Some(scene), format!("scene {scene:?} is in {}", names.join(" and ")));
+        }
+    }
+    for (session, splits) in &seen_session {
+        if splits.len() > 1 {
+            let names: Vec<&str> = splits.iter().map(|s| s.name()).collect();
+            sink.file(MANIFEST_FILE, format!("session {session:?} is in {}", names.join(" and ")));
+        }
+    }
+    for sc in &m.scenes {
+        if m.params.group == Grouping::Scene && sc.splits.len() != 1 {
+            sink.push(MANIFEST_FILE, None, Some(&sc.scene), format!("scene {:?} is assigned to {} splits", sc.scene, sc.splits.len()));
+        }
+    }
+    // Ratios as recorded.
+    for (env, c) in &env_counts {
+        let n: u64 = c.iter().sum();
+        let Some(r) = m.ratios.get(env) else {
+            sink.file(MANIFEST_FILE, format!("no ratios recorded for {env}"));
+            continue;
+        };
+        let share = c.map(|x| x as f64 / n.max(1) as f64);
+        if share.iter().zip(&r.achieved).any(|(a, b)| (a - b).abs() > 1e-9) || r.examples != n {
+            sink.file(
+                MANIFEST_FILE,
+                format!(
+                    "{env}: the data splits {n} examples as {:.4}/{:.4}/{:.4}; the manifest records {} as {:.4}/{:.4}/{:.4}",
+                    share[0], share[1], share[2], r.examples, r.achieved[0], r.achieved[1], r.achieved[2]
+                ),
+            );
+        }
+    }
+    // MCAP, one file per session.
+    for s in &m.sessions {
+        let t = tallies.get(&(s.split, s.session_id.clone())).copied().unwrap_or_default();
+        check_mcap(root, &s.mcap, &s.session_id, s.split, t, &mut checked, &mut sink);
+    }
+    Ok(finish(sink, checked))
+}
+
+fn finish(mut sink: Sink, checked: Checked) -> Report {
+    let mut extra: Vec<(String, usize)> = sink
+        .per_file
+        .iter()
+        .filter(|(_, &n)| n > ROW_LIMIT)
+        .map(|(f, &n)| (f.clone(), n))
+        .collect();
+    extra.sort();
+    for (f, n) in extra {
+        sink.v.push(Violation {
+            file: f,
+            row: None,
+            scene: None,
+            problem: format!("{} more row problems not listed", n - ROW_LIMIT),
+        });
+    }
+    Report {
+        ok: sink.v.is_empty(),
+        checked,
+        violations: sink.v,
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn check_examples(
+    df: &DataFrame,
+    ep: &str,
+    split: Split,
+    m: &Manifest,
+    frame_keys: &HashSet<(String, u32)>,
+    used: &mut HashSet<(String, u32)>,
+    session_split: &HashMap<&str, Split>,
+    scene_splits: &HashMap<&str, &Vec<Split>>,
+    seen_scene: &mut BTreeMap<String, BTreeSet<Split>>,
+    seen_session: &mut BTreeMap<String, BTreeSet<Split>>,
+    env_counts: &mut BTreeMap<String, [u64; 3]>,
+    tallies: &mut HashMap<(Split, String), SessionTally>,
+    sink: &mut Sink,
+    want: &manifest::SplitSummary,
+) {
+    let s = |n: &str| df.column(n).ok().and_then(|c| c.str().ok().cloned());
+    let b = |n: &str| df.column(n).ok().and_then(|c| c.bool().ok().cloned());
+    let (Some(sid), Some(scene), Some(env), Some(src)) = (s("session_id"), s("scene"), s("environment"), s("label_source")) else {
+        return;
+    };
+    let (Some(l), Some(r), Some(f)) = (b("left"), b("right"), b("front")) else {
+        return;
+    };
+    let Ok(fi) = df.column("frame_index").and_then(|c| c.u32().cloned()) else {
+        return;
+    };
+    let Ok(ctx) = df.column("context").and_then(|c| c.list().cloned()) else {
+        return;
+    };
+    let intent = df.column("intent").ok().map(|c| c.is_null());
+    let cint = df.column("context_intent").and_then(|c| c.list().cloned()).ok();
+    let gps = df.column("gps_lat").ok().map(|c| c.is_null());
+    let mut counts: BTreeMap<String, manifest::Counts> = BTreeMap::new();
+    let mut sessions_here: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for i in 0..df.height() {
+        let row = Some(i as u64 + 1);
+        let (Some(id), Some(sc), Some(en), Some(k)) = (sid.get(i), scene.get(i), env.get(i), fi.get(i)) else {
+            sink.push(ep, row, None, "session_id, scene, environment or frame_index is null".into());
+            continue;
+        };
+        seen_scene.entry(sc.to_string()).or_default().insert(split);
+        seen_session.entry(id.to_string()).or_default().insert(split);
+        sessions_here.entry(en.to_string()).or_default().insert(id.to_string());
+        match session_split.get(id) {
+            None => sink.push(ep, row, Some(sc), format!("session {id:?} is not in the manifest")),
+            Some(&s) if s != split => sink.push(ep, row, Some(sc), format!("session {id:?} belongs to {s} in the manifest")),
+            _ => {}
+        }
+        match scene_splits.get(sc) {
+            None => sink.push(ep, row, Some(sc), format!("scene {sc:?} is not in the manifest")),
+            Some(v) if !v.contains(&split) => sink.push(ep, row, Some(sc), format!("scene {sc:?} is not assigned to {split} in the manifest")),
+            _ => {}
+        }
+        let key = (id.to_string(), k);
+        if !frame_keys.contains(&key) {
+            sink.push(ep, row, Some(sc), format!("frame {id}/{k} is not in {split}/{FRAMES_FILE}"));
+        }
+        used.insert(key);
+        match ctx.get_as_series(i) {
+            None => sink.push(ep, row, Some(sc), "context is null".into()),
+            Some(c) => {
+                let c: Vec<Option<u32>> = c.u32().map(|c| c.iter().collect()).unwrap_or_default();
+                if c.len() != m.params.context_frames {
+                    sink.push(ep, row, Some(sc), format!("context has {} frames, expected {}", c.len(), m.params.context_frames));
+                }
+                for (j, x) in c.iter().enumerate() {
+                    match x {
+                        None => sink.push(ep, row, Some(sc), format!("context[{j}] is null")),
+                        Some(x) => {
+                            let earlier = if m.params.pad { *x <= k } else { *x < k };
+                            if !earlier {
+                                sink.push(ep, row, Some(sc), format!("context[{j}] = {x} is not before frame {k}"));
+                            }
+                            let ck = (id.to_string(), *x);
+                            if !frame_keys.contains(&ck) {
+                                sink.push(ep, row, Some(sc), format!("context frame {id}/{x} is not in {split}/{FRAMES_FILE}"));
+                            }
+                            used.insert(ck);
+                        }
+                    }
+                }
+            }
+        }
+        let has_intent = intent.as_ref().is_some_and(|n| n.get(i) == Some(false));
+        if en == "indoor" && has_intent {
+            sink.push(ep, row, Some(sc), "an indoor example has an intent vector".into());
+        }
+        if let Some(ci) = &cint {
+            if let Some(v) = ci.get_as_series(i) {
+                if en == "indoor" {
+                    sink.push(ep, row, Some(sc), "an indoor example has context_intent".into());
+                } else if v.len() != m.params.context_frames {
+                    sink.push(ep, row, Some(sc), format!("context_intent has {} entries, expected {}", v.len(), m.params.context_frames));
+                }
+            }
+        }
+        let (li, ri, fr) = (l.get(i) == Some(true), r.get(i) == Some(true), f.get(i) == Some(true));
+        if !(li || ri || fr) {
+            sink.push(ep, row, Some(sc), "no label is set".into());
+        }
+        let c = counts.entry(en.to_string()).or_default();
+        c.examples += 1;
+        c.classes.add(li, ri, fr);
+        c.relabeled += (src.get(i) == Some("relabel")) as u64;
+        let t = tallies.entry((split, id.to_string())).or_default();
+        t.examples += 1;
+        t.intent += has_intent as u64;
+        t.gps += gps.as_ref().is_some_and(|n| n.get(i) == Some(false)) as u64;
+        env_counts.entry(en.to_string()).or_insert([0; 3])[split.index()] += 1;
+    }
+    for (en, c) in &mut counts {
+        c.sessions = sessions_here.get(en).map_or(0, |s| s.len() as u64);
+    }
+    let mut total = ClassCounts::default();
+    for c in counts.values() {
+        total.merge(&c.classes);
+    }
+    if df.height() as u64 != want.examples {
+        sink.file(ep, format!("has {} examples; the manifest says {}", df.height(), want.examples));
+    }
+    if total != want.classes {
+        sink.file(ep, format!("class counts are {total:?}; the manifest says {:?}", want.classes));
+    }
+    let envs: BTreeSet<&String> = counts.keys().chain(want.by_environment.keys()).collect();
+    for en in envs {
+        let have = counts.get(en).cloned().unwrap_or_default();
+        let said = want.by_environment.get(en).cloned().unwrap_or_default();
+        if have != said {
+            sink.file(ep, format!("{en}: counts are {have:?}; the manifest says {said:?}"));
+        }
+    }
+    let relabeled: u64 = counts.values().map(|c| c.relabeled).sum();
+    if relabeled != want.relabeled {
+        sink.file(ep, format!("{relabeled} relabelled examples; the manifest says {}", want.relabeled));
+    }
+}
+
+/// CRCs of an MCAP file that the reader does not check itself: the data section (in DataEnd)
+/// and the summary section (in the Footer). Zero means "not recorded".
+fn section_crcs(buf: &[u8]) -> std::result::Result<(), String> {
+    let footer = mcap::read::footer(buf).map_err(|e| e.to_string())?;
+    let footer_start = buf.len() - 8 - 29;
+    let data_end = if footer.summary_start > 0 {
+        footer.summary_start as usize
+    } else {
+        footer_start
+    };
+    // DataEnd: opcode, u64 length, u32 crc.
+    let de = data_end.checked_sub(13).ok_or("file too short")?;
+    if buf[de] != 0x0F {
+        return Err("no DataEnd record before the summary".into());
+    }
+    let saved = u32::from_le_bytes(buf[de + 9..de + 13].try_into().expect("4 bytes"));
+    if saved != 0 && crc32fast::hash(&buf[..de]) != saved {
+        return Err(format!("data section CRC mismatch (saved {saved:08x})"));
+    }
+    if footer.summary_crc != 0 && footer.summary_start > 0 {
+        let end = buf.len() - 8 - 4;
+        if crc32fast::hash(&buf[footer.summary_start as usize..end]) != footer.summary_crc {
+            return Err("summary section CRC mismatch".into());
+        }
+    }
+    Ok(())
+}
+
+fn check_mcap(
+    root: &Path,
+    rel: &str,
+    session: &str,
+    split: Split,
+    t: SessionTally,
+    checked: &mut Checked,
+    sink: &mut Sink,
+) {
+    let buf = match std::fs::read(root.join(rel)) {
+        Ok(b) => b,
+        Err(e) => return sink.file(rel, format!("cannot be read: {e}")),
+    };
+    checked.mcap_files += 1;
+    if buf.len() < 8 + 8 + 37 || &buf[..8] != mcap::MAGIC || &buf[buf.len() - 8..] != mcap::MAGIC {
+        return sink.file(rel, "is not an MCAP file (magic bytes missing)".into());
+    }
+    if let Err(e) = section_crcs(&buf) {
+        sink.file(rel, e);
+    }
+    let stream = match mcap::MessageStream::new_with_options(&buf, mcap::read::Options::ValidateChunkCrcs.into()) {
+        Ok(s) => s,
+        Err(e) => return sink.file(rel, format!("cannot be read: {e}")),
+    };
+    let mut n: BTreeMap<String, u64> = BTreeMap::new();
+    let mut bad_images = 0u64;
+    for msg in stream {
+        match msg {
+            Err(e) => {
+                sink.file(rel, format!("unreadable: {e}"));
+                return;
+            }
+            Ok(msg) => {
+                *n.entry(msg.channel.topic.clone()).or_default() += 1;
+                checked.mcap_messages += 1;
+                if msg.channel.topic == TOPIC_CAMERA {
+                    let ok = RawImage::decode(&msg.data[..]).is_ok_and(|im| {
+                        im.encoding == "mono8" && im.data.len() as u64 == im.step as u64 * im.height as u64
+                    });
+                    bad_images += !ok as u64;
+                }
+            }
+        }
+    }
+    if bad_images > 0 {
+        sink.file(rel, format!("{bad_images} {TOPIC_CAMERA} messages are not mono8 RawImages"));
+    }
+    for (topic, want) in [
+        (TOPIC_CAMERA, t.frames),
+        (TOPIC_LABELS, t.examples),
+        (TOPIC_INTENT, t.intent),
+        (TOPIC_GPS, t.gps),
+    ] {
+        let have = n.get(topic).copied().unwrap_or(0);
+        if have != want {
+            sink.file(
+                rel,
+                format!("{topic} has {have} messages; {split} Parquet has {want} for session {session}"),
+            );
+        }
+    }
+    // The session metadata record names this session.
+    match mcap::Summary::read(&buf) {
+        Ok(Some(sum)) => {
+            let named = sum.metadata_indexes.iter().filter(|i| i.name == "session").any(|i| {
+                mcap::read::metadata(&buf, i).is_ok_and(|md| {
+                    md.metadata.get("session_id").map(String::as_str) == Some(session)
+                        && md.metadata.get("split").map(String::as_str) == Some(split.name())
+                })
+            });
+            if !named {
+                sink.file(rel, format!("no session metadata record for {session} in {split}"));
+            }
+        }
+        Ok(None) => sink.file(rel, "has no summary section".into()),
+        Err(e) => sink.file(rel, format!("summary unreadable: {e}")),
+    }
+}
