@@ -45,14 +45,27 @@ pub fn run(a: &SplitArgs) -> anyhow::Result<()> {
         ));
     }
     for (env, r) in &m.ratios {
-        let pct = |v: [f64; 3]| format!("{:.1}/{:.1}/{:.1}", v[0] * 100.0, v[1] * 100.0, v[2] * 100.0);
+        let pct = |v: [f64; 3]| {
+            format!(
+                "{:.1}/{:.1}/{:.1}",
+                v[0] * 100.0,
+                v[1] * 100.0,
+                v[2] * 100.0
+            )
+        };
         let best = match (r.best, r.best_is_exact) {
             (Some(b), true) => format!("best achievable {} (±{:.2} pp)", pct(b), r.best_max_dev_pp),
-            _ => format!("best achievable ±{:.2} pp or worse (lower bound)", r.best_max_dev_pp),
+            _ => format!(
+                "best achievable ±{:.2} pp or worse (lower bound)",
+                r.best_max_dev_pp
+            ),
         };
         lines.push(format!(
             "{env}: {} groups, {} search: achieved {} % (±{:.2} pp from 60/20/20); {best}",
-            r.groups, r.method, pct(r.achieved), r.achieved_max_dev_pp
+            r.groups,
+            r.method,
+            pct(r.achieved),
+            r.achieved_max_dev_pp
         ));
     }
     lines.push(format!(
@@ -62,7 +75,10 @@ pub fn run(a: &SplitArgs) -> anyhow::Result<()> {
         if m.dropped.sessions_without_video.is_empty() {
             String::new()
         } else {
-            format!("; {} sessions without video", m.dropped.sessions_without_video.len())
+            format!(
+                "; {} sessions without video",
+                m.dropped.sessions_without_video.len()
+            )
         }
     ));
     super::emit(&lines.join("\n"))

@@ -25,7 +25,11 @@ pub fn run(a: &ValidateArgs) -> anyhow::Result<bool> {
             }
             eprintln!("{at}: {}", v.problem);
         }
-        eprintln!("{} violation(s) in {}", r.violations.len(), a.dataset_dir.display());
+        eprintln!(
+            "{} violation(s) in {}",
+            r.violations.len(),
+            a.dataset_dir.display()
+        );
     }
     Ok(r.ok)
 }

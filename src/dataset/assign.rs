@@ -176,7 +176,10 @@ fn exhaustive(groups: &[Group], order: &[usize]) -> Vec<Split> {
     }
     let mut counts = base;
     rec(0, &sizes, &mut counts, &mut cur, &mut best, &mut first);
-    let mut out: Vec<Split> = groups.iter().map(|g| g.pin.unwrap_or(Split::Train)).collect();
+    let mut out: Vec<Split> = groups
+        .iter()
+        .map(|g| g.pin.unwrap_or(Split::Train))
+        .collect();
     for (j, &i) in free.iter().enumerate() {
         out[i] = Split::ALL[best.1[j] as usize];
     }
@@ -187,7 +190,10 @@ fn exhaustive(groups: &[Group], order: &[usize]) -> Vec<Split> {
 /// swaps of single groups while they lower the cost.
 fn heuristic(groups: &[Group], order: &[usize]) -> Vec<Split> {
     let n: u64 = groups.iter().map(|g| g.examples).sum();
-    let mut out: Vec<Split> = groups.iter().map(|g| g.pin.unwrap_or(Split::Train)).collect();
+    let mut out: Vec<Split> = groups
+        .iter()
+        .map(|g| g.pin.unwrap_or(Split::Train))
+        .collect();
     let mut counts = [0u64; 3];
     for g in groups {
         if let Some(s) = g.pin {

@@ -61,11 +61,7 @@ fn scan(dir: &Path, pad: bool) -> Result<Scanned> {
 }
 
 /// Runs `f` over `items`, `jobs` at a time, keeping the input order.
-fn par_map<T: Sync, R: Send>(
-    items: &[T],
-    jobs: usize,
-    f: impl Fn(&T) -> R + Sync,
-) -> Vec<R> {
+fn par_map<T: Sync, R: Send>(items: &[T], jobs: usize, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
     let mut out = Vec::with_capacity(items.len());
     for chunk in items.chunks(jobs.max(1)) {
         let got: Vec<R> = std::thread::scope(|sc| {
@@ -102,9 +98,7 @@ fn check_params(sessions: &[Scanned]) -> Result<()> {
                 Location::file(&labels_path(&s.dir)),
                 format!(
                     "made with {k} = {} but {} was made with {k} = {}",
-                    s.params[k],
-                    first.session_id,
-                    first.params[k]
+                    s.params[k], first.session_id, first.params[k]
                 ),
                 "ingest every session with the same parameters (aigd ingest --force)",
             ));
@@ -114,7 +108,11 @@ fn check_params(sessions: &[Scanned]) -> Result<()> {
 }
 
 /// Reads `--assign`: a header of `scene,split` (or `session_id,split`), then one pin per row.
-pub fn read_pins(path: &Path, group: Grouping, known: &BTreeSet<String>) -> Result<BTreeMap<String, Split>> {
+pub fn read_pins(
+    path: &Path,
+    group: Grouping,
+    known: &BTreeSet<String>,
+) -> Result<BTreeMap<String, Split>> {
     let key = match group {
         Grouping::Scene => "scene",
         Grouping::Session => "session_id",
@@ -165,7 +163,11 @@ pub fn read_pins(path: &Path, group: Grouping, known: &BTreeSet<String>) -> Resu
     if !problems.is_empty() {
         return Err(Error::input(
             Location::file(path),
-            format!("{} problem(s):\n  {}", problems.len(), problems.join("\n  ")),
+            format!(
+                "{} problem(s):\n  {}",
+                problems.len(),
+                problems.join("\n  ")
+            ),
             "",
         ));
     }
@@ -181,11 +183,23 @@ struct Prepared {
     mcap: McapCounts,
 }
 
-fn prepare(sc: &Scanned, split: Split, pad: bool, mcap_path: &Path, mcap_rel: &str) -> Result<Prepared> {
+fn prepare(
+    sc: &Scanned,
+    split: Split,
+    pad: bool,
+    mcap_path: &Path,
+    mcap_rel: &str,
+) -> Result<Prepared> {
     let s: SessionLabels = read_session_labels(&labels_path(&sc.dir))?;
     let (ex, dropped): (Vec<Example>, usize) = build_examples(&s.rows, pad);
     let frames_path = sc.dir.join(crate::ingest::FRAMES_FILE);
-    let bad = |m: String| Error::input(Location::file(&frames_path), m, "rebuild it with aigd ingest --force");
+    let bad = |m: String| {
+        Error::input(
+            Location::file(&frames_path),
+            m,
+            "rebuild it with aigd ingest --force",
+        )
+    };
     let file = std::fs::File::open(&frames_path).map_err(|e| Error::io(&frames_path, e))?;
     let df = ParquetReader::new(file)
         .finish()
@@ -222,7 +236,10 @@ fn prepare(sc: &Scanned, split: Split, pad: bool, mcap_path: &Path, mcap_rel: &s
         )));
     }
     // Gray pixels for the MCAP camera topic.
-    let t = frames.column("t").and_then(|c| c.f64().cloned()).map_err(|e| bad(e.to_string()))?;
+    let t = frames
+        .column("t")
+        .and_then(|c| c.f64().cloned())
+        .map_err(|e| bad(e.to_string()))?;
     let idx = frames
         .column("frame_index")
         .and_then(|c| c.u32().cloned())
@@ -281,7 +298,12 @@ fn prepare(sc: &Scanned, split: Split, pad: bool, mcap_path: &Path, mcap_rel: &s
     })
 }
 
-fn batched(path: &Path, schema: &Schema, meta: &str, compress: bool) -> Result<polars::io::parquet::write::BatchedWriter<std::fs::File>> {
+fn batched(
+    path: &Path,
+    schema: &Schema,
+    meta: &str,
+    compress: bool,
+) -> Result<polars::io::parquet::write::BatchedWriter<std::fs::File>> {
     let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
     ParquetWriter::new(file)
         .with_compression(if compress {
@@ -423,7 +445,10 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<M
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "dataset".into());
-    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
     let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
     let result = (|| -> Result<Manifest> {
@@ -433,8 +458,9 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<M
         let mut splits = BTreeMap::new();
         let mut entries = Vec::new();
         for split in Split::ALL {
-            let (summary, mut es) =
-                write_split(&tmp, split, &sessions, &split_of, &key, &params, o.pad, jobs)?;
+            let (summary, mut es) = write_split(
+                &tmp, split, &sessions, &split_of, &key, &params, o.pad, jobs,
+            )?;
             splits.insert(split, summary);
             entries.append(&mut es);
         }

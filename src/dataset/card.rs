@@ -56,7 +56,10 @@ pub fn dataset_card(m: &Manifest) -> String {
         }
     }
     s.push_str("dataset_info:\n");
-    for (config, features) in [("examples", features_examples()), ("frames", features_frames())] {
+    for (config, features) in [
+        ("examples", features_examples()),
+        ("frames", features_frames()),
+    ] {
         let _ = writeln!(s, "- config_name: {config}");
         s.push_str(features);
     }
@@ -70,7 +73,14 @@ pub fn dataset_card(m: &Manifest) -> String {
          {} frames before it as context, and for outdoor walks the GPS fix and the intent \
          vector of the current walking-directions step. Labels look {} s ahead at the heading \
          change over {} s (threshold {}°, heading `{}`).\n",
-        m.tool, m.format, p.fps, p.context_frames, p.horizon_s, p.window_s, p.threshold_deg, p.heading
+        m.tool,
+        m.format,
+        p.fps,
+        p.context_frames,
+        p.horizon_s,
+        p.window_s,
+        p.threshold_deg,
+        p.heading
     );
     s.push_str("Load it with 🤗 datasets:\n\n```python\nfrom datasets import load_dataset\nexamples = load_dataset(\"DATASET_DIR\", \"examples\")  # train, val, test\nframes = load_dataset(\"DATASET_DIR\", \"frames\")\n```\n\n");
     s.push_str("Join an example's `context` indices to `frames` on (`session_id`, `frame_index`) within its split. ");
@@ -86,13 +96,25 @@ pub fn dataset_card(m: &Manifest) -> String {
             let _ = writeln!(
                 s,
                 "| {sp} | {env} | {} | {} | {} | {} | {} | {} |",
-                c.examples, c.classes.left, c.classes.right, c.classes.front, c.classes.multi, c.relabeled
+                c.examples,
+                c.classes.left,
+                c.classes.right,
+                c.classes.front,
+                c.classes.multi,
+                c.relabeled
             );
         }
     }
     s.push_str("\n| environment | groups | search | achieved train/val/test | best achievable |\n|---|---|---|---|---|\n");
     for (env, r) in &m.ratios {
-        let pct = |v: [f64; 3]| format!("{:.1} / {:.1} / {:.1} %", v[0] * 100.0, v[1] * 100.0, v[2] * 100.0);
+        let pct = |v: [f64; 3]| {
+            format!(
+                "{:.1} / {:.1} / {:.1} %",
+                v[0] * 100.0,
+                v[1] * 100.0,
+                v[2] * 100.0
+            )
+        };
         let best = match (&r.best, r.best_is_exact) {
             (Some(b), true) => format!("{} (±{:.2} pp)", pct(*b), r.best_max_dev_pp),
             _ => format!("within ±{:.2} pp (lower bound)", r.best_max_dev_pp),

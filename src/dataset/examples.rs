@@ -119,10 +119,14 @@ pub fn read_session_labels(path: &Path) -> Result<SessionLabels> {
                 .collect()
         }
         DataType::Null => vec![None; df.height()],
-        d => return Err(bad(format!("column \"intent\": {d} where list<f32> was expected"))),
+        d => {
+            return Err(bad(format!(
+                "column \"intent\": {d} where list<f32> was expected"
+            )))
+        }
     };
     let mut rows = Vec::with_capacity(df.height());
-    for i in 0..df.height() {
+    for (i, intent) in intent.into_iter().enumerate() {
         let need = |v: Option<bool>, n: &str| {
             v.ok_or_else(|| bad(format!("row {}: column {n:?} is null", i + 1)))
         };
@@ -143,10 +147,13 @@ pub fn read_session_labels(path: &Path) -> Result<SessionLabels> {
             gps_accuracy_m: acc.get(i),
             step_index: step.get(i),
             maneuver: man.get(i).map(str::to_string),
-            intent: intent[i].clone(),
+            intent,
         });
     }
-    if rows.windows(2).any(|w| w[1].frame_index <= w[0].frame_index) {
+    if rows
+        .windows(2)
+        .any(|w| w[1].frame_index <= w[0].frame_index)
+    {
         return Err(bad("frame_index is not strictly increasing".into()));
     }
     Ok(SessionLabels {
@@ -225,10 +232,7 @@ pub fn examples_schema() -> Schema {
         Field::new("auto_left".into(), DataType::Boolean),
         Field::new("auto_right".into(), DataType::Boolean),
         Field::new("auto_front".into(), DataType::Boolean),
-        Field::new(
-            "context".into(),
-            DataType::List(Box::new(DataType::UInt32)),
-        ),
+        Field::new("context".into(), DataType::List(Box::new(DataType::UInt32))),
         Field::new("gps_lat".into(), DataType::Float64),
         Field::new("gps_lon".into(), DataType::Float64),
         Field::new("step_index".into(), DataType::UInt32),

@@ -74,10 +74,7 @@ pub fn write_session_mcap(
     w.finish().map_err(werr)?;
     let mut inner = w.into_inner();
     inner.flush().map_err(|e| Error::io(path, e))?;
-    inner
-        .get_ref()
-        .sync_all()
-        .map_err(|e| Error::io(path, e))?;
+    inner.get_ref().sync_all().map_err(|e| Error::io(path, e))?;
     Ok(counts)
 }
 

@@ -92,6 +92,16 @@ pub struct ClassCounts {
     pub multi: u64,
 }
 
+impl fmt::Display for ClassCounts {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "LEFT {}, RIGHT {}, FRONT {}, multi-label {}",
+            self.left, self.right, self.front, self.multi
+        )
+    }
+}
+
 impl ClassCounts {
     pub fn add(&mut self, left: bool, right: bool, front: bool) {
         self.left += left as u64;

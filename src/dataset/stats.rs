@@ -65,21 +65,41 @@ pub fn stats(root: &Path) -> Result<Stats> {
     };
     for split in Split::ALL {
         let ep = root.join(split.name()).join(EXAMPLES_FILE);
-        let bad = |m: String| Error::input(Location::file(&ep), m, "run aigd validate on the dataset");
+        let bad =
+            |m: String| Error::input(Location::file(&ep), m, "run aigd validate on the dataset");
         let f = std::fs::File::open(&ep).map_err(|e| Error::io(&ep, e))?;
         let df = ParquetReader::new(f)
             .with_columns(Some(
-                ["session_id", "environment", "frame_index", "left", "right", "front", "label_source"]
-                    .map(String::from)
-                    .to_vec(),
+                [
+                    "session_id",
+                    "environment",
+                    "frame_index",
+                    "left",
+                    "right",
+                    "front",
+                    "label_source",
+                ]
+                .map(String::from)
+                .to_vec(),
             ))
             .finish()
             .map_err(|e| bad(e.to_string()))?;
-        let s = |n: &str| df.column(n).and_then(|c| c.str().cloned()).map_err(|e| bad(e.to_string()));
-        let b = |n: &str| df.column(n).and_then(|c| c.bool().cloned()).map_err(|e| bad(e.to_string()));
+        let s = |n: &str| {
+            df.column(n)
+                .and_then(|c| c.str().cloned())
+                .map_err(|e| bad(e.to_string()))
+        };
+        let b = |n: &str| {
+            df.column(n)
+                .and_then(|c| c.bool().cloned())
+                .map_err(|e| bad(e.to_string()))
+        };
         let (sid, env, src) = (s("session_id")?, s("environment")?, s("label_source")?);
         let (l, r, fr) = (b("left")?, b("right")?, b("front")?);
-        let fi = df.column("frame_index").and_then(|c| c.u32().cloned()).map_err(|e| bad(e.to_string()))?;
+        let fi = df
+            .column("frame_index")
+            .and_then(|c| c.u32().cloned())
+            .map_err(|e| bad(e.to_string()))?;
         let mut by_env: BTreeMap<String, Row> = BTreeMap::new();
         let mut per_session: BTreeMap<(String, String), Vec<(u32, bool)>> = BTreeMap::new();
         for i in 0..df.height() {
@@ -89,7 +109,11 @@ pub fn stats(root: &Path) -> Result<Stats> {
                 environment: en.clone(),
                 ..Row::default()
             });
-            let (li, ri, fi_) = (l.get(i) == Some(true), r.get(i) == Some(true), fr.get(i) == Some(true));
+            let (li, ri, fi_) = (
+                l.get(i) == Some(true),
+                r.get(i) == Some(true),
+                fr.get(i) == Some(true),
+            );
             row.examples += 1;
             row.classes.add(li, ri, fi_);
             row.relabeled += (src.get(i) == Some("relabel")) as u64;
@@ -124,7 +148,13 @@ pub fn table(s: &Stats) -> String {
     let mut out = String::from(
         "split  environment  sessions  examples    LEFT        RIGHT       FRONT          multi   relabelled  turn events  hours\n",
     );
-    let pct = |n: u64, d: u64| if d == 0 { 0.0 } else { n as f64 * 100.0 / d as f64 };
+    let pct = |n: u64, d: u64| {
+        if d == 0 {
+            0.0
+        } else {
+            n as f64 * 100.0 / d as f64
+        }
+    };
     for r in s.rows.iter().chain(std::iter::once(&s.total)) {
         let c = &r.classes;
         let _ = writeln!(
@@ -197,11 +227,39 @@ pub fn plot(s: &Stats) -> image::GrayImage {
                 }
             }
             let label = format!("{:.0}", frac * 100.0);
-            draw_text(&mut img, x + 2, (top + plot_h - bh).saturating_sub(10), &label, 0, 1);
+            draw_text(
+                &mut img,
+                x + 2,
+                (top + plot_h - bh).saturating_sub(10),
+                &label,
+                0,
+                1,
+            );
         }
-        draw_text(&mut img, x0, top + plot_h + 10, &r.split.to_uppercase(), 0, 2);
-        draw_text(&mut img, x0, top + plot_h + 30, &r.environment.to_uppercase(), 0, 1);
-        draw_text(&mut img, x0, top + plot_h + 42, &r.examples.to_string(), 0, 1);
+        draw_text(
+            &mut img,
+            x0,
+            top + plot_h + 10,
+            &r.split.to_uppercase(),
+            0,
+            2,
+        );
+        draw_text(
+            &mut img,
+            x0,
+            top + plot_h + 30,
+            &r.environment.to_uppercase(),
+            0,
+            1,
+        );
+        draw_text(
+            &mut img,
+            x0,
+            top + plot_h + 42,
+            &r.examples.to_string(),
+            0,
+            1,
+        );
     }
     img
 }

@@ -136,7 +136,10 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
         }
     };
     if m.format != FORMAT {
-        sink.file(MANIFEST_FILE, format!("format is {:?}, expected {FORMAT:?}", m.format));
+        sink.file(
+            MANIFEST_FILE,
+            format!("format is {:?}, expected {FORMAT:?}", m.format),
+        );
     }
 
     // Files and checksums.
@@ -157,10 +160,16 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
         }
         let (sha, bytes) = hash_file(&root.join(&f.path))?;
         if bytes != f.bytes {
-            sink.file(&f.path, format!("is {bytes} bytes; the manifest says {}", f.bytes));
+            sink.file(
+                &f.path,
+                format!("is {bytes} bytes; the manifest says {}", f.bytes),
+            );
         }
         if sha != f.sha256 {
-            sink.file(&f.path, format!("sha256 is {sha}; the manifest says {}", f.sha256));
+            sink.file(
+                &f.path,
+                format!("sha256 is {sha}; the manifest says {}", f.sha256),
+            );
         }
     }
 
@@ -169,8 +178,11 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
         .iter()
         .map(|s| (s.session_id.as_str(), s.split))
         .collect();
-    let scene_splits: HashMap<&str, &Vec<Split>> =
-        m.scenes.iter().map(|s| (s.scene.as_str(), &s.splits)).collect();
+    let scene_splits: HashMap<&str, &Vec<Split>> = m
+        .scenes
+        .iter()
+        .map(|s| (s.scene.as_str(), &s.splits))
+        .collect();
     // What the data says, per split.
     let mut seen_scene: BTreeMap<String, BTreeSet<Split>> = BTreeMap::new();
     let mut seen_session: BTreeMap<String, BTreeSet<Split>> = BTreeMap::new();
@@ -203,7 +215,12 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
                         for i in 0..df.height() {
                             let row = Some(i as u64 + 1);
                             let (Some(s), Some(k)) = (sid.get(i), fi.get(i)) else {
-                                sink.push(&fp, row, None, "session_id or frame_index is null".into());
+                                sink.push(
+                                    &fp,
+                                    row,
+                                    None,
+                                    "session_id or frame_index is null".into(),
+                                );
                                 continue;
                             };
                             if !frame_keys.insert((s.to_string(), k)) {
@@ -213,7 +230,12 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
                             let size = bytes.as_ref().and_then(|b| b.get(i)).and_then(png_size);
                             let px = m.params.image_size;
                             match size {
-                                None => sink.push(&fp, row, None, format!("frame {s}/{k}: image is not a PNG")),
+                                None => sink.push(
+                                    &fp,
+                                    row,
+                                    None,
+                                    format!("frame {s}/{k}: image is not a PNG"),
+                                ),
                                 Some((w, h)) if px > 0 && (w != px || h != px) => sink.push(
                                     &fp,
                                     row,
@@ -225,7 +247,14 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
                         }
                         checked.frames += df.height() as u64;
                         if df.height() as u64 != want.frames {
-                            sink.file(&fp, format!("has {} frames; the manifest says {}", df.height(), want.frames));
+                            sink.file(
+                                &fp,
+                                format!(
+                                    "has {} frames; the manifest says {}",
+                                    df.height(),
+                                    want.frames
+                                ),
+                            );
                         }
                     }
                 }
@@ -242,8 +271,19 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
                 }
                 if ok {
                     check_examples(
-                        &df, &ep, split, &m, &frame_keys, &mut used, &session_split, &scene_splits,
-                        &mut seen_scene, &mut seen_session, &mut env_counts, &mut tallies, &mut sink,
+                        &df,
+                        &ep,
+                        split,
+                        &m,
+                        &frame_keys,
+                        &mut used,
+                        &session_split,
+                        &scene_splits,
+                        &mut seen_scene,
+                        &mut seen_session,
+                        &mut env_counts,
+                        &mut tallies,
+                        &mut sink,
                         &want,
                     );
                     checked.examples += df.height() as u64;
@@ -254,7 +294,13 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
             let mut unused: Vec<&(String, u32)> = frame_keys.difference(&used).collect();
             unused.sort();
             if let Some((s, k)) = unused.first() {
-                sink.file(&fp, format!("{} frames are used by no example, the first {s}/{k}", unused.len()));
+                sink.file(
+                    &fp,
+                    format!(
+                        "{} frames are used by no example, the first {s}/{k}",
+                        unused.len()
+                    ),
+                );
             }
         }
     }
@@ -263,18 +309,35 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
     for (scene, splits) in &seen_scene {
         if splits.len() > 1 && m.params.group == Grouping::Scene {
             let names: Vec<&str> = splits.iter().map(|s| s.name()).collect();
-            sink.push(MANIFEST_FILE, None, Some(scene), format!("scene {scene:?} is in {}", names.join(" and ")));
+            sink.push(
+                MANIFEST_FILE,
+                None,
+                Some(scene),
+                format!("scene {scene:?} is in {}", names.join(" and ")),
+            );
         }
     }
     for (session, splits) in &seen_session {
         if splits.len() > 1 {
             let names: Vec<&str> = splits.iter().map(|s| s.name()).collect();
-            sink.file(MANIFEST_FILE, format!("session {session:?} is in {}", names.join(" and ")));
+            sink.file(
+                MANIFEST_FILE,
+                format!("session {session:?} is in {}", names.join(" and ")),
+            );
         }
     }
     for sc in &m.scenes {
         if m.params.group == Grouping::Scene && sc.splits.len() != 1 {
-            sink.push(MANIFEST_FILE, None, Some(&sc.scene), format!("scene {:?} is assigned to {} splits", sc.scene, sc.splits.len()));
+            sink.push(
+                MANIFEST_FILE,
+                None,
+                Some(&sc.scene),
+                format!(
+                    "scene {:?} is assigned to {} splits",
+                    sc.scene,
+                    sc.splits.len()
+                ),
+            );
         }
     }
     // Ratios as recorded.
@@ -285,7 +348,12 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
             continue;
         };
         let share = c.map(|x| x as f64 / n.max(1) as f64);
-        if share.iter().zip(&r.achieved).any(|(a, b)| (a - b).abs() > 1e-9) || r.examples != n {
+        if share
+            .iter()
+            .zip(&r.achieved)
+            .any(|(a, b)| (a - b).abs() > 1e-9)
+            || r.examples != n
+        {
             sink.file(
                 MANIFEST_FILE,
                 format!(
@@ -297,8 +365,19 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
     }
     // MCAP, one file per session.
     for s in &m.sessions {
-        let t = tallies.get(&(s.split, s.session_id.clone())).copied().unwrap_or_default();
-        check_mcap(root, &s.mcap, &s.session_id, s.split, t, &mut checked, &mut sink);
+        let t = tallies
+            .get(&(s.split, s.session_id.clone()))
+            .copied()
+            .unwrap_or_default();
+        check_mcap(
+            root,
+            &s.mcap,
+            &s.session_id,
+            s.split,
+            t,
+            &mut checked,
+            &mut sink,
+        );
     }
     Ok(finish(sink, checked))
 }
@@ -345,7 +424,12 @@ fn check_examples(
 ) {
     let s = |n: &str| df.column(n).ok().and_then(|c| c.str().ok().cloned());
     let b = |n: &str| df.column(n).ok().and_then(|c| c.bool().ok().cloned());
-    let (Some(sid), Some(scene), Some(env), Some(src)) = (s("session_id"), s("scene"), s("environment"), s("label_source")) else {
+    let (Some(sid), Some(scene), Some(env), Some(src)) = (
+        s("session_id"),
+        s("scene"),
+        s("environment"),
+        s("label_source"),
+    ) else {
         return;
     };
     let (Some(l), Some(r), Some(f)) = (b("left"), b("right"), b("front")) else {
@@ -358,32 +442,73 @@ fn check_examples(
         return;
     };
     let intent = df.column("intent").ok().map(|c| c.is_null());
-    let cint = df.column("context_intent").and_then(|c| c.list().cloned()).ok();
+    let cint = df
+        .column("context_intent")
+        .and_then(|c| c.list().cloned())
+        .ok();
     let gps = df.column("gps_lat").ok().map(|c| c.is_null());
     let mut counts: BTreeMap<String, manifest::Counts> = BTreeMap::new();
     let mut sessions_here: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for i in 0..df.height() {
         let row = Some(i as u64 + 1);
-        let (Some(id), Some(sc), Some(en), Some(k)) = (sid.get(i), scene.get(i), env.get(i), fi.get(i)) else {
-            sink.push(ep, row, None, "session_id, scene, environment or frame_index is null".into());
+        let (Some(id), Some(sc), Some(en), Some(k)) =
+            (sid.get(i), scene.get(i), env.get(i), fi.get(i))
+        else {
+            sink.push(
+                ep,
+                row,
+                None,
+                "session_id, scene, environment or frame_index is null".into(),
+            );
             continue;
         };
         seen_scene.entry(sc.to_string()).or_default().insert(split);
-        seen_session.entry(id.to_string()).or_default().insert(split);
-        sessions_here.entry(en.to_string()).or_default().insert(id.to_string());
+        seen_session
+            .entry(id.to_string())
+            .or_default()
+            .insert(split);
+        sessions_here
+            .entry(en.to_string())
+            .or_default()
+            .insert(id.to_string());
         match session_split.get(id) {
-            None => sink.push(ep, row, Some(sc), format!("session {id:?} is not in the manifest")),
-            Some(&s) if s != split => sink.push(ep, row, Some(sc), format!("session {id:?} belongs to {s} in the manifest")),
+            None => sink.push(
+                ep,
+                row,
+                Some(sc),
+                format!("session {id:?} is not in the manifest"),
+            ),
+            Some(&s) if s != split => sink.push(
+                ep,
+                row,
+                Some(sc),
+                format!("session {id:?} belongs to {s} in the manifest"),
+            ),
             _ => {}
         }
         match scene_splits.get(sc) {
-            None => sink.push(ep, row, Some(sc), format!("scene {sc:?} is not in the manifest")),
-            Some(v) if !v.contains(&split) => sink.push(ep, row, Some(sc), format!("scene {sc:?} is not assigned to {split} in the manifest")),
+            None => sink.push(
+                ep,
+                row,
+                Some(sc),
+                format!("scene {sc:?} is not in the manifest"),
+            ),
+            Some(v) if !v.contains(&split) => sink.push(
+                ep,
+                row,
+                Some(sc),
+                format!("scene {sc:?} is not assigned to {split} in the manifest"),
+            ),
             _ => {}
         }
         let key = (id.to_string(), k);
         if !frame_keys.contains(&key) {
-            sink.push(ep, row, Some(sc), format!("frame {id}/{k} is not in {split}/{FRAMES_FILE}"));
+            sink.push(
+                ep,
+                row,
+                Some(sc),
+                format!("frame {id}/{k} is not in {split}/{FRAMES_FILE}"),
+            );
         }
         used.insert(key);
         match ctx.get_as_series(i) {
@@ -391,7 +516,16 @@ fn check_examples(
             Some(c) => {
                 let c: Vec<Option<u32>> = c.u32().map(|c| c.iter().collect()).unwrap_or_default();
                 if c.len() != m.params.context_frames {
-                    sink.push(ep, row, Some(sc), format!("context has {} frames, expected {}", c.len(), m.params.context_frames));
+                    sink.push(
+                        ep,
+                        row,
+                        Some(sc),
+                        format!(
+                            "context has {} frames, expected {}",
+                            c.len(),
+                            m.params.context_frames
+                        ),
+                    );
                 }
                 for (j, x) in c.iter().enumerate() {
                     match x {
@@ -399,11 +533,23 @@ fn check_examples(
                         Some(x) => {
                             let earlier = if m.params.pad { *x <= k } else { *x < k };
                             if !earlier {
-                                sink.push(ep, row, Some(sc), format!("context[{j}] = {x} is not before frame {k}"));
+                                sink.push(
+                                    ep,
+                                    row,
+                                    Some(sc),
+                                    format!("context[{j}] = {x} is not before frame {k}"),
+                                );
                             }
                             let ck = (id.to_string(), *x);
                             if !frame_keys.contains(&ck) {
-                                sink.push(ep, row, Some(sc), format!("context frame {id}/{x} is not in {split}/{FRAMES_FILE}"));
+                                sink.push(
+                                    ep,
+                                    row,
+                                    Some(sc),
+                                    format!(
+                                        "context frame {id}/{x} is not in {split}/{FRAMES_FILE}"
+                                    ),
+                                );
                             }
                             used.insert(ck);
                         }
@@ -413,18 +559,41 @@ fn check_examples(
         }
         let has_intent = intent.as_ref().is_some_and(|n| n.get(i) == Some(false));
         if en == "indoor" && has_intent {
-            sink.push(ep, row, Some(sc), "an indoor example has an intent vector".into());
+            sink.push(
+                ep,
+                row,
+                Some(sc),
+                "an indoor example has an intent vector".into(),
+            );
         }
         if let Some(ci) = &cint {
             if let Some(v) = ci.get_as_series(i) {
                 if en == "indoor" {
-                    sink.push(ep, row, Some(sc), "an indoor example has context_intent".into());
+                    sink.push(
+                        ep,
+                        row,
+                        Some(sc),
+                        "an indoor example has context_intent".into(),
+                    );
                 } else if v.len() != m.params.context_frames {
-                    sink.push(ep, row, Some(sc), format!("context_intent has {} entries, expected {}", v.len(), m.params.context_frames));
+                    sink.push(
+                        ep,
+                        row,
+                        Some(sc),
+                        format!(
+                            "context_intent has {} entries, expected {}",
+                            v.len(),
+                            m.params.context_frames
+                        ),
+                    );
                 }
             }
         }
-        let (li, ri, fr) = (l.get(i) == Some(true), r.get(i) == Some(true), f.get(i) == Some(true));
+        let (li, ri, fr) = (
+            l.get(i) == Some(true),
+            r.get(i) == Some(true),
+            f.get(i) == Some(true),
+        );
         if !(li || ri || fr) {
             sink.push(ep, row, Some(sc), "no label is set".into());
         }
@@ -446,22 +615,44 @@ fn check_examples(
         total.merge(&c.classes);
     }
     if df.height() as u64 != want.examples {
-        sink.file(ep, format!("has {} examples; the manifest says {}", df.height(), want.examples));
+        sink.file(
+            ep,
+            format!(
+                "has {} examples; the manifest says {}",
+                df.height(),
+                want.examples
+            ),
+        );
     }
     if total != want.classes {
-        sink.file(ep, format!("class counts are {total:?}; the manifest says {:?}", want.classes));
+        sink.file(
+            ep,
+            format!(
+                "class counts are {total}; the manifest says {}",
+                want.classes
+            ),
+        );
     }
     let envs: BTreeSet<&String> = counts.keys().chain(want.by_environment.keys()).collect();
     for en in envs {
         let have = counts.get(en).cloned().unwrap_or_default();
         let said = want.by_environment.get(en).cloned().unwrap_or_default();
         if have != said {
-            sink.file(ep, format!("{en}: counts are {have:?}; the manifest says {said:?}"));
+            sink.file(ep, format!(
+                "{en}: {} examples in {} sessions, {} relabelled, {}; the manifest says {} examples in {} sessions, {} relabelled, {}",
+                have.examples, have.sessions, have.relabeled, have.classes, said.examples, said.sessions, said.relabeled, said.classes
+            ));
         }
     }
     let relabeled: u64 = counts.values().map(|c| c.relabeled).sum();
     if relabeled != want.relabeled {
-        sink.file(ep, format!("{relabeled} relabelled examples; the manifest says {}", want.relabeled));
+        sink.file(
+            ep,
+            format!(
+                "{relabeled} relabelled examples; the manifest says {}",
+                want.relabeled
+            ),
+        );
     }
 }
 
@@ -513,7 +704,10 @@ fn check_mcap(
     if let Err(e) = section_crcs(&buf) {
         sink.file(rel, e);
     }
-    let stream = match mcap::MessageStream::new_with_options(&buf, mcap::read::Options::ValidateChunkCrcs.into()) {
+    let stream = match mcap::MessageStream::new_with_options(
+        &buf,
+        mcap::read::Options::ValidateChunkCrcs.into(),
+    ) {
         Ok(s) => s,
         Err(e) => return sink.file(rel, format!("cannot be read: {e}")),
     };
@@ -530,7 +724,8 @@ fn check_mcap(
                 checked.mcap_messages += 1;
                 if msg.channel.topic == TOPIC_CAMERA {
                     let ok = RawImage::decode(&msg.data[..]).is_ok_and(|im| {
-                        im.encoding == "mono8" && im.data.len() as u64 == im.step as u64 * im.height as u64
+                        im.encoding == "mono8"
+                            && im.data.len() as u64 == im.step as u64 * im.height as u64
                     });
                     bad_images += !ok as u64;
                 }
@@ -538,7 +733,10 @@ fn check_mcap(
         }
     }
     if bad_images > 0 {
-        sink.file(rel, format!("{bad_images} {TOPIC_CAMERA} messages are not mono8 RawImages"));
+        sink.file(
+            rel,
+            format!("{bad_images} {TOPIC_CAMERA} messages are not mono8 RawImages"),
+        );
     }
     for (topic, want) in [
         (TOPIC_CAMERA, t.frames),
@@ -550,21 +748,30 @@ fn check_mcap(
         if have != want {
             sink.file(
                 rel,
-                format!("{topic} has {have} messages; {split} Parquet has {want} for session {session}"),
+                format!(
+                    "{topic} has {have} messages; {split} Parquet has {want} for session {session}"
+                ),
             );
         }
     }
     // The session metadata record names this session.
     match mcap::Summary::read(&buf) {
         Ok(Some(sum)) => {
-            let named = sum.metadata_indexes.iter().filter(|i| i.name == "session").any(|i| {
-                mcap::read::metadata(&buf, i).is_ok_and(|md| {
-                    md.metadata.get("session_id").map(String::as_str) == Some(session)
-                        && md.metadata.get("split").map(String::as_str) == Some(split.name())
-                })
-            });
+            let named = sum
+                .metadata_indexes
+                .iter()
+                .filter(|i| i.name == "session")
+                .any(|i| {
+                    mcap::read::metadata(&buf, i).is_ok_and(|md| {
+                        md.metadata.get("session_id").map(String::as_str) == Some(session)
+                            && md.metadata.get("split").map(String::as_str) == Some(split.name())
+                    })
+                });
             if !named {
-                sink.file(rel, format!("no session metadata record for {session} in {split}"));
+                sink.file(
+                    rel,
+                    format!("no session metadata record for {session} in {split}"),
+                );
             }
         }
         Ok(None) => sink.file(rel, "has no summary section".into()),

@@ -39,6 +39,35 @@ def check_list_f32(name, col, length):
             fail(f"row {i}: {name} has {len(v)} values, expected {length}")
 
 
+def is_list(t):
+    return pa.types.is_list(t) or pa.types.is_large_list(t) or pa.types.is_list_view(t)
+
+
+def check_list_u32(name, col, length):
+    """list<uint32> with exactly `length` values in every row."""
+    t = col.type
+    if not is_list(t) or t.value_type != pa.uint32():
+        fail(f"column {name} has type {t}, expected list<uint32>")
+    for i, v in enumerate(col.to_pylist()):
+        if v is not None and len(v) != length:
+            fail(f"row {i}: {name} has {len(v)} values, expected {length}")
+
+
+def check_list_list_f32(name, col, outer, inner):
+    """list<list<float32>>: `outer` entries where not null, each null or `inner` values."""
+    t = col.type
+    if not is_list(t) or not is_list(t.value_type) or t.value_type.value_type != pa.float32():
+        fail(f"column {name} has type {t}, expected list<list<float32>>")
+    for i, v in enumerate(col.to_pylist()):
+        if v is None:
+            continue
+        if len(v) != outer:
+            fail(f"row {i}: {name} has {len(v)} entries, expected {outer}")
+        for j, w in enumerate(v):
+            if w is not None and len(w) != inner:
+                fail(f"row {i}: {name}[{j}] has {len(w)} values, expected {inner}")
+
+
 def check_image(name, col):
     """struct{bytes: binary PNG, path: string, always null}; each PNG 128x128 8-bit grey."""
     t = col.type
@@ -73,6 +102,10 @@ def main(path, schema_path):
             check_image(c["name"], col)
         elif c["type"] == "list<float32>":
             check_list_f32(c["name"], col, 15)
+        elif c["type"] == "list<uint32>":
+            check_list_u32(c["name"], col, c.get("length", 10))
+        elif c["type"] == "list<list<float32>>":
+            check_list_list_f32(c["name"], col, c.get("length", 10), 15)
         elif col.type not in TYPES[c["type"]]:
             fail(f"column {c['name']} has type {col.type}, expected {c['type']}")
         if not c["nullable"] and col.null_count:
