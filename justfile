@@ -10,17 +10,23 @@ default:
 build:
     cargo build --bin aigd
 
-# Ingest the bundled fixture sessions (labels and frames) into out/demo and print a summary
+# Ingest the bundled fixture sessions, split them into a dataset, validate it and print its
+# class distribution (out/demo/{work,dataset,classes.png})
 demo: build
-    "${CARGO_TARGET_DIR:-target}/debug/aigd" ingest fixtures/sessions/* -o out/demo --force
+    "${CARGO_TARGET_DIR:-target}/debug/aigd" ingest fixtures/sessions/* -o out/demo/work --force
+    "${CARGO_TARGET_DIR:-target}/debug/aigd" split out/demo/work -o out/demo/dataset --force
+    "${CARGO_TARGET_DIR:-target}/debug/aigd" validate out/demo/dataset
+    "${CARGO_TARGET_DIR:-target}/debug/aigd" stats out/demo/dataset --plot out/demo/classes.png --force
 
 # Run the whole test suite: unit, property and integration tests, with the Python readers
 test:
     cargo test --no-fail-fast
 
-# Benchmark video ingest against ffmpeg (speed ratio, peak memory); see docs/performance.md
+# Benchmarks: video ingest against ffmpeg, and dataset assembly on 1 h and 3 h corpora (time,
+# peak memory); see docs/performance.md
 bench runs="5": build
     bench/video.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
+    bench/split.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
 
 # Print the label accuracy figures on synthetic sessions and the real hallway walk
 eval:

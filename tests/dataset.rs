@@ -822,3 +822,56 @@ fn one_hour_across_ten_scenes() {
     }
     println!("{out}");
 }
+
+/// Rerun (rerun-sdk's CLI) checks and converts every MCAP file: it knows the Foxglove schemas.
+#[test]
+fn rerun_reads_every_mcap_file() {
+    let ds = dataset();
+    let m = manifest(ds);
+    // Rerun writes its first-run analytics notice and config under XDG_CONFIG_HOME.
+    let home = tempfile::tempdir().unwrap();
+    let rerun = |args: &[&str]| {
+        let o = std::process::Command::new("rerun")
+            .args(args)
+            .env("XDG_CONFIG_HOME", home.path())
+            .stdin(std::process::Stdio::null())
+            .output()
+            .expect("rerun runs; ./dev installs rerun-sdk");
+        assert!(o.status.success(), "rerun {args:?}: {}", stderr(&o));
+        // Drop terminal colours.
+        let text = format!("{}{}", stdout(&o), stderr(&o));
+        let mut plain = String::new();
+        let mut esc = false;
+        for c in text.chars() {
+            match (esc, c) {
+                (false, '\u{1b}') => esc = true,
+                (true, 'm') => esc = false,
+                (true, _) => {}
+                (false, c) => plain.push(c),
+            }
+        }
+        plain
+    };
+    for s in m["sessions"].as_array().unwrap() {
+        let p = ds.join(s["mcap"].as_str().unwrap());
+        let check = rerun(&["mcap", "check", "--full", p.to_str().unwrap()]);
+        let outdoor = s["environment"] == "outdoor";
+        let topics: &[&str] = if outdoor {
+            &["/camera/gray", "/gps", "/labels", "/intent"]
+        } else {
+            &["/camera/gray", "/labels"]
+        };
+        for topic in topics {
+            let line = check
+                .lines()
+                .find(|l| l.split_whitespace().nth(3) == Some(*topic))
+                .unwrap_or_else(|| panic!("{topic} missing from rerun's check:\n{check}"));
+            assert!(line.trim_start().starts_with("ok"), "{line}");
+        }
+    }
+    let first = ds.join(m["sessions"][0]["mcap"].as_str().unwrap());
+    let rrd = home.path().join("first.rrd");
+    let conv = rerun(&["mcap", "convert", first.to_str().unwrap(), "-o", rrd.to_str().unwrap()]);
+    assert!(conv.contains("/camera/gray") && conv.contains("/labels"), "{conv}");
+    assert!(std::fs::metadata(&rrd).unwrap().len() > 10_000);
+}

@@ -21,7 +21,7 @@ fn fixtures_match_their_regeneration_script() {
         .map(|e| e.unwrap().file_name())
         .collect();
     names.sort();
-    assert_eq!(names.len(), 4);
+    assert_eq!(names.len(), 5);
     for n in &names {
         let mut files: Vec<_> = std::fs::read_dir(bundled.join(n))
             .unwrap()
@@ -71,7 +71,7 @@ fn walk_size(p: &std::path::Path) -> u64 {
 #[test]
 fn fixtures_label_to_their_truth() {
     let dir = tempfile::tempdir().unwrap();
-    for n in ["synth-11", "synth-12", "synth-13", "synth-14"] {
+    for n in ["synth-11", "synth-12", "synth-13", "synth-14", "synth-15"] {
         let sd = root().join("fixtures/sessions").join(n);
         let out = dir.path().join(n);
         ok(&["label", sd.to_str().unwrap(), "-o", out.to_str().unwrap()]);

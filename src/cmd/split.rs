@@ -24,6 +24,16 @@ pub fn run(a: &SplitArgs) -> anyhow::Result<()> {
         assign: a.assign.clone(),
     };
     let m = split_dataset(&dirs, &a.out_dir, &o)?;
+    for (env, r) in &m.ratios {
+        for (share, name) in r.achieved.iter().zip(["train", "val", "test"]) {
+            if *share == 0.0 && r.examples > 0 {
+                eprintln!(
+                    "warning: {env}: {name} has no examples ({} groups cannot fill three splits)",
+                    r.groups
+                );
+            }
+        }
+    }
     if a.json {
         let summary = serde_json::json!({
             "dataset": a.out_dir, "splits": m.splits, "ratios": m.ratios,
