@@ -40,8 +40,56 @@ pub enum Command {
     Validate(ValidateArgs),
     /// Print a dataset's class distribution per split and environment, turn events and hours.
     Stats(StatsArgs),
+    /// Turn a phone app's export (folder or zip) into an aigd-session/1 directory.
+    #[command(subcommand)]
+    Import(ImportCommand),
     /// Write synthetic sessions with a known heading trajectory and their expected labels.
     Synth(SynthArgs),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum ImportCommand {
+    /// A phyphox CSV export (Accelerometer, Gyroscope, Magnetometer, optional Location).
+    Phyphox(PhyphoxArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ImportCommon {
+    /// The session directory to create.
+    #[arg(short, long = "out")]
+    pub out_dir: PathBuf,
+    /// Scene name for session.json (splits keep scenes apart).
+    #[arg(long)]
+    pub scene: String,
+    /// indoor or outdoor.
+    #[arg(long, value_parser = parse_env)]
+    pub environment: Environment,
+    /// Session id (default: the export's name, made safe).
+    #[arg(long)]
+    pub session_id: Option<String>,
+    /// Replace an existing session directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Largest total size a zip export may unpack to, MB (zip-bomb guard).
+    #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_unzipped_mb: u64,
+    /// Most entries a zip export may hold.
+    #[arg(long, default_value_t = 10000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_entries: u64,
+}
+
+#[derive(Debug, Args)]
+pub struct PhyphoxArgs {
+    /// The export: a zip file or its unzipped folder.
+    pub export: PathBuf,
+    #[command(flatten)]
+    pub common: ImportCommon,
+    /// Absolute start of the recording, Unix seconds, when the export has no meta/time.csv.
+    #[arg(long, value_parser = number)]
+    pub start_time: Option<f64>,
 }
 
 #[derive(Debug, Args)]

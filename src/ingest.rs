@@ -300,13 +300,19 @@ fn write_record(
 }
 
 /// Moves a finished temporary directory into place, replacing an older one.
-fn replace_dir(tmp: &Path, out: &Path) -> Result<()> {
+pub(crate) fn replace_dir(tmp: &Path, out: &Path) -> Result<()> {
     for entry in std::fs::read_dir(tmp).map_err(|e| Error::io(tmp, e))? {
         let p = entry.map_err(|e| Error::io(tmp, e))?.path();
         std::fs::File::open(&p)
             .and_then(|f| f.sync_all())
             .map_err(|e| Error::io(&p, e))?;
     }
+    swap_into_place(tmp, out)
+}
+
+/// Renames the finished directory `tmp` to `out`, replacing an older `out` (moved aside first,
+/// removed after).
+pub(crate) fn swap_into_place(tmp: &Path, out: &Path) -> Result<()> {
     if out.exists() {
         let old = out.with_file_name(format!(
             ".{}.old-{}",

@@ -183,7 +183,7 @@ fn hallway_session(dir: &Path) -> std::path::PathBuf {
 fn reference_heading(t0: f64, half: f64) -> impl Fn(f64) -> f64 {
     let tr = aigd::import::phyphox::read_track(
         &realdata("phyphox-hallway-loop").join("Gyroscope.csv"),
-        "rad/s",
+        aigd::import::phyphox::Quantity::AngularRate,
     )
     .unwrap();
     let mut h = vec![0.0];

@@ -871,7 +871,16 @@ fn rerun_reads_every_mcap_file() {
     }
     let first = ds.join(m["sessions"][0]["mcap"].as_str().unwrap());
     let rrd = home.path().join("first.rrd");
-    let conv = rerun(&["mcap", "convert", first.to_str().unwrap(), "-o", rrd.to_str().unwrap()]);
-    assert!(conv.contains("/camera/gray") && conv.contains("/labels"), "{conv}");
+    let conv = rerun(&[
+        "mcap",
+        "convert",
+        first.to_str().unwrap(),
+        "-o",
+        rrd.to_str().unwrap(),
+    ]);
+    assert!(
+        conv.contains("/camera/gray") && conv.contains("/labels"),
+        "{conv}"
+    );
     assert!(std::fs::metadata(&rrd).unwrap().len() > 10_000);
 }

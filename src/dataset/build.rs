@@ -515,7 +515,7 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<M
         std::fs::write(&mp, text).map_err(|e| Error::io(&mp, e))?;
         sync_tree(&tmp)?;
         crate::write::atomic::check_new(out, o.force)?;
-        replace(&tmp, out)?;
+        crate::ingest::swap_into_place(&tmp, out)?;
         Ok(m)
     })();
     if result.is_err() {
@@ -599,24 +599,4 @@ fn sync_tree(root: &Path) -> Result<()> {
             .map_err(|e| Error::io(&p, e))?;
     }
     Ok(())
-}
-
-/// Moves the finished temporary tree into place, replacing an older dataset (`--force`).
-fn replace(tmp: &Path, out: &Path) -> Result<()> {
-    if out.exists() {
-        let old = out.with_file_name(format!(
-            ".{}.old-{}",
-            out.file_name().unwrap_or_default().to_string_lossy(),
-            std::process::id()
-        ));
-        std::fs::rename(out, &old).map_err(|e| Error::io(out, e))?;
-        std::fs::rename(tmp, out).map_err(|e| Error::io(out, e))?;
-        if old.is_dir() {
-            std::fs::remove_dir_all(&old).map_err(|e| Error::io(&old, e))
-        } else {
-            std::fs::remove_file(&old).map_err(|e| Error::io(&old, e))
-        }
-    } else {
-        std::fs::rename(tmp, out).map_err(|e| Error::io(out, e))
-    }
 }

@@ -3,7 +3,7 @@
 
 use super::CONTEXT;
 use crate::error::{Error, Location, Result};
-use crate::write::parquet::METADATA_KEY;
+use crate::write::parquet::aigd_metadata;
 use polars::prelude::*;
 use std::path::Path;
 
@@ -49,16 +49,7 @@ pub fn read_session_labels(path: &Path) -> Result<SessionLabels> {
     };
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut reader = ParquetReader::new(file);
-    let meta: serde_json::Value = reader
-        .get_metadata()
-        .ok()
-        .and_then(|m| m.key_value_metadata().clone())
-        .and_then(|kv| {
-            kv.into_iter()
-                .find(|k| k.key == METADATA_KEY)
-                .and_then(|k| k.value)
-        })
-        .and_then(|v| serde_json::from_str(&v).ok())
+    let meta = aigd_metadata(&mut reader)
         .ok_or_else(|| bad("no aigd metadata: not written by aigd".into()))?;
     let text = |k: &str| -> Result<String> {
         meta[k].as_str().map(str::to_string).ok_or_else(|| {

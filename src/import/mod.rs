@@ -1,2 +1,3 @@
-//! Importers, one file per foreign format.
+//! Importers, one file per foreign format; `archive.rs` opens exports (folders or zips) safely.
+pub mod archive;
 pub mod phyphox;

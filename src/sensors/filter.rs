@@ -58,7 +58,7 @@ impl Butterworth {
     /// `order` must be even and at least 2. The cutoff is clamped below Nyquist.
     pub fn lowpass(order: usize, cutoff_hz: f64, fs_hz: f64) -> Butterworth {
         assert!(
-            order >= 2 && order % 2 == 0,
+            order >= 2 && order.is_multiple_of(2),
             "Butterworth order must be even"
         );
         let cutoff = cutoff_hz.min(0.45 * fs_hz);

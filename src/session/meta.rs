@@ -198,7 +198,7 @@ fn validate(meta: &SessionMeta, dir: &Path, path: &Path) -> Result<()> {
     Ok(())
 }
 
-fn is_safe_id(s: &str) -> bool {
+pub fn is_safe_id(s: &str) -> bool {
     !s.is_empty()
         && s.len() <= 128
         && !s.starts_with('.')

@@ -6,7 +6,7 @@ mod sensors_csv;
 
 pub(crate) use sensors_csv::csv_error;
 
-pub use meta::{read_meta, Axis, Environment, SessionMeta, VideoRef, FORMAT};
+pub use meta::{is_safe_id, read_meta, Axis, Environment, SessionMeta, VideoRef, FORMAT};
 pub use sensors_csv::{read_sensors, read_sensors_with, SensorChecks, Sensors, SENSOR_COLUMNS};
 
 use crate::error::Result;

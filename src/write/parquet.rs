@@ -243,6 +243,22 @@ impl FramesWriter {
     }
 }
 
+/// The JSON under the `aigd` key of a Parquet file's key-value metadata, if any.
+pub fn aigd_metadata<R: polars::io::mmap::MmapBytesReader>(
+    reader: &mut ParquetReader<R>,
+) -> Option<serde_json::Value> {
+    reader
+        .get_metadata()
+        .ok()
+        .and_then(|m| m.key_value_metadata().clone())
+        .and_then(|kv| {
+            kv.into_iter()
+                .find(|k| k.key == METADATA_KEY)
+                .and_then(|k| k.value)
+        })
+        .and_then(|v| serde_json::from_str(&v).ok())
+}
+
 /// Reads labels.parquet back: the session id, the frames (in file order, with their automatic
 /// labels, so turn ids survive relabelling) and the `aigd`
 /// metadata (parameters), for the worklist and relabelling.
@@ -263,16 +279,7 @@ pub fn read_labels(
     };
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut reader = ParquetReader::new(file);
-    let meta: serde_json::Value = reader
-        .get_metadata()
-        .ok()
-        .and_then(|m| m.key_value_metadata().clone())
-        .and_then(|kv| {
-            kv.into_iter()
-                .find(|k| k.key == METADATA_KEY)
-                .and_then(|k| k.value)
-        })
-        .and_then(|v| serde_json::from_str(&v).ok())
+    let meta = aigd_metadata(&mut reader)
         .ok_or_else(|| bad("no aigd metadata: not written by aigd".into()))?;
     let df = reader
         .finish()

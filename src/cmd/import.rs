@@ -1,0 +1,148 @@
+use crate::cli::{ImportCommand, ImportCommon, PhyphoxArgs};
+use aigd::import::archive::{Export, Limits};
+use aigd::import::phyphox;
+use aigd::session::{is_safe_id, Environment, SessionMeta, FORMAT};
+use aigd::write::session::{sensors_csv, write_session_dir, SessionFile};
+use serde_json::json;
+use std::path::Path;
+
+pub fn run(c: &ImportCommand) -> anyhow::Result<()> {
+    match c {
+        ImportCommand::Phyphox(a) => phyphox_run(a),
+    }
+}
+
+fn limits(c: &ImportCommon) -> Limits {
+    Limits {
+        max_entries: c.max_entries as usize,
+        max_bytes: c.max_unzipped_mb.saturating_mul(1 << 20),
+    }
+}
+
+/// The session id: `--session-id`, else the export's name with unsafe characters replaced.
+fn session_id(c: &ImportCommon, export: &Path) -> anyhow::Result<String> {
+    if let Some(id) = &c.session_id {
+        anyhow::ensure!(
+            is_safe_id(id),
+            "--session-id {id:?} is not 1-128 characters of A-Z a-z 0-9 . _ - (not starting with '.')"
+        );
+        return Ok(id.clone());
+    }
+    let stem = export
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let stem = stem.strip_suffix(".zip").unwrap_or(&stem);
+    let mut id: String = stem
+        .chars()
+        .map(|ch| {
+            if ch.is_ascii_alphanumeric() || "._-".contains(ch) {
+                ch
+            } else {
+                '-'
+            }
+        })
+        .take(128)
+        .collect();
+    while id.starts_with('.') {
+        id.remove(0);
+    }
+    anyhow::ensure!(
+        is_safe_id(&id),
+        "cannot make a session id from {stem:?}; pass --session-id"
+    );
+    Ok(id)
+}
+
+/// Median sampling interval and the number of gaps longer than 1 s.
+fn rate_and_gaps(t: &[f64]) -> (f64, usize) {
+    let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let gaps = d.iter().filter(|&&x| x > 1.0).count();
+    d.sort_by(f64::total_cmp);
+    let med = d.get(d.len() / 2).copied().unwrap_or(f64::NAN);
+    (1.0 / med, gaps)
+}
+
+fn phyphox_run(a: &PhyphoxArgs) -> anyhow::Result<()> {
+    let c = &a.common;
+    let id = session_id(c, &a.export)?;
+    if c.out_dir.exists() && !c.force {
+        return Err(aigd::Error::Exists {
+            path: c.out_dir.clone(),
+        }
+        .into());
+    }
+    let mut export = Export::open(&a.export, limits(c))?;
+    let imp = phyphox::import(&mut export, a.start_time)?;
+    let s = &imp.sensors;
+    let csv = sensors_csv(
+        (0..s.t.len()).map(|i| {
+            (
+                s.t[i],
+                s.acc[i].into(),
+                s.gyr[i].into(),
+                s.mag[i].into(),
+                None,
+            )
+        }),
+        false,
+    );
+    let mut files = vec![SessionFile {
+        name: "sensors.csv".into(),
+        bytes: csv.into_bytes(),
+    }];
+    let mut notes = vec![format!(
+        "imported from the phyphox export {} by {}; start time from {}",
+        a.export.file_name().unwrap_or_default().to_string_lossy(),
+        aigd::TOOL,
+        match imp.start_source {
+            phyphox::StartSource::MetaTimeCsv => "meta/time.csv",
+            phyphox::StartSource::Flag => "--start-time",
+        }
+    )];
+    let gps_written = match (&imp.gps_csv, c.environment) {
+        (Some(g), Environment::Outdoor) => {
+            files.push(SessionFile {
+                name: "gps.csv".into(),
+                bytes: g.clone().into_bytes(),
+            });
+            true
+        }
+        (Some(_), Environment::Indoor) => {
+            notes.push("Location.csv not imported: indoor session".into());
+            false
+        }
+        _ => false,
+    };
+    let meta = SessionMeta {
+        format: FORMAT.into(),
+        session_id: id.clone(),
+        scene: c.scene.clone(),
+        environment: c.environment,
+        forward_axis: None,
+        video: None,
+        route_index: None,
+        notes: Some(notes.join("; ")),
+    };
+    write_session_dir(&c.out_dir, c.force, &meta, &files)?;
+    let (rate, gaps) = rate_and_gaps(&s.t);
+    let span = s.t.last().unwrap_or(&0.0) - s.t.first().unwrap_or(&0.0);
+    if c.json {
+        return super::emit(
+            &json!({
+                "session_id": id, "out_dir": c.out_dir, "rows": s.t.len(), "rate_hz": rate,
+                "gaps": gaps, "duration_s": span, "start_time": imp.start_time,
+                "start_source": imp.start_source, "gps_fixes": imp.gps_fixes,
+                "gps_dropped": imp.gps_dropped, "gps_written": gps_written,
+            })
+            .to_string(),
+        );
+    }
+    super::emit(&format!(
+        "{id}: {} rows at {rate:.1} Hz (gyroscope time base), {span:.1} s, {gaps} gaps over 1 s, GPS {}{} -> {}",
+        s.t.len(),
+        if gps_written { format!("{} fixes", imp.gps_fixes) } else { "not written".into() },
+        if imp.gps_dropped > 0 { format!(" ({} without accuracy dropped)", imp.gps_dropped) } else { String::new() },
+        c.out_dir.display()
+    ))
+}

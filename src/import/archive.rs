@@ -1,0 +1,250 @@
+//! An app's export, as a folder or a zip, read without writing anything: zip entries are checked
+//! up front (no absolute paths, no `..`, no symlinks, a capped number of entries and a capped
+//! total size) and then read into memory on demand, with the size cap enforced on the bytes
+//! actually inflated, not on what the archive claims.
+
+use crate::error::{Error, Location, Result};
+use std::collections::BTreeMap;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+/// Caps on a zip export.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    pub max_entries: usize,
+    pub max_bytes: u64,
+}
+
+impl Default for Limits {
+    fn default() -> Limits {
+        Limits {
+            max_entries: 10_000,
+            max_bytes: 4 << 30,
+        }
+    }
+}
+
+/// A folder, or a checked zip. Names are relative paths with `/`, relative to the folder that
+/// holds the export's files (a zip's single top-level folder is looked through).
+pub enum Export {
+    Dir(PathBuf),
+    Zip {
+        path: PathBuf,
+        archive: zip::ZipArchive<std::fs::File>,
+        /// Relative name → index in the archive.
+        entries: BTreeMap<String, usize>,
+        limits: Limits,
+        read_so_far: u64,
+    },
+}
+
+fn bad_zip(path: &Path, problem: String) -> Error {
+    Error::input(
+        Location::file(path),
+        problem,
+        "export again from the app, or unzip it yourself and pass the folder",
+    )
+}
+
+/// Why a zip entry name is unsafe, if it is.
+pub fn unsafe_name(name: &str) -> Option<&'static str> {
+    let n = name.replace('\\', "/");
+    if n.starts_with('/') || n.as_bytes().get(1) == Some(&b':') {
+        return Some("an absolute path");
+    }
+    if n.split('/').any(|c| c == "..") {
+        return Some("a path with `..`");
+    }
+    None
+}
+
+impl Export {
+    pub fn open(path: &Path, limits: Limits) -> Result<Export> {
+        if path.is_dir() {
+            return Ok(Export::Dir(path.to_path_buf()));
+        }
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let mut archive = zip::ZipArchive::new(file)
+            .map_err(|e| bad_zip(path, format!("neither a folder nor a readable zip: {e}")))?;
+        if archive.len() > limits.max_entries {
+            return Err(bad_zip(
+                path,
+                format!(
+                    "{} entries; at most {} are accepted (a zip bomb?)",
+                    archive.len(),
+                    limits.max_entries
+                ),
+            ));
+        }
+        let mut names = Vec::new();
+        let mut total = 0u64;
+        for i in 0..archive.len() {
+            let e = archive
+                .by_index_raw(i)
+                .map_err(|e| bad_zip(path, format!("entry {i}: {e}")))?;
+            let name = e
+                .name()
+                .map_err(|err| bad_zip(path, format!("entry {i}: unreadable name: {err}")))?
+                .to_string();
+            if let Some(why) = unsafe_name(&name) {
+                return Err(bad_zip(path, format!("entry {name:?} is {why}; refused")));
+            }
+            if e.is_symlink() {
+                return Err(bad_zip(
+                    path,
+                    format!("entry {name:?} is a symbolic link; refused"),
+                ));
+            }
+            total = total.saturating_add(e.size());
+            if total > limits.max_bytes {
+                return Err(bad_zip(
+                    path,
+                    format!(
+                        "its entries unpack to more than {} bytes (a zip bomb?)",
+                        limits.max_bytes
+                    ),
+                ));
+            }
+            if !e.is_dir() {
+                names.push((name, i));
+            }
+        }
+        // Look through one top-level folder that holds everything.
+        let prefix = common_folder(names.iter().map(|(n, _)| n.as_str()));
+        let entries = names
+            .into_iter()
+            .map(|(n, i)| (n[prefix.len()..].to_string(), i))
+            .collect();
+        Ok(Export::Zip {
+            path: path.to_path_buf(),
+            archive,
+            entries,
+            limits,
+            read_so_far: 0,
+        })
+    }
+
+    /// Where the export is, for messages: `EXPORT` or `EXPORT!/name` inside a zip.
+    pub fn location(&self, name: &str) -> PathBuf {
+        match self {
+            Export::Dir(d) => d.join(name),
+            Export::Zip { path, .. } => PathBuf::from(format!("{}!/{name}", path.display())),
+        }
+    }
+
+    /// The relative names of every file.
+    pub fn names(&self) -> Vec<String> {
+        match self {
+            Export::Dir(d) => {
+                let mut out = Vec::new();
+                walk(d, d, &mut out);
+                out.sort();
+                out
+            }
+            Export::Zip { entries, .. } => entries.keys().cloned().collect(),
+        }
+    }
+
+    /// The bytes of `name`, or None when the export has no such file.
+    pub fn read(&mut self, name: &str) -> Result<Option<Vec<u8>>> {
+        match self {
+            Export::Dir(d) => {
+                let p = d.join(name);
+                if !p.is_file() {
+                    return Ok(None);
+                }
+                std::fs::read(&p).map(Some).map_err(|e| Error::io(&p, e))
+            }
+            Export::Zip {
+                path,
+                archive,
+                entries,
+                limits,
+                read_so_far,
+            } => {
+                let Some(&i) = entries.get(name) else {
+                    return Ok(None);
+                };
+                let e = archive
+                    .by_index(i)
+                    .map_err(|e| bad_zip(path, format!("{name}: {e}")))?;
+                let room = limits.max_bytes.saturating_sub(*read_so_far);
+                let mut buf = Vec::new();
+                e.take(room + 1)
+                    .read_to_end(&mut buf)
+                    .map_err(|e| bad_zip(path, format!("{name}: cannot inflate: {e}")))?;
+                if buf.len() as u64 > room {
+                    return Err(bad_zip(
+                        path,
+                        format!(
+                            "{name} inflates past the {} byte cap (its header understates it: a zip bomb?)",
+                            limits.max_bytes
+                        ),
+                    ));
+                }
+                *read_so_far += buf.len() as u64;
+                Ok(Some(buf))
+            }
+        }
+    }
+}
+
+fn walk(root: &Path, d: &Path, out: &mut Vec<String>) {
+    let Ok(rd) = std::fs::read_dir(d) else {
+        return;
+    };
+    for e in rd.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            walk(root, &p, out);
+        } else if let Ok(rel) = p.strip_prefix(root) {
+            out.push(
+                rel.components()
+                    .map(|c| c.as_os_str().to_string_lossy())
+                    .collect::<Vec<_>>()
+                    .join("/"),
+            );
+        }
+    }
+}
+
+/// `dir/` when every name starts with the same single folder, else "".
+fn common_folder<'a>(names: impl Iterator<Item = &'a str>) -> String {
+    let mut prefix: Option<String> = None;
+    for n in names {
+        let Some((first, _)) = n.split_once('/') else {
+            return String::new();
+        };
+        match &prefix {
+            None => prefix = Some(format!("{first}/")),
+            Some(p) if n.starts_with(p.as_str()) => {}
+            Some(_) => return String::new(),
+        }
+    }
+    prefix.unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unsafe_names_are_named() {
+        assert_eq!(unsafe_name("/etc/passwd"), Some("an absolute path"));
+        assert_eq!(unsafe_name("C:\\x.csv"), Some("an absolute path"));
+        assert_eq!(unsafe_name("a/../../x"), Some("a path with `..`"));
+        assert_eq!(unsafe_name("..\\x"), Some("a path with `..`"));
+        assert_eq!(unsafe_name("export/Accelerometer.csv"), None);
+        assert_eq!(unsafe_name("a..b.csv"), None);
+    }
+
+    #[test]
+    fn one_top_folder_is_looked_through() {
+        assert_eq!(
+            common_folder(["x/a.csv", "x/meta/time.csv"].into_iter()),
+            "x/"
+        );
+        assert_eq!(common_folder(["x/a.csv", "b.csv"].into_iter()), "");
+        assert_eq!(common_folder(["x/a.csv", "y/b.csv"].into_iter()), "");
+    }
+}

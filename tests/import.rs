@@ -1,0 +1,306 @@
+//! `aigd import phyphox`: the real hallway walk, units, start times, zips, and zip attacks.
+
+mod common;
+use common::*;
+use std::path::{Path, PathBuf};
+
+fn hallway() -> PathBuf {
+    realdata("phyphox-hallway-loop")
+}
+
+fn import(export: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut a = vec![
+        "import",
+        "phyphox",
+        export.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--scene",
+        "hallway loop",
+        "--environment",
+        "indoor",
+    ];
+    a.extend_from_slice(extra);
+    run(&a)
+}
+
+fn zip(args: &[&str]) {
+    let o = std::process::Command::new("python3")
+        .arg(root().join("tests/tools/make_zip.py"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// sensors.csv as rows of numbers.
+fn sensors(dir: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(dir.join("sensors.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn hallway_walk_imports_and_labels_as_the_foundation_expects() {
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("hallway");
+    let o = import(&hallway(), &out, &["--start-time", "1700000000", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["session_id"], "phyphox-hallway-loop");
+    assert_eq!(r["start_source"], "flag");
+    assert_eq!(r["gaps"], 0);
+    let rate = r["rate_hz"].as_f64().unwrap();
+    assert!((95.0..105.0).contains(&rate), "{rate} Hz");
+    let meta = validate_session_json(&out.join("session.json"));
+    assert!(meta.status.success(), "{}", stderr(&meta));
+    let rows = sensors(&out);
+    assert_eq!(rows.len() as u64, r["rows"].as_u64().unwrap());
+    assert!((rows[0][0] - 1_700_000_000.0).abs() < 1.0);
+    // Labels: the foundation's figures for this walk (docs/labels.md): four LEFT runs.
+    let l = t.path().join("labels");
+    ok(&["label", out.to_str().unwrap(), "-o", l.to_str().unwrap()]);
+    let (labels, _) = read_labels(&l.join("labels.parquet"));
+    let s: String = labels.iter().map(|r| r.letter()).collect();
+    assert_eq!(s.len(), 209);
+    assert!(!s.contains('R'), "{s}");
+    let runs = s.split('F').filter(|r| !r.is_empty()).count();
+    assert_eq!(runs, 4, "{s}");
+    assert_eq!(s.matches('L').count(), 23, "{s}");
+}
+
+#[test]
+fn start_time_comes_from_meta_time_csv_else_the_flag_else_an_error() {
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("s");
+    let o = import(&hallway(), &out, &[]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("meta/time.csv: missing") && e.contains("--start-time"),
+        "{e}"
+    );
+    assert!(!out.exists());
+    // A zip with meta/time.csv: its START event sets the start, and the flag is not needed.
+    let z = t.path().join("walk.zip");
+    zip(&[
+        "folder",
+        z.to_str().unwrap(),
+        hallway().to_str().unwrap(),
+        "export",
+    ]);
+    zip(&[
+        "add", z.to_str().unwrap(), "export/meta/time.csv",
+        "\"event\",\"experiment time\",\"system time\",\"system time text\"\n\"START\",0.000000000E0,1.700000000250E9,\"x\"\n",
+    ]);
+    let o = import(&z, &out, &["--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["start_source"], "meta_time_csv");
+    assert_eq!(r["session_id"], "walk");
+    // The same rows as the folder with the same start from the flag.
+    let f = t.path().join("folder");
+    assert!(import(&hallway(), &f, &["--start-time", "1700000000.25"])
+        .status
+        .success());
+    assert_eq!(
+        std::fs::read(out.join("sensors.csv")).unwrap(),
+        std::fs::read(f.join("sensors.csv")).unwrap()
+    );
+    // Never overwritten without --force.
+    let o = import(&z, &out, &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("already exists"), "{}", stderr(&o));
+    assert!(import(&z, &out, &["--force"]).status.success());
+}
+
+/// Rewrites the hallway export's first 3000 rows in other units (ms, g, deg/s, nT).
+fn other_units(dir: &Path) {
+    std::fs::create_dir_all(dir).unwrap();
+    let conv = |name: &str, unit: &str, f: f64, head: [&str; 4]| {
+        let text = std::fs::read_to_string(hallway().join(name)).unwrap();
+        let mut out = format!(
+            "\"{}\",\"{}\",\"{}\",\"{}\"\n",
+            head[0], head[1], head[2], head[3]
+        )
+        .replace("UNIT", unit);
+        for l in text.lines().skip(1).take(3000) {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            out.push_str(&format!(
+                "{:.9E},{:.9E},{:.9E},{:.9E}\n",
+                v[0] * 1000.0,
+                v[1] * f,
+                v[2] * f,
+                v[3] * f
+            ));
+        }
+        std::fs::write(dir.join(name), out).unwrap();
+    };
+    conv(
+        "Accelerometer.csv",
+        "g",
+        1.0 / 9.80665,
+        [
+            "Time (ms)",
+            "Acceleration x (UNIT)",
+            "Acceleration y (UNIT)",
+            "Acceleration z (UNIT)",
+        ],
+    );
+    conv(
+        "Gyroscope.csv",
+        "deg/s",
+        180.0 / std::f64::consts::PI,
+        [
+            "Time (ms)",
+            "Gyroscope x (UNIT)",
+            "Gyroscope y (UNIT)",
+            "Gyroscope z (UNIT)",
+        ],
+    );
+    conv(
+        "Magnetometer.csv",
+        "nT",
+        1000.0,
+        [
+            "Time (ms)",
+            "Magnetic field x (UNIT)",
+            "Magnetic field y (UNIT)",
+            "Magnetic field z (UNIT)",
+        ],
+    );
+}
+
+#[test]
+fn units_are_read_from_the_headers() {
+    let t = tempfile::tempdir().unwrap();
+    let other = t.path().join("other");
+    other_units(&other);
+    let si = t.path().join("si");
+    std::fs::create_dir_all(&si).unwrap();
+    for n in ["Accelerometer.csv", "Gyroscope.csv", "Magnetometer.csv"] {
+        let text = std::fs::read_to_string(hallway().join(n)).unwrap();
+        let head: Vec<&str> = text.lines().take(3001).collect();
+        std::fs::write(si.join(n), head.join("\n") + "\n").unwrap();
+    }
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    assert!(import(&other, &a, &["--start-time", "1700000000"])
+        .status
+        .success());
+    assert!(import(&si, &b, &["--start-time", "1700000000"])
+        .status
+        .success());
+    let (ra, rb) = (sensors(&a), sensors(&b));
+    assert_eq!(ra.len(), rb.len());
+    for (x, y) in ra.iter().zip(&rb) {
+        for (p, q) in x.iter().zip(y) {
+            assert!((p - q).abs() < 2e-5 * q.abs().max(1.0), "{x:?} vs {y:?}");
+        }
+    }
+    // An unknown unit is refused, with where it is.
+    let acc = other.join("Accelerometer.csv");
+    let text = std::fs::read_to_string(&acc)
+        .unwrap()
+        .replacen("(g)", "(furlong/s^2)", 1);
+    std::fs::write(&acc, text).unwrap();
+    let o = import(&other, &t.path().join("c"), &["--start-time", "1700000000"]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("Accelerometer.csv:1:2: unit \"furlong/s^2\"") && e.contains("m/s^2, m/s², g"),
+        "{e}"
+    );
+    assert!(!t.path().join("c").exists());
+}
+
+#[test]
+fn a_missing_sensor_is_named() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path().join("partial");
+    std::fs::create_dir_all(&d).unwrap();
+    for n in ["Accelerometer.csv", "Gyroscope.csv"] {
+        std::fs::copy(hallway().join(n), d.join(n)).unwrap();
+    }
+    let o = import(&d, &t.path().join("s"), &["--start-time", "1700000000"]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("Magnetometer.csv: missing"), "{e}");
+}
+
+#[test]
+fn outdoor_location_becomes_gps_csv() {
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("s");
+    let o = run(&[
+        "import",
+        "phyphox",
+        hallway().to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--scene",
+        "x",
+        "--environment",
+        "outdoor",
+        "--start-time",
+        "1700000000",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let gps = std::fs::read_to_string(out.join("gps.csv")).unwrap();
+    assert!(gps.starts_with("time,lat,lon,accuracy_m,altitude_m\n"));
+    assert_eq!(
+        gps.lines().count() as u64 - 1,
+        r["gps_fixes"].as_u64().unwrap()
+    );
+    assert!(r["gps_fixes"].as_u64().unwrap() > 0);
+    let first: Vec<f64> = gps
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert!(
+        (first[1] - 43.565153).abs() < 1e-5 && (first[2] - 1.392584).abs() < 1e-5,
+        "{first:?}"
+    );
+}
+
+#[test]
+fn zip_attacks_are_refused_and_nothing_is_written() {
+    for (kind, needle, extra) in [
+        ("dotdot", "is a path with `..`; refused", &[][..]),
+        ("absolute", "is an absolute path; refused", &[][..]),
+        ("symlink", "is a symbolic link; refused", &[][..]),
+        (
+            "many",
+            "entries; at most 20 are accepted",
+            &["--max-entries", "20"][..],
+        ),
+        (
+            "bomb",
+            "unpack to more than 1048576 bytes",
+            &["--max-unzipped-mb", "1"][..],
+        ),
+    ] {
+        let t = tempfile::tempdir().unwrap();
+        let z = t.path().join("evil.zip");
+        zip(&["evil", z.to_str().unwrap(), kind]);
+        let out = t.path().join("out").join("session");
+        let mut args = vec!["--start-time", "1700000000"];
+        args.extend_from_slice(extra);
+        let o = import(&z, &out, &args);
+        assert_eq!(o.status.code(), Some(1), "{kind}");
+        assert!(stderr(&o).contains(needle), "{kind}: {}", stderr(&o));
+        let names: Vec<String> = std::fs::read_dir(t.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names, ["evil.zip"], "{kind} wrote something");
+        assert!(!Path::new("/tmp/aigd-evil.csv").exists());
+    }
+}

@@ -1,0 +1,54 @@
+#!/usr/bin/env python3
+"""Builds zip exports for the import tests, including hostile ones.
+
+usage:
+  make_zip.py folder ZIP DIR [PREFIX]       every file of DIR, under PREFIX/ when given
+  make_zip.py add ZIP NAME TEXT             append an entry NAME with TEXT
+  make_zip.py evil ZIP KIND                 KIND: dotdot, absolute, symlink, many, bomb
+"""
+import os
+import stat
+import sys
+import zipfile
+
+
+def main(cmd, path, *args):
+    if cmd == "folder":
+        root, prefix = args[0], (args[1] + "/" if len(args) > 1 else "")
+        with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+            for dirpath, _, files in os.walk(root):
+                for f in sorted(files):
+                    full = os.path.join(dirpath, f)
+                    rel = os.path.relpath(full, root).replace(os.sep, "/")
+                    z.write(full, prefix + rel)
+    elif cmd == "add":
+        with zipfile.ZipFile(path, "a", zipfile.ZIP_DEFLATED) as z:
+            z.writestr(args[0], args[1])
+    elif cmd == "evil":
+        kind = args[0]
+        with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("Accelerometer.csv", "\"Time (s)\",\"X (m/s^2)\",\"Y (m/s^2)\",\"Z (m/s^2)\"\n")
+            if kind == "dotdot":
+                z.writestr("../evil.csv", "x")
+            elif kind == "absolute":
+                z.writestr("/tmp/aigd-evil.csv", "x")
+            elif kind == "symlink":
+                info = zipfile.ZipInfo("Gyroscope.csv")
+                info.create_system = 3
+                info.external_attr = (stat.S_IFLNK | 0o777) << 16
+                z.writestr(info, "/etc/passwd")
+            elif kind == "many":
+                for i in range(50):
+                    z.writestr(f"f{i}.csv", "x")
+            elif kind == "bomb":
+                z.writestr("Gyroscope.csv", b"0" * (64 << 20))
+            else:
+                sys.exit(f"unknown kind {kind}")
+    else:
+        sys.exit(__doc__)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 4:
+        sys.exit(__doc__)
+    main(*sys.argv[1:])
