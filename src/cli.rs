@@ -51,6 +51,26 @@ pub enum Command {
 pub enum ImportCommand {
     /// A phyphox CSV export (Accelerometer, Gyroscope, Magnetometer, optional Location).
     Phyphox(PhyphoxArgs),
+    /// A Sensor Logger export (iOS or Android): per-sensor CSVs, optional Camera video.
+    Sensorlogger(SensorLoggerArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct SensorLoggerArgs {
+    /// The export: the app's zip or its unzipped folder.
+    pub export: PathBuf,
+    #[command(flatten)]
+    pub common: ImportCommon,
+    /// Override the detected sign convention of acceleration and gravity: android (also iOS
+    /// with "Standardise Units & Frames" on) or ios.
+    #[arg(long, value_enum)]
+    pub signs: Option<SignsArg>,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum SignsArg {
+    Android,
+    Ios,
 }
 
 #[derive(Debug, Args)]

@@ -304,3 +304,258 @@ fn zip_attacks_are_refused_and_nothing_is_written() {
         assert!(!Path::new("/tmp/aigd-evil.csv").exists());
     }
 }
+
+// ---- Sensor Logger ----
+
+fn sensorlogger(export: &Path, out: &Path, env: &str, extra: &[&str]) -> std::process::Output {
+    let mut a = vec![
+        "import",
+        "sensorlogger",
+        export.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--scene",
+        "street",
+        "--environment",
+        env,
+    ];
+    a.extend_from_slice(extra);
+    run(&a)
+}
+
+fn make_sl(session: &Path, out: &Path, platform: &str, opts: &[&str]) {
+    let o = std::process::Command::new("python3")
+        .arg(root().join("tests/tools/make_sensorlogger.py"))
+        .args([session.to_str().unwrap(), out.to_str().unwrap(), platform])
+        .args(opts)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+fn labels_of(session: &Path, out: &Path) -> String {
+    ok(&[
+        "label",
+        session.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let (rows, _) = read_labels(&out.join("labels.parquet"));
+    rows.iter().map(|r| r.letter()).collect()
+}
+
+/// An outdoor synthetic walk with video and GPS, the session the exports are made from.
+fn street(dir: &Path) -> PathBuf {
+    synth(
+        dir,
+        5,
+        &[
+            "--duration",
+            "90",
+            "--video",
+            "--environment",
+            "outdoor",
+            "--scene",
+            "street",
+        ],
+    )
+}
+
+#[test]
+fn sensor_logger_exports_import_to_the_session_they_were_made_from() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = street(&t.path().join("s"));
+    let want = sensors(&orig);
+    let want_labels = labels_of(&orig, &t.path().join("l0"));
+    for (name, platform, opts, signs) in [
+        (
+            "ios",
+            "ios",
+            &["--standardised", "no", "--camera"][..],
+            "ios",
+        ),
+        ("android", "android", &["--camera"][..], "android"),
+        (
+            "standardised",
+            "ios",
+            &["--standardised", "yes", "--camera"][..],
+            "android",
+        ),
+    ] {
+        let e = t.path().join(name);
+        make_sl(&orig, &e, platform, opts);
+        // As a folder and as the app's zip.
+        let z = t.path().join(format!("{name}.zip"));
+        zip(&["folder", z.to_str().unwrap(), e.to_str().unwrap()]);
+        for (k, src) in [("dir", &e), ("zip", &z)] {
+            let out = t.path().join(format!("{name}-{k}"));
+            let o = sensorlogger(src, &out, "outdoor", &["--json"]);
+            assert!(o.status.success(), "{name} {k}: {}", stderr(&o));
+            let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+            assert_eq!(r["signs"]["signs"], signs, "{name}");
+            assert!(
+                r["signs"]["reason"]
+                    .as_str()
+                    .unwrap()
+                    .contains("dip agrees"),
+                "{r}"
+            );
+            assert_eq!(r["steps"], true);
+            let got = sensors(&out);
+            assert_eq!(got.len(), want.len(), "{name} {k}");
+            for (a, b) in got.iter().zip(&want) {
+                for (p, q) in a.iter().zip(b) {
+                    assert!(
+                        (p - q).abs() <= 1e-6 * q.abs().max(1.0),
+                        "{name} {k}: {a:?} vs {b:?}"
+                    );
+                }
+            }
+            assert!(out.join("gps.csv").is_file());
+            let v = validate_session_json(&out.join("session.json"));
+            assert!(v.status.success(), "{}", stderr(&v));
+            if k == "zip" {
+                assert_eq!(
+                    labels_of(&out, &t.path().join(format!("l-{name}"))),
+                    want_labels,
+                    "{name}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn sensor_logger_sensors_on_their_own_clocks_are_merged_at_the_gyro_rate() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = street(&t.path().join("s"));
+    let e = t.path().join("e");
+    make_sl(&orig, &e, "android", &["--mag-every", "3"]);
+    let out = t.path().join("o");
+    let o = sensorlogger(&e, &out, "outdoor", &["--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let mag = r["sources"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["file"] == "Magnetometer.csv")
+        .unwrap();
+    let gyr = r["sources"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["file"] == "Gyroscope.csv")
+        .unwrap();
+    assert!((gyr["rate_hz"].as_f64().unwrap() - 10.0).abs() < 0.1);
+    assert!(
+        (mag["rate_hz"].as_f64().unwrap() - 10.0 / 3.0).abs() < 0.1,
+        "{mag}"
+    );
+    assert!((r["rate_hz"].as_f64().unwrap() - 10.0).abs() < 0.1);
+    let a = labels_of(&orig, &t.path().join("la"));
+    let b = labels_of(&out, &t.path().join("lb"));
+    let same = a.chars().zip(b.chars()).filter(|(x, y)| x == y).count();
+    assert!(
+        same * 100 >= a.len() * 97,
+        "{same} of {} frames agree",
+        a.len()
+    );
+}
+
+#[test]
+fn sensor_logger_camera_video_falls_back_to_the_file_name_with_a_warning() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = street(&t.path().join("s"));
+    let e = t.path().join("e");
+    make_sl(&orig, &e, "ios", &["--camera"]);
+    let out = t.path().join("o");
+    let o = sensorlogger(&e, &out, "outdoor", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let w = stderr(&o);
+    assert!(
+        w.contains("timed-metadata track") && w.contains("several hundred ms later"),
+        "{w}"
+    );
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("session.json")).unwrap()).unwrap();
+    let o_m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(orig.join("session.json")).unwrap()).unwrap();
+    assert!(
+        (m["video"]["start_time"].as_f64().unwrap() - o_m["video"]["start_time"].as_f64().unwrap())
+            .abs()
+            < 1e-3
+    );
+    assert_eq!(
+        std::fs::read(out.join("clip.mp4")).unwrap(),
+        std::fs::read(orig.join("clip.mp4")).unwrap()
+    );
+    let (wa, wb) = (t.path().join("wa"), t.path().join("wb"));
+    let ra: serde_json::Value = serde_json::from_str(&ok(&[
+        "ingest",
+        orig.to_str().unwrap(),
+        "-o",
+        wa.to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    let rb: serde_json::Value = serde_json::from_str(&ok(&[
+        "ingest",
+        out.to_str().unwrap(),
+        "-o",
+        wb.to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    assert_eq!(
+        ra["sessions"][0]["frames"], rb["sessions"][0]["frames"],
+        "{ra} {rb}"
+    );
+}
+
+#[test]
+fn sensor_logger_ambiguous_or_contradicting_signs_are_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = street(&t.path().join("s"));
+    // iOS, Metadata.csv silent on standardisation, and no Location.csv: cannot be decided.
+    let e = t.path().join("e");
+    make_sl(&orig, &e, "ios", &["--standardised", "absent"]);
+    std::fs::remove_file(e.join("Location.csv")).unwrap();
+    let out = t.path().join("o");
+    let o = sensorlogger(&e, &out, "indoor", &[]);
+    assert_eq!(o.status.code(), Some(1));
+    let msg = stderr(&o);
+    assert!(
+        msg.contains("sign convention is ambiguous") && msg.contains("--signs"),
+        "{msg}"
+    );
+    assert!(!out.exists());
+    // --signs decides.
+    assert!(sensorlogger(&e, &out, "indoor", &["--signs", "ios"])
+        .status
+        .success());
+    assert_eq!(sensors(&out).len(), sensors(&orig).len());
+    // Metadata says Android, the data is iOS-signed: the dip disagrees, refused.
+    let f = t.path().join("f");
+    make_sl(&orig, &f, "ios", &["--standardised", "no"]);
+    let meta = std::fs::read_to_string(f.join("Metadata.csv"))
+        .unwrap()
+        .replace(",ios,", ",android,");
+    std::fs::write(f.join("Metadata.csv"), meta).unwrap();
+    let o = sensorlogger(&f, &t.path().join("o2"), "outdoor", &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("the magnetic dip at the recorded latitude says Ios"),
+        "{}",
+        stderr(&o)
+    );
+    // Without gravity the iOS acceleration cannot be completed.
+    std::fs::remove_file(f.join("Gravity.csv")).unwrap();
+    let o = sensorlogger(&f, &t.path().join("o3"), "outdoor", &["--signs", "ios"]);
+    assert!(
+        stderr(&o)
+            .contains("Gravity.csv: missing; Accelerometer.csv holds acceleration without gravity"),
+        "{}",
+        stderr(&o)
+    );
+}

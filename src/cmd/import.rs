@@ -1,6 +1,8 @@
-use crate::cli::{ImportCommand, ImportCommon, PhyphoxArgs};
+use crate::cli::{ImportCommand, ImportCommon, PhyphoxArgs, SensorLoggerArgs, SignsArg};
 use aigd::import::archive::{Export, Limits};
 use aigd::import::phyphox;
+use aigd::import::sensorlogger::{self, Signs};
+use aigd::session::VideoRef;
 use aigd::session::{is_safe_id, Environment, SessionMeta, FORMAT};
 use aigd::write::session::{sensors_csv, write_session_dir, SessionFile};
 use serde_json::json;
@@ -9,6 +11,7 @@ use std::path::Path;
 pub fn run(c: &ImportCommand) -> anyhow::Result<()> {
     match c {
         ImportCommand::Phyphox(a) => phyphox_run(a),
+        ImportCommand::Sensorlogger(a) => sensorlogger_run(a),
     }
 }
 
@@ -143,6 +146,132 @@ fn phyphox_run(a: &PhyphoxArgs) -> anyhow::Result<()> {
         s.t.len(),
         if gps_written { format!("{} fixes", imp.gps_fixes) } else { "not written".into() },
         if imp.gps_dropped > 0 { format!(" ({} without accuracy dropped)", imp.gps_dropped) } else { String::new() },
+        c.out_dir.display()
+    ))
+}
+
+fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
+    let c = &a.common;
+    let id = session_id(c, &a.export)?;
+    if c.out_dir.exists() && !c.force {
+        return Err(aigd::Error::Exists {
+            path: c.out_dir.clone(),
+        }
+        .into());
+    }
+    let mut export = Export::open(&a.export, limits(c))?;
+    let forced = a.signs.map(|s| match s {
+        SignsArg::Android => Signs::Android,
+        SignsArg::Ios => Signs::Ios,
+    });
+    let imp = sensorlogger::import(&mut export, forced, &a.export)?;
+    let s = &imp.sensors;
+    let steps = s.steps.as_ref();
+    let csv = sensors_csv(
+        (0..s.t.len()).map(|i| {
+            (
+                s.t[i],
+                s.acc[i].into(),
+                s.gyr[i].into(),
+                s.mag[i].into(),
+                steps.map(|v| v[i]),
+            )
+        }),
+        imp.with_steps,
+    );
+    let mut files = vec![SessionFile {
+        name: "sensors.csv".into(),
+        bytes: csv.into_bytes(),
+    }];
+    let mut warnings = imp.warnings.clone();
+    let mut notes = vec![format!(
+        "imported from the Sensor Logger export {} by {}; signs {:?} ({})",
+        a.export.file_name().unwrap_or_default().to_string_lossy(),
+        aigd::TOOL,
+        imp.signs.signs,
+        imp.signs.reason
+    )];
+    if let Some(m) = &imp.metadata {
+        notes.push(format!(
+            "platform {}, app {}",
+            m.platform.as_deref().unwrap_or("?"),
+            m.app_version.as_deref().unwrap_or("?")
+        ));
+    }
+    let gps_written = match (&imp.gps_csv, c.environment) {
+        (Some(g), Environment::Outdoor) => {
+            files.push(SessionFile {
+                name: "gps.csv".into(),
+                bytes: g.clone().into_bytes(),
+            });
+            true
+        }
+        (Some(_), Environment::Indoor) => {
+            notes.push("Location.csv not imported: indoor session".into());
+            false
+        }
+        _ => false,
+    };
+    if let Some(o) = &imp.orientation_csv {
+        files.push(SessionFile {
+            name: "orientation.csv".into(),
+            bytes: o.clone().into_bytes(),
+        });
+    }
+    let mut video = None;
+    if let Some((name, t)) = &imp.video {
+        let bytes = export.read(name)?.unwrap_or_default();
+        files.push(SessionFile {
+            name: "clip.mp4".into(),
+            bytes,
+        });
+        warnings.push(format!(
+            "{name}: video.start_time is the file name's time {t:.3}, which Sensor Logger sets at the session start; the video really starts several hundred ms later (about 0.7 s on slow phones). This version does not read the mp4's timed-metadata track yet; correct video.start_time by hand if you know the offset"
+        ));
+        notes.push(format!(
+            "video.start_time from the file name {name} (not the timed-metadata track)"
+        ));
+        video = Some(VideoRef {
+            path: "clip.mp4".into(),
+            start_time: *t,
+        });
+    }
+    let meta = SessionMeta {
+        format: FORMAT.into(),
+        session_id: id.clone(),
+        scene: c.scene.clone(),
+        environment: c.environment,
+        forward_axis: None,
+        video,
+        route_index: None,
+        notes: Some(notes.join("; ")),
+    };
+    write_session_dir(&c.out_dir, c.force, &meta, &files)?;
+    for w in &warnings {
+        eprintln!("warning: {id}: {w}");
+    }
+    let (rate, gaps) = rate_and_gaps(&s.t);
+    let span = s.t.last().unwrap_or(&0.0) - s.t.first().unwrap_or(&0.0);
+    if c.json {
+        return super::emit(
+            &json!({
+                "session_id": id, "out_dir": c.out_dir, "rows": s.t.len(), "rate_hz": rate,
+                "gaps": gaps, "duration_s": span, "signs": imp.signs, "sources": imp.sources,
+                "metadata": imp.metadata, "gps_fixes": imp.gps_fixes, "gps_dropped": imp.gps_dropped,
+                "gps_written": gps_written, "steps": imp.with_steps,
+                "orientation": imp.orientation_csv.is_some(), "video": imp.video.as_ref().map(|v| &v.0),
+                "warnings": warnings,
+            })
+            .to_string(),
+        );
+    }
+    super::emit(&format!(
+        "{id}: {} rows at {rate:.1} Hz (gyroscope time base), {span:.1} s, {gaps} gaps over 1 s, signs {:?} ({}), GPS {}{} -> {}",
+        s.t.len(),
+        imp.signs.signs,
+        imp.signs.reason,
+        if gps_written { format!("{} fixes", imp.gps_fixes) } else { "not written".into() },
+        if imp.video.is_some() { ", video" } else { "" },
         c.out_dir.display()
     ))
 }

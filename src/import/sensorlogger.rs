@@ -1,0 +1,652 @@
+//! Sensor Logger exports (iOS and Android), documented in the app's repository
+//! (awesome-sensor-logger: UNITS.md, CROSSPLATFORM.md, COORDINATES.md): one CSV per sensor with
+//! `time` (Unix epoch, ns) and `seconds_elapsed`, axes written `z,y,x` and read here by name.
+//!
+//! - Acceleration with gravity is `TotalAcceleration.csv` (Android) or `Accelerometer.csv`
+//!   (without gravity) plus `Gravity.csv`.
+//! - iOS and Android differ by a sign on every acceleration and gravity axis unless
+//!   "Standardise Units & Frames" was on (then everything follows Android). The convention is
+//!   decided from Metadata.csv and checked against the data (the magnetic dip, where the
+//!   hemisphere is known from Location.csv); an export that cannot be decided is refused.
+//! - Every sensor is merged onto the gyroscope's time base by linear interpolation.
+//!
+//! See docs/import.md.
+
+use super::archive::Export;
+use crate::error::{Error, Location, Result};
+use crate::sensors::filter::interp;
+use crate::session::{csv_error, Sensors};
+use nalgebra::Vector3;
+use serde::Serialize;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// One Sensor Logger CSV: times (Unix s) and named numeric columns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    pub t: Vec<f64>,
+    pub cols: HashMap<String, Vec<f64>>,
+}
+
+impl Table {
+    fn col(&self, name: &str, path: &Path) -> Result<&[f64]> {
+        self.cols.get(name).map(|v| v.as_slice()).ok_or_else(|| {
+            let mut have: Vec<&String> = self.cols.keys().collect();
+            have.sort();
+            Error::input(
+                Location::line(path, 1),
+                format!("no {name:?} column (has time and {have:?})"),
+                "export from Sensor Logger as CSV",
+            )
+        })
+    }
+    fn xyz(&self, path: &Path) -> Result<Vec<Vector3<f64>>> {
+        let (x, y, z) = (
+            self.col("x", path)?,
+            self.col("y", path)?,
+            self.col("z", path)?,
+        );
+        Ok((0..self.t.len())
+            .map(|i| Vector3::new(x[i], y[i], z[i]))
+            .collect())
+    }
+}
+
+/// Parses a Sensor Logger CSV. `numeric` names the columns to read as numbers; others are
+/// ignored. `time` must be integer nanoseconds since the epoch and strictly increasing (rows
+/// repeating the previous time are dropped).
+pub fn parse_table(bytes: &[u8], path: &Path, numeric: &[&str]) -> Result<Table> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(bytes);
+    let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
+    let tc = headers.iter().position(|h| h == "time").ok_or_else(|| {
+        Error::input(
+            Location::line(path, 1),
+            format!(
+                "no \"time\" column (header {:?})",
+                headers.iter().collect::<Vec<_>>()
+            ),
+            "Sensor Logger CSVs start with time (ns since the epoch) and seconds_elapsed",
+        )
+    })?;
+    let wanted: Vec<(usize, &str)> = numeric
+        .iter()
+        .filter_map(|n| headers.iter().position(|h| h == *n).map(|i| (i, *n)))
+        .collect();
+    let mut t = Vec::new();
+    let mut cols: HashMap<String, Vec<f64>> = wanted
+        .iter()
+        .map(|(_, n)| (n.to_string(), Vec::new()))
+        .collect();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| csv_error(path, e))?;
+        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+        let cell = rec.get(tc).unwrap_or("");
+        let ns: i64 = cell.parse().map_err(|_| {
+            Error::input(
+                Location::at(path, line, tc as u64 + 1),
+                format!("time {cell:?} is not an integer count of nanoseconds"),
+                "",
+            )
+        })?;
+        if !(100_000_000_000_000_000..100_000_000_000_000_000_000i128).contains(&(ns as i128)) {
+            return Err(Error::input(
+                Location::at(path, line, tc as u64 + 1),
+                format!("time {ns} is not nanoseconds since the Unix epoch"),
+                "",
+            ));
+        }
+        // Microsecond precision survives in f64 Unix seconds.
+        let ts = (ns / 1000) as f64 / 1e6;
+        if let Some(&last) = t.last() {
+            if ts < last {
+                return Err(Error::input(
+                    Location::at(path, line, tc as u64 + 1),
+                    format!("time goes back from {last:.6} to {ts:.6}"),
+                    "the export must be in time order",
+                ));
+            }
+            if ts == last {
+                continue;
+            }
+        }
+        for (i, n) in &wanted {
+            let c = rec.get(*i).unwrap_or("");
+            let v: f64 = c
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .ok_or_else(|| {
+                    Error::input(
+                        Location::at(path, line, *i as u64 + 1),
+                        format!("{n} {c:?} is not a finite number"),
+                        "",
+                    )
+                })?;
+            cols.get_mut(*n).expect("column listed").push(v);
+        }
+        t.push(ts);
+    }
+    Ok(Table { t, cols })
+}
+
+/// The sign convention of acceleration and gravity in an export.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Signs {
+    /// Android's (and "Standardise Units & Frames"): the up axis reads +9.81 at rest.
+    Android,
+    /// iOS without standardisation: every acceleration and gravity axis negated.
+    Ios,
+}
+
+/// What Metadata.csv says.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Metadata {
+    pub platform: Option<String>,
+    pub app_version: Option<String>,
+    pub standardised: Option<bool>,
+    pub sample_rate_ms: Option<String>,
+    pub recording_epoch_time: Option<String>,
+}
+
+pub fn parse_metadata(bytes: &[u8], path: &Path) -> Result<Metadata> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(bytes);
+    let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
+    let Some(rec) = rdr.records().next() else {
+        return Ok(Metadata::default());
+    };
+    let rec = rec.map_err(|e| csv_error(path, e))?;
+    let get = |pred: &dyn Fn(&str) -> bool| {
+        headers
+            .iter()
+            .position(|h| pred(&h.to_ascii_lowercase()))
+            .and_then(|i| rec.get(i))
+            .filter(|v| !v.is_empty())
+            .map(str::to_string)
+    };
+    let standardised = get(&|h| h.contains("standardis") || h.contains("standardiz"))
+        .map(|v| matches!(v.to_ascii_lowercase().as_str(), "true" | "1" | "yes" | "on"));
+    Ok(Metadata {
+        platform: get(&|h| h == "platform").map(|p| p.to_ascii_lowercase()),
+        app_version: get(&|h| h == "appversion"),
+        standardised,
+        sample_rate_ms: get(&|h| h == "sampleratems"),
+        recording_epoch_time: get(&|h| h == "recording epoch time"),
+    })
+}
+
+/// How the sign convention was decided, for the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SignDecision {
+    pub signs: Signs,
+    pub reason: String,
+}
+
+/// The dip test: in the northern hemisphere the field points down, so it has a negative
+/// component along "up". Returns the convention the data implies, when it can tell: `up_dot`
+/// is the median of m·g/|g| with g as exported; `lat` the median latitude.
+fn dip_evidence(up_dot: f64, lat: Option<f64>) -> Option<Signs> {
+    let lat = lat?;
+    if lat.abs() < 25.0 || up_dot.abs() < 5.0 {
+        return None; // near the magnetic equator, or a too weak vertical field
+    }
+    let north = lat > 0.0;
+    // Android: g points up, so m·g < 0 in the north.
+    Some(if (up_dot < 0.0) == north {
+        Signs::Android
+    } else {
+        Signs::Ios
+    })
+}
+
+pub fn decide_signs(
+    meta: Option<&Metadata>,
+    forced: Option<Signs>,
+    evidence: Option<Signs>,
+    export: &Path,
+) -> Result<SignDecision> {
+    if let Some(s) = forced {
+        return Ok(SignDecision {
+            signs: s,
+            reason: "--signs".into(),
+        });
+    }
+    let platform = meta.and_then(|m| m.platform.clone());
+    let standardised = meta.and_then(|m| m.standardised);
+    let from_meta = match (platform.as_deref(), standardised) {
+        (Some("android"), _) => Some((Signs::Android, "Metadata.csv: platform android")),
+        (Some("ios"), Some(true)) => {
+            Some((Signs::Android, "Metadata.csv: platform ios, standardised"))
+        }
+        (Some("ios"), Some(false)) => {
+            Some((Signs::Ios, "Metadata.csv: platform ios, not standardised"))
+        }
+        _ => None,
+    };
+    let refuse = |why: String| {
+        Error::input(
+            Location::file(export),
+            why,
+            "pass --signs android (Android, or iOS with \"Standardise Units & Frames\" on) or --signs ios",
+        )
+    };
+    match (from_meta, evidence) {
+        (Some((s, why)), Some(e)) if s != e => Err(refuse(format!(
+            "the sign convention is ambiguous: {why} means {s:?} signs, but the magnetic dip at the recorded latitude says {e:?}"
+        ))),
+        (Some((s, why)), Some(_)) => Ok(SignDecision {
+            signs: s,
+            reason: format!("{why}; the magnetic dip agrees"),
+        }),
+        (Some((s, why)), None) => Ok(SignDecision {
+            signs: s,
+            reason: why.to_string(),
+        }),
+        (None, Some(e)) => Ok(SignDecision {
+            signs: e,
+            reason: "the magnetic dip at the recorded latitude (Metadata.csv does not say)".into(),
+        }),
+        (None, None) => Err(refuse(match platform.as_deref() {
+            Some("ios") => "the sign convention is ambiguous: an iOS export whose Metadata.csv does not say whether \"Standardise Units & Frames\" was on, and no Location.csv away from the equator to tell by the magnetic dip".into(),
+            Some(p) => format!("the sign convention is ambiguous: Metadata.csv names platform {p:?}, expected ios or android, and no Location.csv to tell by the magnetic dip"),
+            None => "the sign convention is ambiguous: no Metadata.csv platform, and no Location.csv to tell by the magnetic dip".into(),
+        })),
+    }
+}
+
+/// Per-sensor facts for the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensorReport {
+    pub file: String,
+    pub rows: usize,
+    pub rate_hz: f64,
+    pub gaps: usize,
+}
+
+fn report(file: &str, t: &[f64]) -> SensorReport {
+    let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let gaps = d.iter().filter(|&&x| x > 1.0).count();
+    d.sort_by(f64::total_cmp);
+    SensorReport {
+        file: file.into(),
+        rows: t.len(),
+        rate_hz: d.get(d.len() / 2).map_or(f64::NAN, |m| 1.0 / m),
+        gaps,
+    }
+}
+
+/// An export read whole.
+#[derive(Debug, Clone)]
+pub struct Imported {
+    pub sensors: Sensors,
+    pub with_steps: bool,
+    pub signs: SignDecision,
+    pub metadata: Option<Metadata>,
+    pub sources: Vec<SensorReport>,
+    /// Canonical gps.csv text, when Location.csv has usable fixes.
+    pub gps_csv: Option<String>,
+    pub gps_fixes: usize,
+    pub gps_dropped: usize,
+    /// Canonical orientation.csv text from Orientation.csv.
+    pub orientation_csv: Option<String>,
+    /// `Camera/<epoch ms>.mp4`: its name in the export and the file name's time (Unix s).
+    pub video: Option<(String, f64)>,
+    pub warnings: Vec<String>,
+}
+
+fn read_table(export: &mut Export, name: &str, cols: &[&str]) -> Result<Option<Table>> {
+    match export.read(name)? {
+        None => Ok(None),
+        Some(b) => parse_table(&b, &export.location(name), cols).map(Some),
+    }
+}
+
+fn need(t: Option<Table>, export: &Export, name: &str, what: &str) -> Result<Table> {
+    t.ok_or_else(|| {
+        Error::input(
+            Location::file(&export.location(name)),
+            format!("missing; {what} (the export has {:?})", export.names()),
+            "enable the sensor in Sensor Logger and record again",
+        )
+    })
+}
+
+fn resample(src: &Table, v: &[Vector3<f64>], at: &[f64]) -> Vec<Vector3<f64>> {
+    let comp = |k: usize| -> Vec<f64> {
+        let ys: Vec<f64> = v.iter().map(|x| x[k]).collect();
+        at.iter().map(|&t| interp(&src.t, &ys, t)).collect()
+    };
+    let (x, y, z) = (comp(0), comp(1), comp(2));
+    (0..at.len())
+        .map(|i| Vector3::new(x[i], y[i], z[i]))
+        .collect()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) -> Result<Imported> {
+    let xyz = ["x", "y", "z"];
+    let metadata = match export.read("Metadata.csv")? {
+        Some(b) => Some(parse_metadata(&b, &export.location("Metadata.csv"))?),
+        None => None,
+    };
+    let gyr_t = need(
+        read_table(export, "Gyroscope.csv", &xyz)?,
+        export,
+        "Gyroscope.csv",
+        "the gyroscope is required",
+    )?;
+    let (mag_name, mag_t) = match read_table(export, "Magnetometer.csv", &xyz)? {
+        Some(t) => ("Magnetometer.csv", t),
+        None => (
+            "MagnetometerUncalibrated.csv",
+            need(
+                read_table(export, "MagnetometerUncalibrated.csv", &xyz)?,
+                export,
+                "Magnetometer.csv",
+                "Magnetometer.csv or MagnetometerUncalibrated.csv is required",
+            )?,
+        ),
+    };
+    let total_t = read_table(export, "TotalAcceleration.csv", &xyz)?;
+    let (acc_parts, acc_names): (Vec<Table>, Vec<&str>) = match total_t {
+        Some(t) => (vec![t], vec!["TotalAcceleration.csv"]),
+        None => {
+            let user = need(
+                read_table(export, "Accelerometer.csv", &xyz)?,
+                export,
+                "Accelerometer.csv",
+                "acceleration needs TotalAcceleration.csv, or Accelerometer.csv with Gravity.csv",
+            )?;
+            let grav = need(
+                read_table(export, "Gravity.csv", &xyz)?,
+                export,
+                "Gravity.csv",
+                "Accelerometer.csv holds acceleration without gravity, so Gravity.csv is required",
+            )?;
+            (vec![user, grav], vec!["Accelerometer.csv", "Gravity.csv"])
+        }
+    };
+    let mut tables: Vec<(&str, &Table)> = vec![("Gyroscope.csv", &gyr_t), (mag_name, &mag_t)];
+    for (n, t) in acc_names.iter().zip(&acc_parts) {
+        tables.push((n, t));
+    }
+    for (n, t) in &tables {
+        if t.t.len() < 2 {
+            return Err(Error::input(
+                Location::file(&export.location(n)),
+                format!("{} rows; at least 2 are needed", t.t.len()),
+                "",
+            ));
+        }
+    }
+    let sources: Vec<SensorReport> = tables.iter().map(|(n, t)| report(n, &t.t)).collect();
+    // The span every sensor covers, on the gyroscope's times.
+    let lo = tables.iter().map(|(_, t)| t.t[0]).fold(f64::MIN, f64::max);
+    let hi = tables
+        .iter()
+        .map(|(_, t)| t.t[t.t.len() - 1])
+        .fold(f64::MAX, f64::min);
+    let keep: Vec<usize> = (0..gyr_t.t.len())
+        .filter(|&i| gyr_t.t[i] >= lo && gyr_t.t[i] <= hi)
+        .collect();
+    if keep.len() < 2 {
+        return Err(Error::input(
+            Location::file(export_path),
+            format!("the sensors do not overlap in time ({} .. {})", lo, hi),
+            "",
+        ));
+    }
+    let times: Vec<f64> = keep.iter().map(|&i| gyr_t.t[i]).collect();
+    let gyr = gyr_t.xyz(&export.location("Gyroscope.csv"))?;
+    let mag = resample(&mag_t, &mag_t.xyz(&export.location(mag_name))?, &times);
+    let mut acc = vec![Vector3::zeros(); times.len()];
+    let mut gravity_dir = Vec::new();
+    for (i, (part, name)) in acc_parts.iter().zip(&acc_names).enumerate() {
+        let v = resample(part, &part.xyz(&export.location(name))?, &times);
+        for (a, b) in acc.iter_mut().zip(&v) {
+            *a += b;
+        }
+        if acc_parts.len() == 1 || i == 1 {
+            gravity_dir = v;
+        }
+    }
+    let mut warnings = Vec::new();
+    // Units: the calibrated acceleration is m/s² on both platforms; catch g all the same.
+    let g_med = median(acc.iter().map(|a| a.norm()).collect());
+    if (0.5..2.0).contains(&g_med) {
+        for a in &mut acc {
+            *a *= 9.80665;
+        }
+        for g in &mut gravity_dir {
+            *g *= 9.80665;
+        }
+        warnings.push(format!(
+            "acceleration reads {g_med:.2} at rest: taken as g and converted to m/s²"
+        ));
+    }
+    // Location first: its latitude feeds the dip test.
+    let loc = read_table(
+        export,
+        "Location.csv",
+        &["latitude", "longitude", "horizontalAccuracy", "altitude"],
+    )?;
+    let lat = loc
+        .as_ref()
+        .and_then(|l| l.cols.get("latitude"))
+        .filter(|v| !v.is_empty())
+        .map(|v| median(v.clone()));
+    let up_dot = median(
+        gravity_dir
+            .iter()
+            .zip(&mag)
+            .filter(|(g, _)| g.norm() > 1.0)
+            .map(|(g, m)| m.dot(&(g / g.norm())))
+            .collect(),
+    );
+    let evidence = dip_evidence(up_dot, lat);
+    let signs = decide_signs(metadata.as_ref(), forced, evidence, export_path)?;
+    if signs.signs == Signs::Ios {
+        for a in &mut acc {
+            *a = -*a;
+        }
+    }
+    // Pedometer: cumulative steps, held from one reading to the next.
+    let ped = read_table(export, "Pedometer.csv", &["steps"])?;
+    let steps: Option<Vec<f64>> = ped.as_ref().and_then(|p| {
+        let s = p.cols.get("steps")?;
+        (!s.is_empty()).then(|| {
+            times
+                .iter()
+                .map(|&t| {
+                    let k = p.t.partition_point(|&x| x <= t);
+                    s[k.saturating_sub(1)]
+                })
+                .collect()
+        })
+    });
+    let mut sensors = Sensors {
+        path: export.location("Gyroscope.csv"),
+        ..Default::default()
+    };
+    for (j, &i) in keep.iter().enumerate() {
+        sensors.t.push(times[j]);
+        sensors.acc.push(acc[j]);
+        sensors.gyr.push(gyr[i]);
+        sensors.mag.push(mag[j]);
+    }
+    if let Some(st) = &steps {
+        sensors.steps = Some(st.clone());
+    }
+    // GPS.
+    let (mut gps_csv, mut gps_fixes, mut gps_dropped) = (None, 0, 0);
+    if let Some(l) = &loc {
+        let lp = export.location("Location.csv");
+        let (la, lo_, acc_m) = (
+            l.col("latitude", &lp)?,
+            l.col("longitude", &lp)?,
+            l.col("horizontalAccuracy", &lp)?,
+        );
+        let alt = l.cols.get("altitude");
+        let mut out = String::from("time,lat,lon,accuracy_m,altitude_m\n");
+        for i in 0..l.t.len() {
+            if acc_m[i] > 0.0
+                && (-90.0..=90.0).contains(&la[i])
+                && (-180.0..=180.0).contains(&lo_[i])
+            {
+                let a = alt.map_or(0.0, |v| v[i]);
+                out.push_str(&format!(
+                    "{:.6},{:.8},{:.8},{:.2},{a:.2}\n",
+                    l.t[i], la[i], lo_[i], acc_m[i]
+                ));
+                gps_fixes += 1;
+            } else {
+                gps_dropped += 1;
+            }
+        }
+        if gps_fixes > 0 {
+            gps_csv = Some(out);
+        }
+    }
+    // The OS's own orientation, for comparison: yaw as degrees clockwise from north.
+    let orientation_csv = read_table(export, "Orientation.csv", &["qw", "qx", "qy", "qz", "yaw"])?
+        .map(|o| -> Result<String> {
+            let op = export.location("Orientation.csv");
+            let (qw, qx, qy, qz, yaw) = (
+                o.col("qw", &op)?,
+                o.col("qx", &op)?,
+                o.col("qy", &op)?,
+                o.col("qz", &op)?,
+                o.col("yaw", &op)?,
+            );
+            let sign = if signs.signs == Signs::Ios { -1.0 } else { 1.0 };
+            let mut s = String::from("time,qw,qx,qy,qz,yaw_deg\n");
+            for i in 0..o.t.len() {
+                s.push_str(&format!(
+                    "{:.6},{:.8},{:.8},{:.8},{:.8},{:.4}\n",
+                    o.t[i],
+                    qw[i],
+                    qx[i],
+                    qy[i],
+                    qz[i],
+                    sign * yaw[i].to_degrees()
+                ));
+            }
+            Ok(s)
+        })
+        .transpose()?;
+    // Video: Camera/<epoch ms>.mp4.
+    let mut video = None;
+    for n in export.names() {
+        if let Some(stem) = n
+            .strip_prefix("Camera/")
+            .and_then(|r| r.strip_suffix(".mp4"))
+        {
+            match stem.parse::<u64>() {
+                Ok(ms) if (100_000_000_000..100_000_000_000_000).contains(&ms) => {
+                    video = Some((n.clone(), ms as f64 / 1000.0));
+                }
+                _ => warnings.push(format!(
+                    "{n}: the name is not <epoch ms>.mp4; the video is left out"
+                )),
+            }
+        }
+    }
+    Ok(Imported {
+        with_steps: sensors.steps.is_some(),
+        sensors,
+        signs,
+        metadata,
+        sources,
+        gps_csv,
+        gps_fixes,
+        gps_dropped,
+        orientation_csv,
+        video,
+        warnings,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_are_read_by_name_in_any_order() {
+        let csv = "time,seconds_elapsed,z,y,x\n1700000000000000000,0,3,2,1\n1700000000010000000,0.01,6,5,4\n";
+        let t = parse_table(csv.as_bytes(), Path::new("G.csv"), &["x", "y", "z"]).unwrap();
+        assert_eq!(t.t, vec![1_700_000_000.0, 1_700_000_000.01]);
+        let v = t.xyz(Path::new("G.csv")).unwrap();
+        assert_eq!(v[0], Vector3::new(1.0, 2.0, 3.0));
+        let bad = "time,seconds_elapsed,z,y,x\n1700000000,0,3,2,1\n";
+        let e = parse_table(bad.as_bytes(), Path::new("G.csv"), &["x"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("G.csv:2:1: time 1700000000 is not nanoseconds"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn signs_follow_metadata_and_contradictions_are_refused() {
+        let m = |p: &str, s: Option<bool>| Metadata {
+            platform: Some(p.into()),
+            standardised: s,
+            ..Default::default()
+        };
+        let p = Path::new("x.zip");
+        assert_eq!(
+            decide_signs(Some(&m("android", None)), None, None, p)
+                .unwrap()
+                .signs,
+            Signs::Android
+        );
+        assert_eq!(
+            decide_signs(Some(&m("ios", Some(false))), None, None, p)
+                .unwrap()
+                .signs,
+            Signs::Ios
+        );
+        assert_eq!(
+            decide_signs(Some(&m("ios", Some(true))), None, None, p)
+                .unwrap()
+                .signs,
+            Signs::Android
+        );
+        assert!(decide_signs(Some(&m("ios", None)), None, None, p).is_err());
+        assert_eq!(
+            decide_signs(Some(&m("ios", None)), None, Some(Signs::Ios), p)
+                .unwrap()
+                .signs,
+            Signs::Ios
+        );
+        let e = decide_signs(Some(&m("android", None)), None, Some(Signs::Ios), p)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("ambiguous") && e.contains("magnetic dip"), "{e}");
+        assert_eq!(
+            decide_signs(None, Some(Signs::Ios), None, p).unwrap().signs,
+            Signs::Ios
+        );
+    }
+
+    #[test]
+    fn dip_tells_the_convention_in_each_hemisphere() {
+        // North: field down; Android g points up, so m·g < 0.
+        assert_eq!(dip_evidence(-30.0, Some(48.0)), Some(Signs::Android));
+        assert_eq!(dip_evidence(30.0, Some(48.0)), Some(Signs::Ios));
+        assert_eq!(dip_evidence(30.0, Some(-35.0)), Some(Signs::Android));
+        assert_eq!(dip_evidence(-30.0, Some(10.0)), None);
+        assert_eq!(dip_evidence(-30.0, None), None);
+    }
+}

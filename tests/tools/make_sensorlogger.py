@@ -1,0 +1,111 @@
+#!/usr/bin/env python3
+"""Builds a Sensor Logger export from a canonical aigd session, following the app's documented
+layout (awesome-sensor-logger UNITS.md, CROSSPLATFORM.md): one CSV per sensor with `time`
+(Unix epoch ns) and `seconds_elapsed`, axes written z,y,x; Accelerometer.csv without gravity
+plus Gravity.csv (iOS) or also TotalAcceleration.csv (Android); iOS signs negated on every
+acceleration and gravity axis unless standardised; Location.csv from gps.csv; Pedometer.csv
+from steps; Metadata.csv; Camera/<epoch ms>.mp4 from the session's video.
+
+usage: make_sensorlogger.py SESSION_DIR OUT_DIR PLATFORM [options]
+  PLATFORM            ios or android
+  --standardised S    yes, no, or absent (no column in Metadata.csv); default no
+  --no-metadata       write no Metadata.csv
+  --mag-every N       keep every N-th magnetometer row (its own, slower clock)
+  --camera            copy the session's video to Camera/<video start ms>.mp4
+"""
+import csv
+import json
+import os
+import shutil
+import sys
+
+
+def main(argv):
+    if len(argv) < 3:
+        sys.exit(__doc__)
+    src, out, platform = argv[0], argv[1], argv[2]
+    opts = argv[3:]
+    standardised = "no"
+    metadata = True
+    mag_every = 1
+    camera = False
+    i = 0
+    while i < len(opts):
+        o = opts[i]
+        if o == "--standardised":
+            standardised = opts[i + 1]
+            i += 1
+        elif o == "--no-metadata":
+            metadata = False
+        elif o == "--mag-every":
+            mag_every = int(opts[i + 1])
+            i += 1
+        elif o == "--camera":
+            camera = True
+        else:
+            sys.exit(f"unknown option {o}")
+        i += 1
+    os.makedirs(out, exist_ok=True)
+    rows = list(csv.DictReader(open(os.path.join(src, "sensors.csv"))))
+    t = [float(r["time"]) for r in rows]
+    ns = [int(round(x * 1e6)) * 1000 for x in t]
+    t0 = ns[0]
+    acc = [[float(r[k]) for k in ("ax", "ay", "az")] for r in rows]
+    # Gravity: a centred moving average over about 1 s; the rest is "user" acceleration.
+    rate = (len(t) - 1) / (t[-1] - t[0])
+    half = max(1, int(round(rate / 2)))
+    grav = []
+    for j in range(len(acc)):
+        lo, hi = max(0, j - half), min(len(acc), j + half + 1)
+        grav.append([sum(a[k] for a in acc[lo:hi]) / (hi - lo) for k in range(3)])
+    user = [[a[k] - g[k] for k in range(3)] for a, g in zip(acc, grav)]
+    flip = platform == "ios" and standardised != "yes"
+    s = -1.0 if flip else 1.0
+
+    def write(name, cols, values, every=1):
+        with open(os.path.join(out, name), "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["time", "seconds_elapsed"] + cols)
+            for j in range(0, len(ns), every):
+                w.writerow([ns[j], repr((ns[j] - t0) / 1e9)] + [repr(v) for v in values[j]])
+
+    zyx = lambda v: [v[2], v[1], v[0]]
+    write("Accelerometer.csv", ["z", "y", "x"], [zyx([s * x for x in u]) for u in user])
+    write("Gravity.csv", ["z", "y", "x"], [zyx([s * x for x in g]) for g in grav])
+    if platform == "android":
+        write("TotalAcceleration.csv", ["z", "y", "x"], [zyx(a) for a in acc])
+    write("Gyroscope.csv", ["z", "y", "x"], [zyx([float(r[k]) for k in ("gx", "gy", "gz")]) for r in rows])
+    write("Magnetometer.csv", ["z", "y", "x"], [zyx([float(r[k]) for k in ("mx", "my", "mz")]) for r in rows], mag_every)
+    if "steps" in rows[0]:
+        write("Pedometer.csv", ["steps"], [[int(float(r["steps"]))] for r in rows])
+    gps = os.path.join(src, "gps.csv")
+    if os.path.exists(gps):
+        with open(os.path.join(out, "Location.csv"), "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["time", "seconds_elapsed", "bearingAccuracy", "speedAccuracy", "verticalAccuracy",
+                        "horizontalAccuracy", "speed", "bearing", "altitude", "longitude", "latitude"])
+            for r in csv.DictReader(open(gps)):
+                n = int(round(float(r["time"]) * 1e6)) * 1000
+                w.writerow([n, (n - t0) / 1e9, -1, -1, 3.0, r["accuracy_m"], -1, -1, 10.0, r["lon"], r["lat"]])
+    if metadata:
+        cols = ["version", "device name", "recording epoch time", "recording time", "recording timezone",
+                "platform", "appVersion", "device id", "sensors", "sampleRateMs"]
+        vals = ["3", "test phone", str(t0 // 1_000_000), "x", "UTC", platform, "1.40.0", "0",
+                "Accelerometer|Gravity|Gyroscope|Magnetometer", "10"]
+        if standardised != "absent":
+            cols.append("standardisation")
+            vals.append("true" if standardised == "yes" else "false")
+        with open(os.path.join(out, "Metadata.csv"), "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(cols)
+            w.writerow(vals)
+    if camera:
+        meta = json.load(open(os.path.join(src, "session.json")))
+        v = meta["video"]
+        os.makedirs(os.path.join(out, "Camera"), exist_ok=True)
+        ms = int(round(v["start_time"] * 1000))
+        shutil.copy(os.path.join(src, v["path"]), os.path.join(out, "Camera", f"{ms}.mp4"))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
