@@ -559,3 +559,87 @@ fn sensor_logger_ambiguous_or_contradicting_signs_are_refused() {
         stderr(&o)
     );
 }
+
+/// The camera MP4 with Sensor Logger's timed-metadata track, its name 650 ms before the first
+/// frame (the app names it at the session start): the track gives the real start.
+#[test]
+fn sensor_logger_camera_video_is_timed_by_its_metadata_track() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = street(&t.path().join("s"));
+    let e = t.path().join("e");
+    make_sl(
+        &orig,
+        &e,
+        "android",
+        &["--camera", "--timed-metadata", "650"],
+    );
+    let mp4 = std::fs::read_dir(e.join("Camera"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    // ExifTool, with the command VIDEO_SYNCHRONIZATION.md gives, reads the fixture's track as
+    // the app's: sample time, epoch ns.
+    let x = std::process::Command::new("exiftool")
+        .args([
+            "-q",
+            "-q",
+            "-ee3",
+            "-n",
+            "-p",
+            "$SampleTime, $Mdtasensor_loggerEpoch_timestamp",
+        ])
+        .arg(&mp4)
+        .output()
+        .expect("exiftool runs; ./dev installs libimage-exiftool-perl");
+    assert!(x.status.success(), "{}", stderr(&x));
+    let o_m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(orig.join("session.json")).unwrap()).unwrap();
+    let start = o_m["video"]["start_time"].as_f64().unwrap();
+    let first = stdout(&x).lines().next().unwrap().to_string();
+    let (st, ns) = first.split_once(", ").unwrap();
+    assert_eq!(st.trim().parse::<f64>().unwrap(), 0.0);
+    assert_eq!(
+        ns.trim().parse::<i64>().unwrap(),
+        (start * 1e9).round() as i64,
+        "{first}"
+    );
+
+    let out = t.path().join("o");
+    let o = sensorlogger(&e, &out, "outdoor", &["--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("timed-metadata"), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["video"]["from_track"], true);
+    assert!(r["video"]["track_samples"].as_u64().unwrap() > 100);
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("session.json")).unwrap()).unwrap();
+    let got = m["video"]["start_time"].as_f64().unwrap();
+    assert!((got - start).abs() < 1e-3, "start {got} vs {start}");
+    assert!((r["video"]["file_name_time"].as_f64().unwrap() - (start - 0.65)).abs() < 1e-3);
+    // The same frames and labels as the session it was made from.
+    let (wa, wb) = (t.path().join("wa"), t.path().join("wb"));
+    let ra: serde_json::Value = serde_json::from_str(&ok(&[
+        "ingest",
+        orig.to_str().unwrap(),
+        "-o",
+        wa.to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    let rb: serde_json::Value = serde_json::from_str(&ok(&[
+        "ingest",
+        out.to_str().unwrap(),
+        "-o",
+        wb.to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    assert_eq!(
+        ra["sessions"][0]["frames"], rb["sessions"][0]["frames"],
+        "{ra} {rb}"
+    );
+    let la = labels_of(&orig, &t.path().join("la"));
+    assert_eq!(labels_of(&out, &t.path().join("lb")), la);
+}

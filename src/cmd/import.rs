@@ -183,7 +183,7 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
         name: "sensors.csv".into(),
         bytes: csv.into_bytes(),
     }];
-    let mut warnings = imp.warnings.clone();
+    let warnings = imp.warnings.clone();
     let mut notes = vec![format!(
         "imported from the Sensor Logger export {} by {}; signs {:?} ({})",
         a.export.file_name().unwrap_or_default().to_string_lossy(),
@@ -219,21 +219,24 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
         });
     }
     let mut video = None;
-    if let Some((name, t)) = &imp.video {
-        let bytes = export.read(name)?.unwrap_or_default();
+    if let Some(v) = &imp.video {
         files.push(SessionFile {
             name: "clip.mp4".into(),
-            bytes,
+            bytes: v.bytes.clone(),
         });
-        warnings.push(format!(
-            "{name}: video.start_time is the file name's time {t:.3}, which Sensor Logger sets at the session start; the video really starts several hundred ms later (about 0.7 s on slow phones). This version does not read the mp4's timed-metadata track yet; correct video.start_time by hand if you know the offset"
-        ));
-        notes.push(format!(
-            "video.start_time from the file name {name} (not the timed-metadata track)"
-        ));
+        notes.push(if v.from_track {
+            format!(
+                "video.start_time from {}'s timed-metadata track ({} samples), {:.3} s after the file name's time",
+                v.name,
+                v.track_samples,
+                v.start_time - v.file_name_time
+            )
+        } else {
+            format!("video.start_time from the file name {} (no timed-metadata track)", v.name)
+        });
         video = Some(VideoRef {
             path: "clip.mp4".into(),
-            start_time: *t,
+            start_time: v.start_time,
         });
     }
     let meta = SessionMeta {
@@ -259,7 +262,7 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
                 "gaps": gaps, "duration_s": span, "signs": imp.signs, "sources": imp.sources,
                 "metadata": imp.metadata, "gps_fixes": imp.gps_fixes, "gps_dropped": imp.gps_dropped,
                 "gps_written": gps_written, "steps": imp.with_steps,
-                "orientation": imp.orientation_csv.is_some(), "video": imp.video.as_ref().map(|v| &v.0),
+                "orientation": imp.orientation_csv.is_some(), "video": imp.video,
                 "warnings": warnings,
             })
             .to_string(),

@@ -2,3 +2,4 @@
 pub mod archive;
 pub mod phyphox;
 pub mod sensorlogger;
+pub mod timed_meta;

@@ -281,6 +281,24 @@ fn report(file: &str, t: &[f64]) -> SensorReport {
     }
 }
 
+/// The camera video of an export.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Video {
+    /// Its name in the export.
+    pub name: String,
+    #[serde(skip)]
+    pub bytes: Vec<u8>,
+    /// Unix seconds of its first frame (pts 0): from the timed-metadata track when it has one,
+    /// else the file name's time.
+    pub start_time: f64,
+    /// The file name's time (the session start), Unix seconds.
+    pub file_name_time: f64,
+    /// True when `start_time` came from the timed-metadata track.
+    pub from_track: bool,
+    /// Samples in the track.
+    pub track_samples: usize,
+}
+
 /// An export read whole.
 #[derive(Debug, Clone)]
 pub struct Imported {
@@ -295,8 +313,8 @@ pub struct Imported {
     pub gps_dropped: usize,
     /// Canonical orientation.csv text from Orientation.csv.
     pub orientation_csv: Option<String>,
-    /// `Camera/<epoch ms>.mp4`: its name in the export and the file name's time (Unix s).
-    pub video: Option<(String, f64)>,
+    /// `Camera/<epoch ms>.mp4`.
+    pub video: Option<Video>,
     pub warnings: Vec<String>,
 }
 
@@ -547,19 +565,55 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
     // Video: Camera/<epoch ms>.mp4.
     let mut video = None;
     for n in export.names() {
-        if let Some(stem) = n
+        let Some(stem) = n
             .strip_prefix("Camera/")
             .and_then(|r| r.strip_suffix(".mp4"))
-        {
-            match stem.parse::<u64>() {
-                Ok(ms) if (100_000_000_000..100_000_000_000_000).contains(&ms) => {
-                    video = Some((n.clone(), ms as f64 / 1000.0));
-                }
-                _ => warnings.push(format!(
+        else {
+            continue;
+        };
+        let ms = match stem.parse::<u64>() {
+            Ok(ms) if (100_000_000_000..100_000_000_000_000).contains(&ms) => ms,
+            _ => {
+                warnings.push(format!(
                     "{n}: the name is not <epoch ms>.mp4; the video is left out"
-                )),
+                ));
+                continue;
             }
+        };
+        if video.is_some() {
+            warnings.push(format!(
+                "{n}: a second camera video; only the first is imported"
+            ));
+            continue;
         }
+        let bytes = export.read(&n)?.unwrap_or_default();
+        let file_name_time = ms as f64 / 1000.0;
+        let track = super::timed_meta::read_epoch_track(&bytes);
+        let from_track = track.as_ref().and_then(|t| t.start_time());
+        match from_track {
+            Some(t0) if (t0 - file_name_time).abs() > 30.0 => {
+                return Err(Error::input(
+                    Location::file(&export.location(&n)),
+                    format!(
+                        "the timed-metadata track puts the first frame at {t0:.3}, {:.1} s from the file name's time {file_name_time:.3}",
+                        t0 - file_name_time
+                    ),
+                    "check the file name and the phone's clock",
+                ));
+            }
+            Some(_) => {}
+            None => warnings.push(format!(
+                "{n}: no timed-metadata track, so video.start_time is the file name's time {file_name_time:.3}, which Sensor Logger sets at the session start; the video really starts several hundred ms later (about 0.7 s on slow phones): correct video.start_time by hand if you know the offset"
+            )),
+        }
+        video = Some(Video {
+            name: n.clone(),
+            bytes,
+            start_time: from_track.unwrap_or(file_name_time),
+            file_name_time,
+            from_track: from_track.is_some(),
+            track_samples: track.map_or(0, |t| t.epoch_ns.len()),
+        });
     }
     Ok(Imported {
         with_steps: sensors.steps.is_some(),

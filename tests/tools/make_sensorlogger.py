@@ -12,11 +12,15 @@ usage: make_sensorlogger.py SESSION_DIR OUT_DIR PLATFORM [options]
   --no-metadata       write no Metadata.csv
   --mag-every N       keep every N-th magnetometer row (its own, slower clock)
   --camera            copy the session's video to Camera/<video start ms>.mp4
+  --timed-metadata MS with --camera: add the timed-metadata track (add_timed_metadata.py) and
+                      name the file MS milliseconds before the video's real start, as the app
+                      names it at the session start
 """
 import csv
 import json
 import os
 import shutil
+import subprocess
 import sys
 
 
@@ -29,6 +33,7 @@ def main(argv):
     metadata = True
     mag_every = 1
     camera = False
+    early_ms = None
     i = 0
     while i < len(opts):
         o = opts[i]
@@ -42,6 +47,9 @@ def main(argv):
             i += 1
         elif o == "--camera":
             camera = True
+        elif o == "--timed-metadata":
+            early_ms = int(opts[i + 1])
+            i += 1
         else:
             sys.exit(f"unknown option {o}")
         i += 1
@@ -104,7 +112,13 @@ def main(argv):
         v = meta["video"]
         os.makedirs(os.path.join(out, "Camera"), exist_ok=True)
         ms = int(round(v["start_time"] * 1000))
-        shutil.copy(os.path.join(src, v["path"]), os.path.join(out, "Camera", f"{ms}.mp4"))
+        if early_ms is None:
+            shutil.copy(os.path.join(src, v["path"]), os.path.join(out, "Camera", f"{ms}.mp4"))
+        else:
+            here = os.path.dirname(os.path.abspath(__file__))
+            subprocess.run([sys.executable, os.path.join(here, "add_timed_metadata.py"),
+                            os.path.join(src, v["path"]), os.path.join(out, "Camera", f"{ms - early_ms}.mp4"),
+                            str(int(round(v["start_time"] * 1e9))), "3"], check=True)
 
 
 if __name__ == "__main__":
