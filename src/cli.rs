@@ -188,7 +188,8 @@ pub struct LabelParamArgs {
     /// Frame rate of the label grid.
     #[arg(long, default_value_t = 2.0, value_parser = positive)]
     pub fps: f64,
-    /// Heading estimator: fused (gyro + compass, denoised) or compass (the paper's plain method).
+    /// Heading estimator: fused (gyro + compass, denoised), compass (the paper's plain method),
+    /// or os (the phone's own orientation from orientation.csv, for comparison).
     #[arg(long, default_value = "fused", value_parser = parse_method)]
     pub heading: HeadingMethod,
     /// Cut-off of the fused heading's zero-phase low-pass, Hz (below gait sway).

@@ -62,6 +62,12 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
     check_forward(s, &axis, &mean_acc)?;
     let fwd = axis.vector();
 
+    let os_samples = match o.method {
+        HeadingMethod::Os => Some(crate::heading::os::read_orientation(
+            &s.dir.join(crate::heading::os::FILE),
+        )?),
+        _ => None,
+    };
     let segs = segments(&sn.t, MAX_GAP_S);
     let fs = working_rate(&sn.t);
     let mut tracks: Vec<HeadingTrack> = Vec::with_capacity(segs.len());
@@ -72,6 +78,12 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         }
         let track = match o.method {
             HeadingMethod::Compass => compass::estimate(sn, seg.clone(), &fwd),
+            HeadingMethod::Os => crate::heading::os::estimate(
+                os_samples.as_deref().unwrap_or_default(),
+                sn.t[seg.start],
+                sn.t[seg.end - 1],
+                &fwd,
+            ),
             HeadingMethod::Fused => {
                 let u = resample(sn, seg.clone(), fs);
                 let (track, rep) = fused::estimate(&u, &fwd, &o.fused);

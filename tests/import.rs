@@ -643,3 +643,70 @@ fn sensor_logger_camera_video_is_timed_by_its_metadata_track() {
     let la = labels_of(&orig, &t.path().join("la"));
     assert_eq!(labels_of(&out, &t.path().join("lb")), la);
 }
+
+/// `--heading os`: the phone's own orientation (Orientation.csv → orientation.csv) as the
+/// heading; on a calm walk it labels like the truth.
+#[test]
+fn heading_os_uses_the_phones_orientation() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = synth(
+        &t.path().join("s"),
+        7,
+        &["--duration", "120", "--no-hard-iron", "--no-disturbances"],
+    );
+    for platform in ["android", "ios"] {
+        let e = t.path().join(platform);
+        make_sl(&orig, &e, platform, &["--orientation"]);
+        let out = t.path().join(format!("{platform}-session"));
+        let o = sensorlogger(&e, &out, "indoor", &[]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let head = std::fs::read_to_string(out.join("orientation.csv")).unwrap();
+        assert!(head.starts_with("time,qw,qx,qy,qz,yaw_deg\n"), "{head:.80}");
+        let l = t.path().join(format!("{platform}-labels"));
+        ok(&[
+            "label",
+            out.to_str().unwrap(),
+            "-o",
+            l.to_str().unwrap(),
+            "--heading",
+            "os",
+        ]);
+        let (rows, meta) = read_labels(&l.join("labels.parquet"));
+        assert_eq!(meta["params"]["heading"], "os");
+        let truth = read_truth(&orig.join("truth.csv"));
+        let clear: Vec<_> = truth
+            .iter()
+            .filter(|t| t.delta_deg.abs() <= 2.0 || t.delta_deg.abs() >= 8.0)
+            .collect();
+        let agree = clear
+            .iter()
+            .filter(|t| {
+                rows.iter()
+                    .find(|r| r.frame_index == t.frame_index)
+                    .map(|r| r.letter())
+                    == Some(t.label)
+            })
+            .count();
+        assert!(
+            agree * 100 >= clear.len() * 95,
+            "{platform}: {agree} of {} clear frames agree",
+            clear.len()
+        );
+    }
+    // A session without orientation.csv says what is missing.
+    let o = run(&[
+        "label",
+        orig.to_str().unwrap(),
+        "-o",
+        t.path().join("x").to_str().unwrap(),
+        "--heading",
+        "os",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o)
+            .contains("orientation.csv: missing: --heading os needs the phone's own orientation"),
+        "{}",
+        stderr(&o)
+    );
+}

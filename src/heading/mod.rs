@@ -3,6 +3,7 @@
 
 pub mod compass;
 pub mod fused;
+pub mod os;
 
 use crate::angle::wrap360;
 use crate::sensors::filter::interp;
@@ -19,10 +20,12 @@ pub enum HeadingMethod {
     /// The paper's plain method: tilt-compensated compass on raw accelerometer and
     /// magnetometer, no filtering.
     Compass,
+    /// The phone's own fused orientation (orientation.csv), for comparison.
+    Os,
 }
 
 impl HeadingMethod {
-    pub const NAMES: [&'static str; 2] = ["fused", "compass"];
+    pub const NAMES: [&'static str; 3] = ["fused", "compass", "os"];
 }
 
 impl FromStr for HeadingMethod {
@@ -31,6 +34,7 @@ impl FromStr for HeadingMethod {
         match s {
             "fused" => Ok(HeadingMethod::Fused),
             "compass" => Ok(HeadingMethod::Compass),
+            "os" => Ok(HeadingMethod::Os),
             _ => Err(format!(
                 "unknown heading method {s:?}, expected one of {}",
                 Self::NAMES.join(", ")
@@ -44,6 +48,7 @@ impl fmt::Display for HeadingMethod {
         f.write_str(match self {
             HeadingMethod::Fused => "fused",
             HeadingMethod::Compass => "compass",
+            HeadingMethod::Os => "os",
         })
     }
 }

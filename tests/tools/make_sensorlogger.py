@@ -12,16 +12,46 @@ usage: make_sensorlogger.py SESSION_DIR OUT_DIR PLATFORM [options]
   --no-metadata       write no Metadata.csv
   --mag-every N       keep every N-th magnetometer row (its own, slower clock)
   --camera            copy the session's video to Camera/<video start ms>.mp4
+  --orientation       write Orientation.csv: the device-to-world (east, north, up) quaternion
+                      from 1 s averages of gravity and the magnetometer (TRIAD), as an OS
+                      fusion would give on a calm walk, and yaw (radians, the platform's sense)
   --timed-metadata MS with --camera: add the timed-metadata track (add_timed_metadata.py) and
                       name the file MS milliseconds before the video's real start, as the app
                       names it at the session start
 """
 import csv
 import json
+import math
 import os
 import shutil
 import subprocess
 import sys
+
+
+def unit(v):
+    n = math.sqrt(sum(x * x for x in v))
+    return [x / n for x in v]
+
+
+def cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def quat_from_rows(r0, r1, r2):
+    """(w, x, y, z) of the rotation whose matrix has rows r0, r1, r2 (device -> world)."""
+    m = [r0, r1, r2]
+    tr = m[0][0] + m[1][1] + m[2][2]
+    if tr > 0:
+        s = math.sqrt(tr + 1.0) * 2
+        return [0.25 * s, (m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s]
+    if m[0][0] > m[1][1] and m[0][0] > m[2][2]:
+        s = math.sqrt(1.0 + m[0][0] - m[1][1] - m[2][2]) * 2
+        return [(m[2][1] - m[1][2]) / s, 0.25 * s, (m[0][1] + m[1][0]) / s, (m[0][2] + m[2][0]) / s]
+    if m[1][1] > m[2][2]:
+        s = math.sqrt(1.0 + m[1][1] - m[0][0] - m[2][2]) * 2
+        return [(m[0][2] - m[2][0]) / s, (m[0][1] + m[1][0]) / s, 0.25 * s, (m[1][2] + m[2][1]) / s]
+    s = math.sqrt(1.0 + m[2][2] - m[0][0] - m[1][1]) * 2
+    return [(m[1][0] - m[0][1]) / s, (m[0][2] + m[2][0]) / s, (m[1][2] + m[2][1]) / s, 0.25 * s]
 
 
 def main(argv):
@@ -34,6 +64,7 @@ def main(argv):
     mag_every = 1
     camera = False
     early_ms = None
+    orientation = False
     i = 0
     while i < len(opts):
         o = opts[i]
@@ -47,6 +78,8 @@ def main(argv):
             i += 1
         elif o == "--camera":
             camera = True
+        elif o == "--orientation":
+            orientation = True
         elif o == "--timed-metadata":
             early_ms = int(opts[i + 1])
             i += 1
@@ -95,6 +128,21 @@ def main(argv):
             for r in csv.DictReader(open(gps)):
                 n = int(round(float(r["time"]) * 1e6)) * 1000
                 w.writerow([n, (n - t0) / 1e9, -1, -1, 3.0, r["accuracy_m"], -1, -1, 10.0, r["lon"], r["lat"]])
+    if orientation:
+        mag = [[float(r[k]) for k in ("mx", "my", "mz")] for r in rows]
+        quats, yaws = [], []
+        for j in range(len(rows)):
+            lo, hi = max(0, j - half), min(len(rows), j + half + 1)
+            m = [sum(v[k] for v in mag[lo:hi]) / (hi - lo) for k in range(3)]
+            up = unit(grav[j])
+            east = unit(cross(m, up))
+            north = cross(up, east)
+            quats.append(quat_from_rows(east, north, up))
+            # Yaw of the device's y axis: clockwise from north on Android, counter-clockwise on iOS.
+            h = math.atan2(east[1], north[1])
+            yaws.append(-h if platform == "ios" else h)
+        write("Orientation.csv", ["qz", "qy", "qx", "qw", "roll", "pitch", "yaw"],
+              [[q[3], q[2], q[1], q[0], 0.0, 0.0, y] for q, y in zip(quats, yaws)])
     if metadata:
         cols = ["version", "device name", "recording epoch time", "recording time", "recording timezone",
                 "platform", "appVersion", "device id", "sensors", "sampleRateMs"]
