@@ -286,6 +286,8 @@ fn zip_attacks_are_refused_and_nothing_is_written() {
             "unpack to more than 1048576 bytes",
             &["--max-unzipped-mb", "1"][..],
         ),
+        // Headers that claim 100 bytes: caught while inflating, or by the zip checks.
+        ("liar", "Accelerometer.csv", &["--max-unzipped-mb", "1"][..]),
     ] {
         let t = tempfile::tempdir().unwrap();
         let z = t.path().join("evil.zip");
@@ -709,4 +711,36 @@ fn heading_os_uses_the_phones_orientation() {
         "{}",
         stderr(&o)
     );
+}
+
+#[test]
+fn a_damaged_sensor_logger_csv_is_named_with_its_line() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = street(&t.path().join("s"));
+    let e = t.path().join("e");
+    make_sl(&orig, &e, "android", &[]);
+    let g = e.join("Gyroscope.csv");
+    let good = std::fs::read(&g).unwrap();
+    // Line 5 loses its last field.
+    let mut lines: Vec<String> = std::fs::read_to_string(&g)
+        .unwrap()
+        .lines()
+        .map(str::to_string)
+        .collect();
+    let cut = lines[4].rfind(',').unwrap();
+    lines[4].truncate(cut);
+    std::fs::write(&g, lines.join("\n") + "\n").unwrap();
+    let o = sensorlogger(&e, &t.path().join("o"), "outdoor", &[]);
+    assert_eq!(o.status.code(), Some(1));
+    let msg = stderr(&o);
+    assert!(msg.contains("Gyroscope.csv:5"), "{msg}");
+    std::fs::write(&g, good).unwrap();
+    std::fs::remove_file(e.join("Magnetometer.csv")).unwrap();
+    let o = sensorlogger(&e, &t.path().join("o"), "outdoor", &[]);
+    assert!(
+        stderr(&o).contains("Magnetometer.csv: missing; Magnetometer.csv or MagnetometerUncalibrated.csv is required"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!t.path().join("o").exists());
 }

@@ -4,7 +4,7 @@
 usage:
   make_zip.py folder ZIP DIR [PREFIX]       every file of DIR, under PREFIX/ when given
   make_zip.py add ZIP NAME TEXT             append an entry NAME with TEXT
-  make_zip.py evil ZIP KIND                 KIND: dotdot, absolute, symlink, many, bomb
+  make_zip.py evil ZIP KIND                 KIND: dotdot, absolute, symlink, many, bomb, liar (a bomb whose headers understate its size)
 """
 import os
 import stat
@@ -27,7 +27,8 @@ def main(cmd, path, *args):
     elif cmd == "evil":
         kind = args[0]
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("Accelerometer.csv", "\"Time (s)\",\"X (m/s^2)\",\"Y (m/s^2)\",\"Z (m/s^2)\"\n")
+            if kind != "liar":
+                z.writestr("Accelerometer.csv", "\"Time (s)\",\"X (m/s^2)\",\"Y (m/s^2)\",\"Z (m/s^2)\"\n")
             if kind == "dotdot":
                 z.writestr("../evil.csv", "x")
             elif kind == "absolute":
@@ -42,8 +43,22 @@ def main(cmd, path, *args):
                     z.writestr(f"f{i}.csv", "x")
             elif kind == "bomb":
                 z.writestr("Gyroscope.csv", b"0" * (64 << 20))
+            elif kind == "liar":
+                z.writestr("Accelerometer.csv", b"0" * (64 << 20))
             else:
                 sys.exit(f"unknown kind {kind}")
+        if kind == "liar":
+            # Claim 100 bytes for the 64 MB entry, in its local header and the central directory.
+            data = bytearray(open(path, "rb").read())
+            for sig, field in ((b"PK\x03\x04", 22), (b"PK\x01\x02", 24)):
+                at = 0
+                while (at := data.find(sig, at)) >= 0:
+                    name_len = int.from_bytes(data[at + (26 if sig == b"PK\x03\x04" else 28):][:2], "little")
+                    name_at = at + (30 if sig == b"PK\x03\x04" else 46)
+                    if data[name_at:name_at + name_len] == b"Accelerometer.csv":
+                        data[at + field:at + field + 4] = (100).to_bytes(4, "little")
+                    at += 4
+            open(path, "wb").write(data)
     else:
         sys.exit(__doc__)
 
