@@ -77,23 +77,10 @@ fn fixtures_label_to_their_truth() {
         ok(&["label", sd.to_str().unwrap(), "-o", out.to_str().unwrap()]);
         let (rows, _) = read_labels(&out.join("labels.parquet"));
         let truth = read_truth(&sd.join("truth.csv"));
-        let clear: Vec<_> = truth
-            .iter()
-            .filter(|t| t.delta_deg.abs() <= 2.0 || t.delta_deg.abs() >= 8.0)
-            .collect();
-        let agree = clear
-            .iter()
-            .filter(|t| {
-                rows.iter()
-                    .find(|r| r.frame_index == t.frame_index)
-                    .map(|r| r.letter())
-                    == Some(t.label)
-            })
-            .count();
+        let (agree, clear) = clear_agreement(&rows, &truth);
         assert!(
-            agree * 100 >= clear.len() * 97,
-            "{n}: {agree} of {} clear frames agree",
-            clear.len()
+            agree * 100 >= clear * 97,
+            "{n}: {agree} of {clear} clear frames agree"
         );
     }
 }

@@ -492,27 +492,7 @@ fn sensor_logger_camera_video_falls_back_to_the_file_name_with_a_warning() {
         std::fs::read(out.join("clip.mp4")).unwrap(),
         std::fs::read(orig.join("clip.mp4")).unwrap()
     );
-    let (wa, wb) = (t.path().join("wa"), t.path().join("wb"));
-    let ra: serde_json::Value = serde_json::from_str(&ok(&[
-        "ingest",
-        orig.to_str().unwrap(),
-        "-o",
-        wa.to_str().unwrap(),
-        "--json",
-    ]))
-    .unwrap();
-    let rb: serde_json::Value = serde_json::from_str(&ok(&[
-        "ingest",
-        out.to_str().unwrap(),
-        "-o",
-        wb.to_str().unwrap(),
-        "--json",
-    ]))
-    .unwrap();
-    assert_eq!(
-        ra["sessions"][0]["frames"], rb["sessions"][0]["frames"],
-        "{ra} {rb}"
-    );
+    assert_same_frames(&orig, &out, t.path());
 }
 
 #[test]
@@ -621,27 +601,7 @@ fn sensor_logger_camera_video_is_timed_by_its_metadata_track() {
     assert!((got - start).abs() < 1e-3, "start {got} vs {start}");
     assert!((r["video"]["file_name_time"].as_f64().unwrap() - (start - 0.65)).abs() < 1e-3);
     // The same frames and labels as the session it was made from.
-    let (wa, wb) = (t.path().join("wa"), t.path().join("wb"));
-    let ra: serde_json::Value = serde_json::from_str(&ok(&[
-        "ingest",
-        orig.to_str().unwrap(),
-        "-o",
-        wa.to_str().unwrap(),
-        "--json",
-    ]))
-    .unwrap();
-    let rb: serde_json::Value = serde_json::from_str(&ok(&[
-        "ingest",
-        out.to_str().unwrap(),
-        "-o",
-        wb.to_str().unwrap(),
-        "--json",
-    ]))
-    .unwrap();
-    assert_eq!(
-        ra["sessions"][0]["frames"], rb["sessions"][0]["frames"],
-        "{ra} {rb}"
-    );
+    assert_same_frames(&orig, &out, t.path());
     let la = labels_of(&orig, &t.path().join("la"));
     assert_eq!(labels_of(&out, &t.path().join("lb")), la);
 }
@@ -676,23 +636,10 @@ fn heading_os_uses_the_phones_orientation() {
         let (rows, meta) = read_labels(&l.join("labels.parquet"));
         assert_eq!(meta["params"]["heading"], "os");
         let truth = read_truth(&orig.join("truth.csv"));
-        let clear: Vec<_> = truth
-            .iter()
-            .filter(|t| t.delta_deg.abs() <= 2.0 || t.delta_deg.abs() >= 8.0)
-            .collect();
-        let agree = clear
-            .iter()
-            .filter(|t| {
-                rows.iter()
-                    .find(|r| r.frame_index == t.frame_index)
-                    .map(|r| r.letter())
-                    == Some(t.label)
-            })
-            .count();
+        let (agree, clear) = clear_agreement(&rows, &truth);
         assert!(
-            agree * 100 >= clear.len() * 95,
-            "{platform}: {agree} of {} clear frames agree",
-            clear.len()
+            agree * 100 >= clear * 95,
+            "{platform}: {agree} of {clear} clear frames agree"
         );
     }
     // A session without orientation.csv says what is missing.
@@ -743,4 +690,23 @@ fn a_damaged_sensor_logger_csv_is_named_with_its_line() {
         stderr(&o)
     );
     assert!(!t.path().join("o").exists());
+}
+
+/// Both sessions ingest to the same number of frames.
+fn assert_same_frames(a: &Path, b: &Path, tmp: &Path) {
+    let frames = |s: &Path, w: &str| -> serde_json::Value {
+        let w = tmp.join(w);
+        let r: serde_json::Value = serde_json::from_str(&ok(&[
+            "ingest",
+            s.to_str().unwrap(),
+            "-o",
+            w.to_str().unwrap(),
+            "--json",
+        ]))
+        .unwrap();
+        r["sessions"][0]["frames"].clone()
+    };
+    let (fa, fb) = (frames(a, "wa"), frames(b, "wb"));
+    assert!(fa.as_u64().unwrap() > 0);
+    assert_eq!(fa, fb);
 }

@@ -57,6 +57,29 @@ fn session_id(c: &ImportCommon, export: &Path) -> anyhow::Result<String> {
     Ok(id)
 }
 
+/// Adds gps.csv for outdoor sessions; indoors it is left out, with a note. True when written.
+fn gps_file(
+    gps: Option<&str>,
+    env: Environment,
+    files: &mut Vec<SessionFile>,
+    notes: &mut Vec<String>,
+) -> bool {
+    match (gps, env) {
+        (Some(g), Environment::Outdoor) => {
+            files.push(SessionFile {
+                name: "gps.csv".into(),
+                bytes: g.as_bytes().to_vec(),
+            });
+            true
+        }
+        (Some(_), Environment::Indoor) => {
+            notes.push("Location.csv not imported: indoor session".into());
+            false
+        }
+        _ => false,
+    }
+}
+
 /// Median sampling interval and the number of gaps longer than 1 s.
 fn rate_and_gaps(t: &[f64]) -> (f64, usize) {
     let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
@@ -103,20 +126,12 @@ fn phyphox_run(a: &PhyphoxArgs) -> anyhow::Result<()> {
             phyphox::StartSource::Flag => "--start-time",
         }
     )];
-    let gps_written = match (&imp.gps_csv, c.environment) {
-        (Some(g), Environment::Outdoor) => {
-            files.push(SessionFile {
-                name: "gps.csv".into(),
-                bytes: g.clone().into_bytes(),
-            });
-            true
-        }
-        (Some(_), Environment::Indoor) => {
-            notes.push("Location.csv not imported: indoor session".into());
-            false
-        }
-        _ => false,
-    };
+    let gps_written = gps_file(
+        imp.gps_csv.as_deref(),
+        c.environment,
+        &mut files,
+        &mut notes,
+    );
     let meta = SessionMeta {
         format: FORMAT.into(),
         session_id: id.clone(),
@@ -198,20 +213,12 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
             m.app_version.as_deref().unwrap_or("?")
         ));
     }
-    let gps_written = match (&imp.gps_csv, c.environment) {
-        (Some(g), Environment::Outdoor) => {
-            files.push(SessionFile {
-                name: "gps.csv".into(),
-                bytes: g.clone().into_bytes(),
-            });
-            true
-        }
-        (Some(_), Environment::Indoor) => {
-            notes.push("Location.csv not imported: indoor session".into());
-            false
-        }
-        _ => false,
-    };
+    let gps_written = gps_file(
+        imp.gps_csv.as_deref(),
+        c.environment,
+        &mut files,
+        &mut notes,
+    );
     if let Some(o) = &imp.orientation_csv {
         files.push(SessionFile {
             name: "orientation.csv".into(),

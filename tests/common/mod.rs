@@ -158,3 +158,22 @@ pub fn session(dir: &Path, json: &str, csv: &str) -> PathBuf {
 }
 
 pub const SESSION_JSON: &str = r#"{"format": "aigd-session/1", "session_id": "t1", "scene": "test hall", "environment": "indoor"}"#;
+
+/// Frames whose true heading change is clearly a turn or clearly not (|Δ| ≤ 2° or ≥ 8°), and how
+/// many of them `rows` label as the truth does: (agreeing, clear).
+pub fn clear_agreement(rows: &[LabelRow], truth: &[TruthRow]) -> (usize, usize) {
+    let clear: Vec<_> = truth
+        .iter()
+        .filter(|t| t.delta_deg.abs() <= 2.0 || t.delta_deg.abs() >= 8.0)
+        .collect();
+    let agree = clear
+        .iter()
+        .filter(|t| {
+            rows.iter()
+                .find(|r| r.frame_index == t.frame_index)
+                .map(|r| r.letter())
+                == Some(t.label)
+        })
+        .count();
+    (agree, clear.len())
+}
