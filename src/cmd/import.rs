@@ -179,7 +179,7 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
         SignsArg::Android => Signs::Android,
         SignsArg::Ios => Signs::Ios,
     });
-    let imp = sensorlogger::import(&mut export, forced, &a.export)?;
+    let mut imp = sensorlogger::import(&mut export, forced, &a.export)?;
     let s = &imp.sensors;
     let steps = s.steps.as_ref();
     let csv = sensors_csv(
@@ -226,10 +226,11 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
         });
     }
     let mut video = None;
-    if let Some(v) = &imp.video {
+    if let Some(v) = imp.video.as_mut() {
         files.push(SessionFile {
             name: "clip.mp4".into(),
-            bytes: v.bytes.clone(),
+            // Moved, not copied: a video can be large.
+            bytes: std::mem::take(&mut v.bytes),
         });
         notes.push(if v.from_track {
             format!(
