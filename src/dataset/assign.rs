@@ -21,10 +21,13 @@ pub struct Group {
     pub pin: Option<Split>,
 }
 
-/// How far an assignment is from the target, in exact integers: for each split s the deviation
-/// `|10·count_s − tenths_s·N|`; ordered by the largest deviation, then the sum of squares.
+/// How far an assignment is from the target, in exact integers. First the number of splits left
+/// without examples (a split with no scene is useless, so three or more scenes always fill all
+/// three), then for each split s the deviation `|10·count_s − tenths_s·N|`: the largest, then the
+/// sum of squares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Cost {
+    pub empty: u8,
     pub max_dev: u64,
     pub sum_sq: u128,
 }
@@ -39,7 +42,16 @@ impl Cost {
             max_dev = max_dev.max(d);
             sum_sq += (d as u128) * (d as u128);
         }
-        Cost { max_dev, sum_sq }
+        let empty = if n == 0 {
+            0
+        } else {
+            counts.iter().filter(|&&c| c == 0).count() as u8
+        };
+        Cost {
+            empty,
+            max_dev,
+            sum_sq,
+        }
     }
     /// The largest deviation from the target in percentage points of the total `n`.
     pub fn max_dev_pp(&self, n: u64) -> f64 {
@@ -106,6 +118,7 @@ pub fn assign(groups: &[Group], seed: u64) -> Assignment {
         method,
         achieved_max_dev_pp: cost.max_dev_pp(n),
         best_max_dev_pp: Cost {
+            empty: 0,
             max_dev: best_dev,
             sum_sq: 0,
         }
@@ -350,6 +363,15 @@ mod tests {
         assert_eq!(a.counts, [600, 200, 200]);
         assert_eq!(a.achieved_max_dev_pp, 0.0);
         assert_eq!(a.method, "exhaustive");
+    }
+
+    #[test]
+    fn three_equal_scenes_fill_every_split() {
+        // 2 / 1 / 0 deviates less (20 pp) than 1 / 1 / 1 (26.7 pp) but leaves test empty.
+        let a = assign(&groups(&[100, 100, 100]), 0);
+        assert_eq!(a.counts, [100, 100, 100]);
+        let b = assign(&groups(&[100, 100]), 0);
+        assert_eq!(b.counts.iter().filter(|&&c| c == 0).count(), 1);
     }
 
     #[test]
