@@ -884,3 +884,33 @@ fn rerun_reads_every_mcap_file() {
     );
     assert!(std::fs::metadata(&rrd).unwrap().len() > 10_000);
 }
+
+/// More than 15 groups in an environment: the heuristic search, with its lower bound.
+#[test]
+fn many_sessions_use_the_heuristic_within_a_point_of_its_bound() {
+    let t = tempfile::tempdir().unwrap();
+    let s = t.path().join("s");
+    // 18 indoor sessions of unequal length, grouped by session.
+    for i in 0..18u64 {
+        sessions(&s, 10 + i, 1, 20 + 2 * i as u32, "hall", "indoor");
+    }
+    let work = t.path().join("work");
+    ingest(&s, &work);
+    let ds = t.path().join("ds");
+    split(&work, &ds, &["--group", "session"]);
+    let (good, rep) = validate(&ds);
+    assert!(good, "{:?}", problems(&rep));
+    let r = &manifest(&ds)["ratios"]["indoor"];
+    assert_eq!(r["groups"], 18);
+    assert_eq!(r["method"], "heuristic");
+    assert_eq!(r["best_is_exact"], false);
+    assert!(r["best"].is_null());
+    let (got, bound) = (
+        r["achieved_max_dev_pp"].as_f64().unwrap(),
+        r["best_max_dev_pp"].as_f64().unwrap(),
+    );
+    assert!(
+        bound <= got && got - bound <= 1.0,
+        "achieved ±{got} pp, bound ±{bound} pp"
+    );
+}
