@@ -62,12 +62,13 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
     check_forward(s, &axis, &mean_acc)?;
     let fwd = axis.vector();
 
-    let os_samples = match o.method {
-        HeadingMethod::Os => Some(crate::heading::os::read_orientation(
-            &s.dir.join(crate::heading::os::FILE),
-        )?),
-        _ => None,
-    };
+    if o.method == HeadingMethod::Os && s.orientation.is_none() {
+        return Err(Error::input(
+            Location::file(&s.dir.join(crate::heading::os::FILE)),
+            "missing: --heading os needs the phone's own orientation",
+            "import the session with aigd import sensorlogger from an export with Orientation.csv, or use --heading fused",
+        ));
+    }
     let segs = segments(&sn.t, MAX_GAP_S);
     let fs = working_rate(&sn.t);
     let mut tracks: Vec<HeadingTrack> = Vec::with_capacity(segs.len());
@@ -79,7 +80,7 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         let track = match o.method {
             HeadingMethod::Compass => compass::estimate(sn, seg.clone(), &fwd),
             HeadingMethod::Os => crate::heading::os::estimate(
-                os_samples.as_deref().unwrap_or_default(),
+                s.orientation.as_deref().unwrap_or_default(),
                 sn.t[seg.start],
                 sn.t[seg.end - 1],
                 &fwd,

@@ -152,18 +152,7 @@ fn hallway_session(dir: &Path) -> std::path::PathBuf {
         route_index: None,
         notes: None,
     };
-    let csv = aigd::write::session::sensors_csv(
-        (0..s.t.len()).map(|i| {
-            (
-                s.t[i],
-                s.acc[i].into(),
-                s.gyr[i].into(),
-                s.mag[i].into(),
-                None,
-            )
-        }),
-        false,
-    );
+    let csv = aigd::write::session::sensors_csv_of(&s);
     let sd = dir.join("hallway");
     aigd::write::session::write_session_dir(
         &sd,

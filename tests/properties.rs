@@ -33,6 +33,7 @@ fn labels_of(p: &SynthParams) -> Vec<Frame> {
         sensors,
         gps: None,
         route: None,
+        orientation: None,
     };
     label_session(&session, &LabelOptions::default())
         .unwrap()

@@ -4,7 +4,7 @@ use aigd::import::phyphox;
 use aigd::import::sensorlogger::{self, Signs};
 use aigd::session::VideoRef;
 use aigd::session::{is_safe_id, Environment, SessionMeta, FORMAT};
-use aigd::write::session::{sensors_csv, write_session_dir, SessionFile};
+use aigd::write::session::{sensors_csv_of, write_session_dir, SessionFile};
 use serde_json::json;
 use std::path::Path;
 
@@ -80,42 +80,26 @@ fn gps_file(
     }
 }
 
-/// Median sampling interval and the number of gaps longer than 1 s.
-fn rate_and_gaps(t: &[f64]) -> (f64, usize) {
-    let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    let gaps = d.iter().filter(|&&x| x > 1.0).count();
-    d.sort_by(f64::total_cmp);
-    let med = d.get(d.len() / 2).copied().unwrap_or(f64::NAN);
-    (1.0 / med, gaps)
-}
-
-fn phyphox_run(a: &PhyphoxArgs) -> anyhow::Result<()> {
-    let c = &a.common;
-    let id = session_id(c, &a.export)?;
+/// The session id, after checking that the output may be written, and the opened export.
+fn open_export(c: &ImportCommon, export: &Path) -> anyhow::Result<(String, Export)> {
+    let id = session_id(c, export)?;
     if c.out_dir.exists() && !c.force {
         return Err(aigd::Error::Exists {
             path: c.out_dir.clone(),
         }
         .into());
     }
-    let mut export = Export::open(&a.export, limits(c))?;
+    Ok((id, Export::open(export, limits(c))?))
+}
+
+fn phyphox_run(a: &PhyphoxArgs) -> anyhow::Result<()> {
+    let c = &a.common;
+    let (id, mut export) = open_export(c, &a.export)?;
     let imp = phyphox::import(&mut export, a.start_time)?;
     let s = &imp.sensors;
-    let csv = sensors_csv(
-        (0..s.t.len()).map(|i| {
-            (
-                s.t[i],
-                s.acc[i].into(),
-                s.gyr[i].into(),
-                s.mag[i].into(),
-                None,
-            )
-        }),
-        false,
-    );
     let mut files = vec![SessionFile {
         name: "sensors.csv".into(),
-        bytes: csv.into_bytes(),
+        bytes: sensors_csv_of(s).into_bytes(),
     }];
     let mut notes = vec![format!(
         "imported from the phyphox export {} by {}; start time from {}",
@@ -143,7 +127,7 @@ fn phyphox_run(a: &PhyphoxArgs) -> anyhow::Result<()> {
         notes: Some(notes.join("; ")),
     };
     write_session_dir(&c.out_dir, c.force, &meta, &files)?;
-    let (rate, gaps) = rate_and_gaps(&s.t);
+    let (rate, gaps) = aigd::import::sampling(&s.t);
     let span = s.t.last().unwrap_or(&0.0) - s.t.first().unwrap_or(&0.0);
     if c.json {
         return super::emit(
@@ -167,36 +151,16 @@ fn phyphox_run(a: &PhyphoxArgs) -> anyhow::Result<()> {
 
 fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
     let c = &a.common;
-    let id = session_id(c, &a.export)?;
-    if c.out_dir.exists() && !c.force {
-        return Err(aigd::Error::Exists {
-            path: c.out_dir.clone(),
-        }
-        .into());
-    }
-    let mut export = Export::open(&a.export, limits(c))?;
+    let (id, mut export) = open_export(c, &a.export)?;
     let forced = a.signs.map(|s| match s {
         SignsArg::Android => Signs::Android,
         SignsArg::Ios => Signs::Ios,
     });
     let mut imp = sensorlogger::import(&mut export, forced, &a.export)?;
     let s = &imp.sensors;
-    let steps = s.steps.as_ref();
-    let csv = sensors_csv(
-        (0..s.t.len()).map(|i| {
-            (
-                s.t[i],
-                s.acc[i].into(),
-                s.gyr[i].into(),
-                s.mag[i].into(),
-                steps.map(|v| v[i]),
-            )
-        }),
-        imp.with_steps,
-    );
     let mut files = vec![SessionFile {
         name: "sensors.csv".into(),
-        bytes: csv.into_bytes(),
+        bytes: sensors_csv_of(s).into_bytes(),
     }];
     let warnings = imp.warnings.clone();
     let mut notes = vec![format!(
@@ -261,7 +225,7 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
     for w in &warnings {
         eprintln!("warning: {id}: {w}");
     }
-    let (rate, gaps) = rate_and_gaps(&s.t);
+    let (rate, gaps) = aigd::import::sampling(&s.t);
     let span = s.t.last().unwrap_or(&0.0) - s.t.first().unwrap_or(&0.0);
     if c.json {
         return super::emit(
@@ -269,7 +233,7 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
                 "session_id": id, "out_dir": c.out_dir, "rows": s.t.len(), "rate_hz": rate,
                 "gaps": gaps, "duration_s": span, "signs": imp.signs, "sources": imp.sources,
                 "metadata": imp.metadata, "gps_fixes": imp.gps_fixes, "gps_dropped": imp.gps_dropped,
-                "gps_written": gps_written, "steps": imp.with_steps,
+                "gps_written": gps_written, "steps": s.steps.is_some(),
                 "orientation": imp.orientation_csv.is_some(), "video": imp.video,
                 "warnings": warnings,
             })

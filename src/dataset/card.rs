@@ -2,45 +2,49 @@
 //! `datasets.load_dataset(DATASET_DIR, "examples")` and `(…, "frames")` load the splits by name,
 //! with the features declared (the image column is an Image), then the figures of the manifest.
 
+use super::examples::examples_schema;
 use super::manifest::Manifest;
 use super::{Split, EXAMPLES_FILE, FRAMES_FILE};
+use crate::write::parquet::frames_schema;
+use polars::prelude::{DataType, Schema};
 use std::fmt::Write as _;
 
-fn features_examples() -> &'static str {
-    "  features:
-  - {name: session_id, dtype: string}
-  - {name: scene, dtype: string}
-  - {name: environment, dtype: string}
-  - {name: frame_index, dtype: uint32}
-  - {name: t, dtype: float64}
-  - {name: left, dtype: bool}
-  - {name: right, dtype: bool}
-  - {name: front, dtype: bool}
-  - {name: label_source, dtype: string}
-  - {name: auto_left, dtype: bool}
-  - {name: auto_right, dtype: bool}
-  - {name: auto_front, dtype: bool}
-  - name: context
-    list: uint32
-  - {name: gps_lat, dtype: float64}
-  - {name: gps_lon, dtype: float64}
-  - {name: step_index, dtype: uint32}
-  - {name: maneuver, dtype: string}
-  - name: intent
-    list: float32
-  - name: context_intent
-    list:
-      list: float32
-"
+/// Appends the Hugging Face `datasets` type of a column (a struct is the Image layout); lists
+/// nest on new lines at `indent`.
+fn hf_type(d: &DataType, indent: usize, out: &mut String) {
+    match d {
+        DataType::List(inner) => {
+            let _ = write!(out, "\n{}list:", " ".repeat(indent));
+            if !matches!(inner.as_ref(), DataType::List(_)) {
+                out.push(' ');
+            }
+            hf_type(inner, indent + 2, out)
+        }
+        DataType::Struct(_) => out.push_str("image"),
+        DataType::String => out.push_str("string"),
+        DataType::UInt32 => out.push_str("uint32"),
+        DataType::Float32 => out.push_str("float32"),
+        DataType::Float64 => out.push_str("float64"),
+        DataType::Boolean => out.push_str("bool"),
+        other => unreachable!("no Hugging Face type for {other}"),
+    }
 }
 
-fn features_frames() -> &'static str {
-    "  features:
-  - {name: session_id, dtype: string}
-  - {name: frame_index, dtype: uint32}
-  - {name: t, dtype: float64}
-  - {name: image, dtype: image}
-"
+/// The `features:` block of a config, derived from the table's schema.
+fn features(schema: &Schema) -> String {
+    let mut s = String::from("  features:\n");
+    for (name, dtype) in schema.iter() {
+        if matches!(dtype, DataType::List(_)) {
+            let _ = write!(s, "  - name: {name}");
+            hf_type(dtype, 4, &mut s);
+            s.push('\n');
+        } else {
+            let mut t = String::new();
+            hf_type(dtype, 0, &mut t);
+            let _ = writeln!(s, "  - {{name: {name}, dtype: {t}}}");
+        }
+    }
+    s
 }
 
 pub fn dataset_card(m: &Manifest) -> String {
@@ -56,12 +60,9 @@ pub fn dataset_card(m: &Manifest) -> String {
         }
     }
     s.push_str("dataset_info:\n");
-    for (config, features) in [
-        ("examples", features_examples()),
-        ("frames", features_frames()),
-    ] {
+    for (config, schema) in [("examples", examples_schema()), ("frames", frames_schema())] {
         let _ = writeln!(s, "- config_name: {config}");
-        s.push_str(features);
+        s.push_str(&features(&schema));
     }
     s.push_str("task_categories:\n- image-classification\ntags:\n- navigation\n- egocentric\n- accessibility\n---\n\n");
     let p = &m.params;

@@ -24,17 +24,7 @@ pub struct Sample {
 
 /// Reads orientation.csv: `time`, `qw`, `qx`, `qy`, `qz` (other columns ignored).
 pub fn read_orientation(path: &Path) -> Result<Vec<Sample>> {
-    let file = std::fs::File::open(path).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::NotFound {
-            Error::input(
-                Location::file(path),
-                "missing: --heading os needs the phone's own orientation".to_string(),
-                "import the session with aigd import sensorlogger from an export with Orientation.csv, or use --heading fused",
-            )
-        } else {
-            Error::io(path, e)
-        }
-    })?;
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_reader(file);

@@ -270,13 +270,11 @@ pub struct SensorReport {
 }
 
 fn report(file: &str, t: &[f64]) -> SensorReport {
-    let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    let gaps = d.iter().filter(|&&x| x > 1.0).count();
-    d.sort_by(f64::total_cmp);
+    let (rate_hz, gaps) = super::sampling(t);
     SensorReport {
         file: file.into(),
         rows: t.len(),
-        rate_hz: d.get(d.len() / 2).map_or(f64::NAN, |m| 1.0 / m),
+        rate_hz,
         gaps,
     }
 }
@@ -303,7 +301,6 @@ pub struct Video {
 #[derive(Debug, Clone)]
 pub struct Imported {
     pub sensors: Sensors,
-    pub with_steps: bool,
     pub signs: SignDecision,
     pub metadata: Option<Metadata>,
     pub sources: Vec<SensorReport>,
@@ -616,7 +613,6 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
         });
     }
     Ok(Imported {
-        with_steps: sensors.steps.is_some(),
         sensors,
         signs,
         metadata,

@@ -24,9 +24,12 @@ pub struct Session {
     pub gps: Option<Vec<Fix>>,
     /// `directions.json` (route `route_index`), when the session has one.
     pub route: Option<Route>,
+    /// `orientation.csv`, the phone's own orientation, when the session has one.
+    pub orientation: Option<Vec<crate::heading::os::Sample>>,
 }
 
-/// Reads `session.json`, `sensors.csv` and, when present, `gps.csv` and `directions.json` from
+/// Reads `session.json`, `sensors.csv` and, when present, `gps.csv`, `directions.json` and
+/// `orientation.csv` from
 /// `dir`, and checks that files named in session.json exist.
 pub fn read_session(dir: &Path, checks: SensorChecks) -> Result<Session> {
     let meta = read_meta(dir)?;
@@ -46,11 +49,18 @@ pub fn read_session(dir: &Path, checks: SensorChecks) -> Result<Session> {
     } else {
         None
     };
+    let or_path = dir.join(crate::heading::os::FILE);
+    let orientation = if or_path.is_file() {
+        Some(crate::heading::os::read_orientation(&or_path)?)
+    } else {
+        None
+    };
     Ok(Session {
         dir: dir.to_path_buf(),
         meta,
         sensors,
         gps,
         route,
+        orientation,
     })
 }

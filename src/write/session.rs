@@ -63,6 +63,23 @@ fn put(path: &Path, bytes: &[u8]) -> Result<()> {
     f.sync_all().map_err(|e| Error::io(path, e))
 }
 
+/// Canonical `sensors.csv` text of `s`, with a `steps` column when it has one.
+pub fn sensors_csv_of(s: &crate::session::Sensors) -> String {
+    let steps = s.steps.as_ref();
+    sensors_csv(
+        (0..s.t.len()).map(|i| {
+            (
+                s.t[i],
+                s.acc[i].into(),
+                s.gyr[i].into(),
+                s.mag[i].into(),
+                steps.map(|v| v[i]),
+            )
+        }),
+        steps.is_some(),
+    )
+}
+
 /// Formats canonical `sensors.csv` text. Times keep microseconds, readings six decimals.
 pub fn sensors_csv<'a, I>(rows: I, with_steps: bool) -> String
 where
