@@ -188,9 +188,11 @@ pub struct LabelParamArgs {
     /// Frame rate of the label grid.
     #[arg(long, default_value_t = 2.0, value_parser = positive)]
     pub fps: f64,
-    /// Heading estimator: fused (gyro + compass, denoised), compass (the paper's plain method),
-    /// or os (the phone's own orientation from orientation.csv, for comparison).
-    #[arg(long, default_value = "fused", value_parser = parse_method)]
+    /// Heading estimator: auto (fused when the magnetometer is usable, else gyro), fused (gyro +
+    /// compass, denoised), gyro (the gyroscope about gravity, no magnetometer; relative heading),
+    /// compass (the paper's plain method), or os (the phone's own orientation from
+    /// orientation.csv, for comparison).
+    #[arg(long, default_value = "auto", value_parser = parse_method)]
     pub heading: HeadingMethod,
     /// Cut-off of the fused heading's zero-phase low-pass, Hz (below gait sway).
     #[arg(long = "smooth-hz", default_value_t = 0.5, value_parser = positive)]

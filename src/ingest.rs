@@ -155,7 +155,7 @@ pub fn ingest_session(
     let started = Instant::now();
     let session = read_session(dir, o.checks)?;
     let (labelled, label_report) = label_session(&session, &o.label)?;
-    for w in &label_report.intent.warnings {
+    for w in label_report.warnings.iter().chain(&label_report.intent.warnings) {
         eprintln!("warning: {id}: {w}");
     }
     report.dropped_outside_coverage = labelled.dropped;
@@ -202,7 +202,8 @@ pub fn ingest_session(
         };
         report.frames = kept.len();
         let label_meta = json!({ "tool": crate::TOOL, "session_id": id, "scene": meta.scene, "environment": meta.environment, "params": params, "report": label_report });
-        let mut df = labels_frame(&id, &kept).map_err(|e| Error::Write {
+        let source = label_report.heading_source.to_string();
+        let mut df = labels_frame(&id, &source, &kept).map_err(|e| Error::Write {
             path: tmp.join(LABELS_FILE),
             message: e.to_string(),
         })?;
@@ -286,6 +287,8 @@ fn write_record(
         "scene": meta.scene,
         "environment": meta.environment,
         "params": params,
+        "heading_source": label.heading_source,
+        "magnetometer": label.magnetometer.status,
         "frames": r.frames,
         "dropped_outside_coverage": r.dropped_outside_coverage,
         "dropped_no_video": r.dropped_no_video,

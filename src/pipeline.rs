@@ -1,9 +1,10 @@
 //! From a read session to labelled frames: the stages of `aigd label`, without I/O.
 
 use crate::error::{Error, Location, Result};
-use crate::heading::{compass, fused, FusedParams, HeadingMethod, HeadingTrack};
+use crate::heading::{compass, fused, gyro, FusedParams, HeadingMethod, HeadingTrack};
 use crate::intent::{frame_intents, gps::GpsCleaning, IntentReport};
 use crate::labels::{label_grid, LabelParams, Labelled};
+use crate::sensors::magnetometer::{self, MagHealth, MagLimits, MagStatus};
 use crate::sensors::{resample, segments, working_rate, world::detect_forward};
 use crate::session::{Axis, Session};
 use nalgebra::Vector3;
@@ -18,7 +19,11 @@ pub struct LabelOptions {
     pub method: HeadingMethod,
     pub fused: FusedParams,
     pub gps: GpsCleaning,
+    pub mag: MagLimits,
 }
+
+/// A window of W seconds needs at least this many samples to resolve a heading change.
+pub const MIN_SAMPLES_PER_WINDOW: f64 = 4.0;
 
 /// What labelling found besides the frames, for summaries and the Parquet metadata.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -31,6 +36,15 @@ pub struct LabelReport {
     /// Gaps longer than 1 s.
     pub gaps: usize,
     pub working_rate_hz: f64,
+    /// The median sampling rate of sensors.csv, Hz.
+    pub native_rate_hz: f64,
+    /// The estimator actually used (fused, gyro, compass or os): `--heading auto` resolves per
+    /// session.
+    pub heading_source: HeadingMethod,
+    /// The magnetometer's verdict and figures.
+    pub magnetometer: MagHealth,
+    /// Things the user should know that did not stop labelling.
+    pub warnings: Vec<String>,
     /// Segments whose hard-iron offset was estimated and removed (fused only).
     pub hard_iron_applied: usize,
     pub ignored_columns: Vec<String>,
@@ -61,8 +75,12 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
     };
     check_forward(s, &axis, &mean_acc)?;
     let fwd = axis.vector();
+    let native_rate_hz = check_rate(s, o)?;
+    let latitude = s.gps.as_deref().and_then(median_latitude);
+    let mag = magnetometer::assess(sn, latitude, &o.mag);
+    let (method, warnings) = resolve_method(s, o.method, &mag)?;
 
-    if o.method == HeadingMethod::Os && s.orientation.is_none() {
+    if method == HeadingMethod::Os && s.orientation.is_none() {
         return Err(Error::input(
             Location::file(&s.dir.join(crate::heading::os::FILE)),
             "missing: --heading os needs the phone's own orientation",
@@ -77,7 +95,8 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         if seg.len() < 2 {
             continue;
         }
-        let track = match o.method {
+        let track = match method {
+            HeadingMethod::Gyro => gyro::estimate(&resample(sn, seg.clone(), fs), &o.fused),
             HeadingMethod::Compass => compass::estimate(sn, seg.clone(), &fwd),
             HeadingMethod::Os => crate::heading::os::estimate(
                 s.orientation.as_deref().unwrap_or_default(),
@@ -85,7 +104,7 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
                 sn.t[seg.end - 1],
                 &fwd,
             ),
-            HeadingMethod::Fused => {
+            HeadingMethod::Fused | HeadingMethod::Auto => {
                 let u = resample(sn, seg.clone(), fs);
                 let (track, rep) = fused::estimate(&u, &fwd, &o.fused);
                 hard_iron_applied += rep.hard_iron.applied as usize;
@@ -140,11 +159,81 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         segments: segs.len(),
         gaps: segs.len() - 1,
         working_rate_hz: fs,
+        native_rate_hz,
+        heading_source: method,
+        magnetometer: mag,
+        warnings,
         hard_iron_applied,
         ignored_columns: sn.ignored_columns.clone(),
         intent,
     };
     Ok((labelled, report))
+}
+
+/// The median sampling rate, refused when a window of W seconds holds fewer than
+/// [`MIN_SAMPLES_PER_WINDOW`] samples.
+fn check_rate(s: &Session, o: &LabelOptions) -> Result<f64> {
+    let mut dts: Vec<f64> = s.sensors.t.windows(2).map(|w| w[1] - w[0]).collect();
+    let rate = 1.0 / crate::sensors::filter::median_in_place(&mut dts);
+    let w = o.labels.window_s;
+    if rate * w < MIN_SAMPLES_PER_WINDOW {
+        return Err(Error::input(
+            Location::file(&s.sensors.path),
+            format!(
+                "median sampling rate is {rate:.2} Hz: {:.1} samples per W = {w} s window, fewer than the {MIN_SAMPLES_PER_WINDOW} needed to resolve a heading change over it",
+                rate * w
+            ),
+            format!(
+                "record at {:.0} Hz or faster, or pass a longer --window",
+                (MIN_SAMPLES_PER_WINDOW / w).ceil()
+            ),
+        ));
+    }
+    Ok(rate)
+}
+
+fn median_latitude(fixes: &[crate::intent::gps::Fix]) -> Option<f64> {
+    let mut v: Vec<f64> = fixes.iter().map(|f| f.lat).collect();
+    (!v.is_empty()).then(|| crate::sensors::filter::median_in_place(&mut v))
+}
+
+/// The estimator for this session: `auto` is fused with a usable magnetometer and gyro
+/// otherwise (with a warning when a magnetometer was there but unusable); an explicit fused or
+/// compass without a usable magnetometer is refused.
+fn resolve_method(
+    s: &Session,
+    asked: HeadingMethod,
+    mag: &MagHealth,
+) -> Result<(HeadingMethod, Vec<String>)> {
+    let mut warnings = Vec::new();
+    if mag.usable() {
+        let m = if asked == HeadingMethod::Auto {
+            HeadingMethod::Fused
+        } else {
+            asked
+        };
+        return Ok((m, warnings));
+    }
+    if asked.needs_magnetometer() {
+        return Err(Error::input(
+            Location::file(&s.sensors.path),
+            format!(
+                "--heading {asked} needs a usable magnetometer, and this session's is {}",
+                mag.summary()
+            ),
+            "use --heading auto (gyro without a usable magnetometer) or --heading gyro",
+        ));
+    }
+    if asked == HeadingMethod::Auto {
+        if mag.status == MagStatus::Unusable {
+            warnings.push(format!(
+                "magnetometer unusable: {}; heading from the gyroscope alone (relative, not north-referenced)",
+                mag.reasons.join("; ")
+            ));
+        }
+        return Ok((HeadingMethod::Gyro, warnings));
+    }
+    Ok((asked, warnings))
 }
 
 /// The forward axis must be roughly horizontal, or its heading is undefined.

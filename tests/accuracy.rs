@@ -127,6 +127,19 @@ fn fused_meets_targets_on_synthetic_walks_at_10_and_100_hz() {
     }
 }
 
+/// The gyro heading (no magnetometer) on the same walks: the labels need only heading changes
+/// over 0.5 s, which the gyroscope gives; its bias drifts the absolute heading only.
+#[test]
+fn gyro_alone_meets_the_same_targets() {
+    for rate in ["10", "100"] {
+        let s = score(rate, "gyro", &[]);
+        assert!(s.straight > 500 && s.turn > 100, "too few frames to judge: {s:?}");
+        assert!(s.front_pct() >= 97.0, "{rate} Hz: {s:?}");
+        assert!(s.turn_pct() >= 95.0, "{rate} Hz: {s:?}");
+        assert_eq!(s.swapped, 0, "{rate} Hz: {s:?}");
+    }
+}
+
 #[test]
 fn plain_compass_fails_on_the_same_walks() {
     // The paper's plain rule on raw sensors: the synthetic noise is hard enough to defeat it,
@@ -151,6 +164,8 @@ fn hallway_session(dir: &Path) -> std::path::PathBuf {
         video: None,
         route_index: None,
         notes: None,
+        import: None,
+        start_time_known: None,
     };
     let csv = aigd::write::session::sensors_csv_of(&s);
     let sd = dir.join("hallway");

@@ -260,24 +260,32 @@ fn gyroscope_in_degrees_per_second() {
     );
 }
 
+/// A magnetometer in gauss or nT is never a reason to refuse the recording: it is unusable, so
+/// `--heading auto` labels with the gyroscope and says why, and an explicit magnetic estimator is
+/// refused with the figures.
 #[test]
-fn magnetometer_out_of_range() {
+fn magnetometer_out_of_range_falls_back_to_the_gyro() {
     let d = tempfile::tempdir().unwrap();
     let (sd, t) = good(d.path());
-    write_csv(&sd, &map_columns(&t, |_, v| v / 100.0, &["mx", "my", "mz"]));
-    fails(
-        &sd,
-        &[
-            "median magnetometer magnitude is 0.",
-            "expected 10 µT to 150 µT",
-            "gauss",
-        ],
-    );
-    write_csv(
-        &sd,
-        &map_columns(&t, |_, v| v * 1000.0, &["mx", "my", "mz"]),
-    );
-    fails(&sd, &["looks like nT"]);
+    for (f, hint) in [(0.01, "gauss"), (1000.0, "nT")] {
+        write_csv(&sd, &map_columns(&t, |_, v| v * f, &["mx", "my", "mz"]));
+        let out = d.path().join(format!("out-{hint}"));
+        let o = run(&["label", sd.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains("magnetometer unusable: median |B| is")
+                && e.contains("outside the 25–70 µT of Earth's field")
+                && e.contains(hint),
+            "{e}"
+        );
+        assert!(stdout(&o).contains("heading gyro (magnetometer unusable)"), "{}", stdout(&o));
+        fails_with(
+            &sd,
+            &["--heading", "compass"],
+            &["--heading compass needs a usable magnetometer", hint, "--heading gyro"],
+        );
+    }
 }
 
 #[test]

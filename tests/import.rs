@@ -73,17 +73,16 @@ fn hallway_walk_imports_and_labels_as_the_foundation_expects() {
 }
 
 #[test]
-fn start_time_comes_from_meta_time_csv_else_the_flag_else_an_error() {
+fn start_time_comes_from_meta_time_csv_else_the_flag_else_a_placeholder() {
     let t = tempfile::tempdir().unwrap();
     let out = t.path().join("s");
-    let o = import(&hallway(), &out, &[]);
-    assert_eq!(o.status.code(), Some(1));
-    let e = stderr(&o);
-    assert!(
-        e.contains("meta/time.csv: missing") && e.contains("--start-time"),
-        "{e}"
-    );
-    assert!(!out.exists());
+    // Neither: a placeholder start, with a warning (tests/real_exports.rs checks the rest).
+    let o = import(&hallway(), &out, &["--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--start-time UNIX_S"), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["start_source"], "placeholder");
+    std::fs::remove_dir_all(&out).unwrap();
     // A zip with meta/time.csv: its START event sets the start, and the flag is not needed.
     let z = t.path().join("walk.zip");
     zip(&[
@@ -496,7 +495,7 @@ fn sensor_logger_camera_video_falls_back_to_the_file_name_with_a_warning() {
 }
 
 #[test]
-fn sensor_logger_ambiguous_or_contradicting_signs_are_refused() {
+fn sensor_logger_signs_that_cannot_be_decided_are_refused() {
     let t = tempfile::tempdir().unwrap();
     let orig = street(&t.path().join("s"));
     // iOS, Metadata.csv silent on standardisation, and no Location.csv: cannot be decided.
@@ -508,29 +507,29 @@ fn sensor_logger_ambiguous_or_contradicting_signs_are_refused() {
     assert_eq!(o.status.code(), Some(1));
     let msg = stderr(&o);
     assert!(
-        msg.contains("sign convention is ambiguous") && msg.contains("--signs"),
+        msg.contains("sign convention is unknown") && msg.contains("--signs android"),
         "{msg}"
     );
     assert!(!out.exists());
-    // --signs decides.
+    // --signs decides, and session.json records it.
     assert!(sensorlogger(&e, &out, "indoor", &["--signs", "ios"])
         .status
         .success());
     assert_eq!(sensors(&out).len(), sensors(&orig).len());
-    // Metadata says Android, the data is iOS-signed: the dip disagrees, refused.
-    let f = t.path().join("f");
-    make_sl(&orig, &f, "ios", &["--standardised", "no"]);
-    let meta = std::fs::read_to_string(f.join("Metadata.csv"))
-        .unwrap()
-        .replace(",ios,", ",android,");
-    std::fs::write(f.join("Metadata.csv"), meta).unwrap();
-    let o = sensorlogger(&f, &t.path().join("o2"), "outdoor", &[]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(
-        stderr(&o).contains("the magnetic dip at the recorded latitude says Ios"),
-        "{}",
-        stderr(&o)
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("session.json")).unwrap()).unwrap();
+    assert_eq!(
+        meta["import"],
+        serde_json::json!({"app": "sensorlogger", "axes": "ios", "axes_source": "flag"})
     );
+    // With Location.csv back, the dip decides the same export.
+    let f = t.path().join("f");
+    make_sl(&orig, &f, "ios", &["--standardised", "absent"]);
+    let o = sensorlogger(&f, &t.path().join("o2"), "outdoor", &["--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["import"]["axes"], "ios");
+    assert_eq!(r["import"]["axes_source"], "dip");
     // Without gravity the iOS acceleration cannot be completed.
     std::fs::remove_file(f.join("Gravity.csv")).unwrap();
     let o = sensorlogger(&f, &t.path().join("o3"), "outdoor", &["--signs", "ios"]);
@@ -681,15 +680,13 @@ fn a_damaged_sensor_logger_csv_is_named_with_its_line() {
     assert_eq!(o.status.code(), Some(1));
     let msg = stderr(&o);
     assert!(msg.contains("Gyroscope.csv:5"), "{msg}");
+    assert!(!t.path().join("o").exists());
+    // Without a magnetometer the export imports (tests/real_exports.rs labels it).
     std::fs::write(&g, good).unwrap();
     std::fs::remove_file(e.join("Magnetometer.csv")).unwrap();
     let o = sensorlogger(&e, &t.path().join("o"), "outdoor", &[]);
-    assert!(
-        stderr(&o).contains("Magnetometer.csv: missing; Magnetometer.csv or MagnetometerUncalibrated.csv is required"),
-        "{}",
-        stderr(&o)
-    );
-    assert!(!t.path().join("o").exists());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no Magnetometer.csv"), "{}", stderr(&o));
 }
 
 /// Both sessions ingest to the same number of frames.

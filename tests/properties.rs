@@ -14,7 +14,7 @@ fn labels_of(p: &SynthParams) -> Vec<Frame> {
         t: s.rows.iter().map(|r| r.t).collect(),
         acc: s.rows.iter().map(|r| r.acc).collect(),
         gyr: s.rows.iter().map(|r| r.gyr).collect(),
-        mag: s.rows.iter().map(|r| r.mag).collect(),
+        mag: Some(s.rows.iter().map(|r| r.mag).collect()),
         ..Default::default()
     };
     let meta = SessionMeta {
@@ -26,6 +26,8 @@ fn labels_of(p: &SynthParams) -> Vec<Frame> {
         video: None,
         route_index: None,
         notes: None,
+        import: None,
+        start_time_known: None,
     };
     let session = Session {
         dir: ".".into(),

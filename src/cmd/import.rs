@@ -3,7 +3,9 @@ use aigd::import::archive::{Export, Limits};
 use aigd::import::phyphox;
 use aigd::import::sensorlogger::{self, Signs};
 use aigd::session::VideoRef;
-use aigd::session::{is_safe_id, Environment, SessionMeta, FORMAT};
+use aigd::session::{
+    is_safe_id, App, Axes, AxesSource, Environment, ImportRecord, SessionMeta, FORMAT,
+};
 use aigd::write::session::{sensors_csv_of, write_session_dir, SessionFile};
 use serde_json::json;
 use std::path::Path;
@@ -108,8 +110,15 @@ fn phyphox_run(a: &PhyphoxArgs) -> anyhow::Result<()> {
         match imp.start_source {
             phyphox::StartSource::MetaTimeCsv => "meta/time.csv",
             phyphox::StartSource::Flag => "--start-time",
+            phyphox::StartSource::Placeholder => "nowhere (placeholder)",
         }
     )];
+    if imp.pauses > 0 {
+        notes.push(format!(
+            "{} pause(s) of {:.1} s in all, each stretch timed by its own START",
+            imp.pauses, imp.paused_s
+        ));
+    }
     let gps_written = gps_file(
         imp.gps_csv.as_deref(),
         c.environment,
@@ -125,28 +134,65 @@ fn phyphox_run(a: &PhyphoxArgs) -> anyhow::Result<()> {
         video: None,
         route_index: None,
         notes: Some(notes.join("; ")),
+        // phyphox uses one axis convention on every platform.
+        import: Some(ImportRecord {
+            app: App::Phyphox,
+            axes: Axes::Android,
+            axes_source: AxesSource::App,
+        }),
+        start_time_known: (imp.start_source == phyphox::StartSource::Placeholder)
+            .then_some(false),
     };
     write_session_dir(&c.out_dir, c.force, &meta, &files)?;
+    for w in &imp.warnings {
+        eprintln!("warning: {id}: {w}");
+    }
     let (rate, gaps) = aigd::import::sampling(&s.t);
     let span = s.t.last().unwrap_or(&0.0) - s.t.first().unwrap_or(&0.0);
     if c.json {
+        let nan_rows: serde_json::Map<String, serde_json::Value> = imp
+            .nan_rows
+            .iter()
+            .map(|(f, n)| (f.clone(), json!(n)))
+            .collect();
         return super::emit(
             &json!({
                 "session_id": id, "out_dir": c.out_dir, "rows": s.t.len(), "rate_hz": rate,
                 "gaps": gaps, "duration_s": span, "start_time": imp.start_time,
-                "start_source": imp.start_source, "gps_fixes": imp.gps_fixes,
-                "gps_dropped": imp.gps_dropped, "gps_written": gps_written,
+                "start_source": imp.start_source, "start_time_known": imp.start_source != phyphox::StartSource::Placeholder,
+                "pauses": imp.pauses, "paused_s": imp.paused_s,
+                "magnetometer": s.mag.is_some(), "nan_rows": nan_rows,
+                "gps_fixes": imp.gps_fixes, "gps_dropped": imp.gps_dropped,
+                "gps_disordered": imp.gps_disordered, "gps_written": gps_written,
+                "import": meta.import, "warnings": imp.warnings,
             })
             .to_string(),
         );
     }
     super::emit(&format!(
-        "{id}: {} rows at {rate:.1} Hz (gyroscope time base), {span:.1} s, {gaps} gaps over 1 s, GPS {}{} -> {}",
+        "{id}: {} rows at {rate:.1} Hz (gyroscope time base), {span:.1} s, {gaps} gaps over 1 s, {}, GPS {}{} -> {}",
         s.t.len(),
+        if s.mag.is_some() { "magnetometer" } else { "no magnetometer" },
         if gps_written { format!("{} fixes", imp.gps_fixes) } else { "not written".into() },
-        if imp.gps_dropped > 0 { format!(" ({} without accuracy dropped)", imp.gps_dropped) } else { String::new() },
+        dropped_note(imp.gps_dropped, imp.gps_disordered),
         c.out_dir.display()
     ))
+}
+
+/// " (3 without accuracy, 1 repeated or out of order dropped)", or nothing.
+fn dropped_note(dropped: usize, disordered: usize) -> String {
+    let mut parts = Vec::new();
+    if dropped > 0 {
+        parts.push(format!("{dropped} without accuracy"));
+    }
+    if disordered > 0 {
+        parts.push(format!("{disordered} repeated or out of order"));
+    }
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!(" ({} dropped)", parts.join(", "))
+    }
 }
 
 fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
@@ -170,6 +216,9 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
         imp.signs.signs,
         imp.signs.reason
     )];
+    if s.mag.is_none() {
+        notes.push("no magnetometer in the export".into());
+    }
     if let Some(m) = &imp.metadata {
         notes.push(format!(
             "platform {}, app {}",
@@ -220,6 +269,12 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
         video,
         route_index: None,
         notes: Some(notes.join("; ")),
+        import: Some(ImportRecord {
+            app: App::Sensorlogger,
+            axes: imp.signs.signs.axes(),
+            axes_source: imp.signs.source,
+        }),
+        start_time_known: None,
     };
     write_session_dir(&c.out_dir, c.force, &meta, &files)?;
     for w in &warnings {
@@ -233,7 +288,9 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
                 "session_id": id, "out_dir": c.out_dir, "rows": s.t.len(), "rate_hz": rate,
                 "gaps": gaps, "duration_s": span, "signs": imp.signs, "sources": imp.sources,
                 "metadata": imp.metadata, "gps_fixes": imp.gps_fixes, "gps_dropped": imp.gps_dropped,
-                "gps_written": gps_written, "steps": s.steps.is_some(),
+                "gps_disordered": imp.gps_disordered,
+                "gps_written": gps_written, "steps": s.steps.is_some(), "magnetometer": s.mag.is_some(),
+                "import": meta.import,
                 "orientation": imp.orientation_csv.is_some(), "video": imp.video,
                 "warnings": warnings,
             })
@@ -241,11 +298,13 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
         );
     }
     super::emit(&format!(
-        "{id}: {} rows at {rate:.1} Hz (gyroscope time base), {span:.1} s, {gaps} gaps over 1 s, signs {:?} ({}), GPS {}{} -> {}",
+        "{id}: {} rows at {rate:.1} Hz (gyroscope time base), {span:.1} s, {gaps} gaps over 1 s, signs {:?} ({}), {}, GPS {}{}{} -> {}",
         s.t.len(),
         imp.signs.signs,
         imp.signs.reason,
+        if s.mag.is_some() { "magnetometer" } else { "no magnetometer" },
         if gps_written { format!("{} fixes", imp.gps_fixes) } else { "not written".into() },
+        dropped_note(imp.gps_dropped, imp.gps_disordered),
         if imp.video.is_some() { ", video" } else { "" },
         c.out_dir.display()
     ))

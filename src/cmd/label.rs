@@ -21,6 +21,7 @@ impl LabelParamArgs {
                 smooth_hz: self.smooth_hz,
                 ..FusedParams::default()
             },
+            mag: Default::default(),
             gps: GpsCleaning {
                 max_accuracy_m: self.gps_max_accuracy_m,
                 ..GpsCleaning::default()
@@ -60,7 +61,7 @@ pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
     let opts = a.params.options();
     let (labelled, report) = label_session(&session, &opts)?;
     let id = &session.meta.session_id;
-    for w in &report.intent.warnings {
+    for w in report.warnings.iter().chain(&report.intent.warnings) {
         eprintln!("warning: {id}: {w}");
     }
     if verbose {
@@ -82,7 +83,8 @@ pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
     }
     let params = params_json(&opts);
     let meta = json!({ "tool": aigd::TOOL, "session_id": id, "scene": session.meta.scene, "environment": session.meta.environment, "params": params, "report": report });
-    let mut df = parquet::labels_frame(id, &labelled.frames)?;
+    let source = report.heading_source.to_string();
+    let mut df = parquet::labels_frame(id, &source, &labelled.frames)?;
     parquet::write_parquet(&out, a.force, &mut df, &meta.to_string())?;
 
     let count = |d: Turn| labelled.frames.iter().filter(|f| f.turn == d).count();
@@ -98,6 +100,7 @@ pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
             "right": r,
             "front": f,
             "turn_runs": runs,
+            "heading_source": report.heading_source,
             "dropped_outside_coverage": labelled.dropped,
             "params": params,
             "report": report,
@@ -105,9 +108,11 @@ pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
         super::emit(&summary.to_string())
     } else {
         super::emit(&format!(
-            "{id}: {} frames (LEFT {l}, RIGHT {r}, FRONT {f}; {runs} turn runs), {} dropped outside sensor coverage -> {}",
+            "{id}: {} frames (LEFT {l}, RIGHT {r}, FRONT {f}; {runs} turn runs), {} dropped outside sensor coverage, heading {} (magnetometer {}) -> {}",
             labelled.frames.len(),
             labelled.dropped,
+            report.heading_source,
+            report.magnetometer.status,
             out.display()
         ))
     }

@@ -39,6 +39,8 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
                 path: "clip.mp4".into(),
                 start_time: p.start_time + a.video_offset,
             }),
+            import: None,
+            start_time_known: None,
             notes: Some(format!(
                 "{} synth: seed {}, {} Hz, {} s, {:?} mount tilted {}°, sway {}° at {} steps/s, noise x{}, hard iron {}, disturbances {}; truth.csv holds the expected labels",
                 aigd::TOOL, p.seed, p.rate_hz, p.duration_s, p.mount, p.tilt_deg, p.sway_deg, p.step_hz, p.noise, p.hard_iron, p.disturbances
@@ -47,7 +49,8 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
         let sensors = sensors_csv(
             s.rows
                 .iter()
-                .map(|r| (r.t, r.acc.into(), r.gyr.into(), r.mag.into(), Some(r.steps))),
+                .map(|r| (r.t, r.acc.into(), r.gyr.into(), Some(r.mag.into()), Some(r.steps))),
+            true,
             true,
         );
         let street = p

@@ -1,8 +1,9 @@
 //! Gyroscope and compass fusion, offline and zero-phase.
 //!
 //! 1. Resample the segment to a uniform grid; low-pass the accelerometer for the up vector.
-//! 2. Integrate the world-vertical rotation rate, −ω·up, for a gyro heading: smooth, exact in
-//!    the short term, and blind to magnetic disturbances, but drifting with gyro bias.
+//! 2. Integrate the world-vertical rotation rate, −ω·up, for a gyro heading (`gyro.rs`):
+//!    smooth, exact in the short term, and blind to magnetic disturbances, but drifting with
+//!    gyro bias.
 //! 3. The compass, with hard iron removed, gives the absolute heading. The difference compass −
 //!    gyro is drift plus magnetic error; a 1 s-binned running median and a long moving average
 //!    keep the drift and reject disturbances of a few seconds. Added back, it anchors the gyro.
@@ -14,7 +15,7 @@ use crate::sensors::filter::{
     interp, median_in_place, moving_average, running_median, Butterworth,
 };
 use crate::sensors::world::{fit_hard_iron, heading_deg, world_frame, HardIron};
-use crate::sensors::{lowpass3, Uniform};
+use crate::sensors::Uniform;
 use nalgebra::Vector3;
 
 /// What the fused estimator found, for the run summary.
@@ -25,28 +26,18 @@ pub struct FusedReport {
 
 pub fn estimate(u: &Uniform, fwd: &Vector3<f64>, p: &FusedParams) -> (HeadingTrack, FusedReport) {
     let n = u.len();
-    let t = u.times();
-    let g_filter = Butterworth::lowpass(4, p.gravity_hz, u.fs);
-    let up: Vec<Vector3<f64>> = lowpass3(&u.acc, &g_filter)
-        .into_iter()
-        .map(|a| a.try_normalize(1e-9).unwrap_or_else(Vector3::z))
-        .collect();
+    let super::gyro::Integrated {
+        t,
+        up,
+        rate: rates,
+        psi: psi_g,
+    } = super::gyro::integrate(u, p);
+    let no_mag = Vec::new();
+    let mag = u.mag.as_ref().unwrap_or(&no_mag);
     let mean_up = up.iter().sum::<Vector3<f64>>() / n as f64;
-    let hard_iron = fit_hard_iron(&u.mag, &mean_up);
-
-    // Gyro heading: heading is clockwise, rotation about up is counter-clockwise.
-    let mut psi_g = Vec::with_capacity(n);
-    let mut acc = 0.0;
-    let dt = 1.0 / u.fs;
-    let rate = |i: usize| -u.gyr[i].dot(&up[i]).to_degrees();
-    psi_g.push(0.0);
-    for i in 1..n {
-        acc += 0.5 * (rate(i - 1) + rate(i)) * dt;
-        psi_g.push(acc);
-    }
+    let hard_iron = fit_hard_iron(mag, &mean_up);
 
     // Turning samples: where the smoothed gyro rate about up exceeds TURN_RATE_DEG_S.
-    let rates: Vec<f64> = (0..n).map(rate).collect();
     let turning: Vec<bool> = Butterworth::lowpass(4, p.smooth_hz, u.fs)
         .filtfilt(&rates)
         .iter()
@@ -57,8 +48,8 @@ pub fn estimate(u: &Uniform, fwd: &Vector3<f64>, p: &FusedParams) -> (HeadingTra
     let mut ct = Vec::with_capacity(n);
     let mut cv = Vec::with_capacity(n);
     let mut cturn = Vec::with_capacity(n);
-    for i in 0..n {
-        let m = u.mag[i] - hard_iron.offset;
+    for i in 0..mag.len() {
+        let m = mag[i] - hard_iron.offset;
         if let Some(h) = world_frame(&up[i], &m).and_then(|r| heading_deg(&r, fwd)) {
             ct.push(t[i]);
             cv.push(wrap180(h - psi_g[i]));

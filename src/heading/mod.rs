@@ -1,8 +1,10 @@
 //! Heading estimators, one per file. Each turns one gap-free sensor segment into a heading
-//! track: unwrapped degrees clockwise from magnetic north of the forward axis.
+//! track: unwrapped degrees clockwise of the forward axis, from magnetic north (fused,
+//! compass), the OS's reference (os) or the segment's first sample (gyro).
 
 pub mod compass;
 pub mod fused;
+pub mod gyro;
 pub mod os;
 
 use crate::angle::wrap360;
@@ -13,10 +15,15 @@ use std::str::FromStr;
 /// How heading is estimated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum HeadingMethod {
-    /// Gyroscope integrated in the world frame, held to the hard-iron-corrected compass by a
-    /// robust zero-phase complementary filter, then low-passed below gait sway. The default.
+    /// Per session: `Fused` when the magnetometer is usable, else `Gyro`. The default.
     #[default]
+    Auto,
+    /// Gyroscope integrated in the world frame, held to the hard-iron-corrected compass by a
+    /// robust zero-phase complementary filter, then low-passed below gait sway.
     Fused,
+    /// The fused estimator without the magnetic correction: relative heading, no magnetometer
+    /// needed.
+    Gyro,
     /// The paper's plain method: tilt-compensated compass on raw accelerometer and
     /// magnetometer, no filtering.
     Compass,
@@ -25,14 +32,21 @@ pub enum HeadingMethod {
 }
 
 impl HeadingMethod {
-    pub const NAMES: [&'static str; 3] = ["fused", "compass", "os"];
+    pub const NAMES: [&'static str; 5] = ["auto", "fused", "gyro", "compass", "os"];
+
+    /// Whether this estimator needs a usable magnetometer.
+    pub fn needs_magnetometer(self) -> bool {
+        matches!(self, HeadingMethod::Fused | HeadingMethod::Compass)
+    }
 }
 
 impl FromStr for HeadingMethod {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
+            "auto" => Ok(HeadingMethod::Auto),
             "fused" => Ok(HeadingMethod::Fused),
+            "gyro" => Ok(HeadingMethod::Gyro),
             "compass" => Ok(HeadingMethod::Compass),
             "os" => Ok(HeadingMethod::Os),
             _ => Err(format!(
@@ -46,10 +60,18 @@ impl FromStr for HeadingMethod {
 impl fmt::Display for HeadingMethod {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
+            HeadingMethod::Auto => "auto",
             HeadingMethod::Fused => "fused",
+            HeadingMethod::Gyro => "gyro",
             HeadingMethod::Compass => "compass",
             HeadingMethod::Os => "os",
         })
+    }
+}
+
+impl serde::Serialize for HeadingMethod {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
     }
 }
 

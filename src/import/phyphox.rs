@@ -68,11 +68,64 @@ pub fn split_header(h: &str) -> Option<(&str, &str)> {
     Some((h[..open].trim(), unit))
 }
 
+/// How a phyphox CSV is written: the app's export settings choose comma, tab or semicolon
+/// separators, and a decimal point or a decimal comma (only with tab or semicolon).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Dialect {
+    pub delimiter: u8,
+    pub decimal_comma: bool,
+}
+
+impl Dialect {
+    /// Sniffs the dialect from the header line and the first data line.
+    pub fn sniff(bytes: &[u8]) -> Dialect {
+        let text = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]);
+        let mut lines = text.lines();
+        let header = lines.next().unwrap_or("");
+        let count = |c: char| header.matches(c).count();
+        let delimiter = if count(';') > count(',') && count(';') >= count('\t') {
+            b';'
+        } else if count('\t') > count(',') {
+            b'\t'
+        } else {
+            b','
+        };
+        let decimal_comma = delimiter != b',' && lines.next().is_some_and(|l| l.contains(','));
+        Dialect {
+            delimiter,
+            decimal_comma,
+        }
+    }
+
+    /// A cell as a number, reading a decimal comma where the dialect has one.
+    pub fn number(&self, cell: &str) -> std::result::Result<f64, std::num::ParseFloatError> {
+        if self.decimal_comma {
+            cell.replace(',', ".").parse()
+        } else {
+            cell.parse()
+        }
+    }
+}
+
+/// A CSV reader for a phyphox file in its sniffed dialect.
+fn reader(bytes: &[u8]) -> (csv::Reader<&[u8]>, Dialect) {
+    let d = Dialect::sniff(bytes);
+    let rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .delimiter(d.delimiter)
+        .trim(csv::Trim::All)
+        .from_reader(bytes);
+    (rdr, d)
+}
+
 /// One sensor file: relative times (s) and three axes in canonical units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Track {
     pub t: Vec<f64>,
     pub v: Vec<Vector3<f64>>,
+    /// Rows dropped because a value was NaN or empty (phyphox writes these while a sensor
+    /// settles, and custom experiments write them between samples).
+    pub nan_rows: usize,
 }
 
 fn axis_of(name: &str) -> Option<usize> {
@@ -88,18 +141,15 @@ fn axis_of(name: &str) -> Option<usize> {
 
 /// Parses one phyphox sensor CSV (`path` is for messages).
 pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .from_reader(bytes);
+    let (mut rdr, dialect) = reader(bytes);
     let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
     let unit_of = |col: usize, q: Quantity| -> Result<f64> {
         let h = headers.get(col).unwrap_or("");
         let (_, unit) = split_header(h).ok_or_else(|| {
             Error::input(
                 Location::at(path, 1, col as u64 + 1),
-                format!("header {h:?} carries no unit in parentheses"),
-                "export from phyphox as CSV; its headers look like \"X (m/s^2)\"",
+                format!("header {h:?} carries no unit in parentheses, as a custom phyphox experiment writes it; aigd reads the CSV export of phyphox's built-in sensor experiments, whose headers carry units like \"X (m/s^2)\""),
+                "record with the built-in \"Acceleration (with g)\", \"Gyroscope (rotation rate)\" and \"Magnetometer\" experiments (or a multi-sensor experiment writing Accelerometer.csv, Gyroscope.csv and Magnetometer.csv with units), and export as CSV",
             )
         })?;
         q.factor(unit).ok_or_else(|| {
@@ -115,7 +165,11 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
     };
     let time_col = headers
         .iter()
-        .position(|h| split_header(h).is_some_and(|(n, _)| n.eq_ignore_ascii_case("time")))
+        .position(|h| {
+            split_header(h)
+                .map_or(h.trim(), |(n, _)| n)
+                .eq_ignore_ascii_case("time")
+        })
         .ok_or_else(|| {
             Error::input(
                 Location::line(path, 1),
@@ -128,10 +182,10 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
         })?;
     let mut axes = [None; 3];
     for (i, h) in headers.iter().enumerate() {
-        if let Some((name, _)) = split_header(h) {
-            if let Some(a) = axis_of(name) {
-                axes[a].get_or_insert(i);
-            }
+        // A header without a unit still names its axis, so the unit error can say what is wrong.
+        let name = split_header(h).map_or(h.trim(), |(n, _)| n);
+        if let Some(a) = axis_of(name) {
+            axes[a].get_or_insert(i);
         }
     }
     let axes: Vec<usize> = axes
@@ -156,24 +210,29 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
     let mut tr = Track {
         t: Vec::new(),
         v: Vec::new(),
+        nan_rows: 0,
     };
     for rec in rdr.records() {
         let rec = rec.map_err(|e| csv_error(path, e))?;
         let line = rec.position().map(|p| p.line()).unwrap_or(0);
         let num = |col: usize| -> Result<f64> {
             let cell = rec.get(col).unwrap_or("");
-            cell.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    Error::input(
-                        Location::at(path, line, col as u64 + 1),
-                        format!("{cell:?} is not a finite number"),
-                        "phyphox writes numbers like 1.2E-3; the file may be damaged",
-                    )
-                })
+            match dialect.number(cell) {
+                Ok(v) if !v.is_infinite() => Ok(v),
+                Err(_) if cell.is_empty() => Ok(f64::NAN),
+                _ => Err(Error::input(
+                    Location::at(path, line, col as u64 + 1),
+                    format!("{cell:?} is not a number"),
+                    "phyphox writes numbers like 1.2E-3; the file may be damaged",
+                )),
+            }
         };
         let t = num(time_col)? * tf;
+        let v = [num(axes[0])? * f[0], num(axes[1])? * f[1], num(axes[2])? * f[2]];
+        if t.is_nan() || v.iter().any(|x| x.is_nan()) {
+            tr.nan_rows += 1;
+            continue;
+        }
         if let Some(&last) = tr.t.last() {
             if t <= last {
                 return Err(Error::input(
@@ -184,16 +243,16 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
             }
         }
         tr.t.push(t);
-        tr.v.push(Vector3::new(
-            num(axes[0])? * f[0],
-            num(axes[1])? * f[1],
-            num(axes[2])? * f[2],
-        ));
+        tr.v.push(Vector3::new(v[0], v[1], v[2]));
     }
     if tr.t.len() < 2 {
         return Err(Error::input(
             Location::file(path),
-            format!("{} samples; at least 2 are needed", tr.t.len()),
+            format!(
+                "{} samples ({} NaN rows dropped); at least 2 are needed",
+                tr.t.len(),
+                tr.nan_rows
+            ),
             "",
         ));
     }
@@ -206,13 +265,46 @@ pub fn read_track(path: &Path, q: Quantity) -> Result<Track> {
     parse_track(&bytes, path, q)
 }
 
-/// The absolute start from `meta/time.csv`: the START event's system time minus its
-/// experiment time.
-pub fn parse_start_time(bytes: &[u8], path: &Path) -> Result<f64> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .from_reader(bytes);
+/// The clock of a recording from `meta/time.csv`: each START event's experiment time and
+/// system time (Unix s). Experiment time stops while the recording is paused and system time
+/// does not, so each stretch between a START and the next PAUSE is mapped by its own START.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Timeline {
+    /// (experiment time, Unix time) of each START, in order.
+    pub starts: Vec<(f64, f64)>,
+}
+
+impl Timeline {
+    /// One START at experiment time 0: a recording that was never paused.
+    pub fn single(start: f64) -> Timeline {
+        Timeline {
+            starts: vec![(0.0, start)],
+        }
+    }
+    /// Unix time of the first START's experiment time 0.
+    pub fn start_time(&self) -> f64 {
+        self.starts[0].1 - self.starts[0].0
+    }
+    pub fn pauses(&self) -> usize {
+        self.starts.len() - 1
+    }
+    /// Seconds the recording was paused, in all.
+    pub fn paused_s(&self) -> f64 {
+        let (e, s) = self.starts[self.starts.len() - 1];
+        (s - e) - self.start_time()
+    }
+    /// Unix time of experiment time `te`, by the last START at or before it.
+    pub fn at(&self, te: f64) -> f64 {
+        let k = self.starts.partition_point(|(e, _)| *e <= te).max(1) - 1;
+        let (e, s) = self.starts[k];
+        s + (te - e)
+    }
+}
+
+/// Reads `meta/time.csv`: `event`, `experiment time`, `system time` columns; START and PAUSE
+/// events (others are ignored).
+pub fn parse_time_csv(bytes: &[u8], path: &Path) -> Result<Timeline> {
+    let (mut rdr, dialect) = reader(bytes);
     let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
     let col = |n: &str| {
         headers
@@ -230,60 +322,86 @@ pub fn parse_start_time(bytes: &[u8], path: &Path) -> Result<f64> {
             })
     };
     let (ev, exp, sys) = (col("event")?, col("experiment time")?, col("system time")?);
+    let mut starts: Vec<(f64, f64)> = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| csv_error(path, e))?;
-        if rec.get(ev).is_some_and(|e| e.eq_ignore_ascii_case("START")) {
-            let line = rec.position().map(|p| p.line()).unwrap_or(0);
-            let num = |c: usize| {
-                rec.get(c)
-                    .and_then(|x| x.parse::<f64>().ok())
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        Error::input(
-                            Location::at(path, line, c as u64 + 1),
-                            format!("{:?} is not a number", rec.get(c).unwrap_or("")),
-                            "",
-                        )
-                    })
-            };
-            let start = num(sys)? - num(exp)?;
-            if !(1e8..1e11).contains(&start) {
+        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+        let event = rec.get(ev).unwrap_or("");
+        if !event.eq_ignore_ascii_case("START") {
+            continue;
+        }
+        let num = |c: usize| {
+            rec.get(c)
+                .and_then(|x| dialect.number(x).ok())
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    Error::input(
+                        Location::at(path, line, c as u64 + 1),
+                        format!("{:?} is not a number", rec.get(c).unwrap_or("")),
+                        "",
+                    )
+                })
+        };
+        let (e, t) = (num(exp)?, num(sys)?);
+        if !(1e8..1e11).contains(&(t - e)) {
+            return Err(Error::input(
+                Location::at(path, line, sys as u64 + 1),
+                format!("system time {t} is not Unix seconds"),
+                "pass --start-time",
+            ));
+        }
+        if let Some(&(pe, pt)) = starts.last() {
+            if e < pe || t - e < pt - pe - 1e-3 {
                 return Err(Error::input(
-                    Location::at(path, line, sys as u64 + 1),
-                    format!("system time {start} is not Unix seconds"),
-                    "pass --start-time",
+                    Location::at(path, line, exp as u64 + 1),
+                    format!(
+                        "START at experiment time {e}, system time {t} comes before the previous START ({pe}, {pt})"
+                    ),
+                    "the events must be in time order",
                 ));
             }
-            return Ok(start);
         }
+        starts.push((e, t));
     }
-    Err(Error::input(
-        Location::file(path),
-        "no START event".to_string(),
-        "pass --start-time",
-    ))
+    if starts.is_empty() {
+        return Err(Error::input(
+            Location::file(path),
+            "no START event".to_string(),
+            "pass --start-time",
+        ));
+    }
+    Ok(Timeline { starts })
 }
 
-/// Merges three tracks onto the gyroscope's times inside the span all three cover.
-pub fn merge(acc: &Track, gyr: &Track, mag: &Track, start_time: f64) -> Sensors {
-    let lo = acc.t[0].max(mag.t[0]);
-    let hi = acc.t[acc.t.len() - 1].min(mag.t[mag.t.len() - 1]);
+/// Merges the tracks onto the gyroscope's times inside the span all of them cover, mapping
+/// experiment time to Unix time by `clock`.
+pub fn merge(acc: &Track, gyr: &Track, mag: Option<&Track>, clock: &Timeline) -> Sensors {
+    let mut lo = acc.t[0];
+    let mut hi = acc.t[acc.t.len() - 1];
+    if let Some(m) = mag {
+        lo = lo.max(m.t[0]);
+        hi = hi.min(m.t[m.t.len() - 1]);
+    }
     let mut s = Sensors::default();
     let keep: Vec<usize> = (0..gyr.t.len())
         .filter(|&i| gyr.t[i] >= lo && gyr.t[i] <= hi)
         .collect();
     let times: Vec<f64> = keep.iter().map(|&i| gyr.t[i]).collect();
-    let comp = |tr: &Track, k: usize| -> Vec<f64> {
-        let ys: Vec<f64> = tr.v.iter().map(|v| v[k]).collect();
-        times.iter().map(|&t| interp(&tr.t, &ys, t)).collect()
+    let on_gyro = |tr: &Track| -> Vec<Vector3<f64>> {
+        let comp = |k: usize| -> Vec<f64> {
+            let ys: Vec<f64> = tr.v.iter().map(|v| v[k]).collect();
+            times.iter().map(|&t| interp(&tr.t, &ys, t)).collect()
+        };
+        let (x, y, z) = (comp(0), comp(1), comp(2));
+        (0..times.len())
+            .map(|i| Vector3::new(x[i], y[i], z[i]))
+            .collect()
     };
-    let (ax, ay, az) = (comp(acc, 0), comp(acc, 1), comp(acc, 2));
-    let (mx, my, mz) = (comp(mag, 0), comp(mag, 1), comp(mag, 2));
+    s.acc = on_gyro(acc);
+    s.mag = mag.map(on_gyro);
     for (i, &t) in times.iter().enumerate() {
-        s.t.push(start_time + t);
-        s.acc.push(Vector3::new(ax[i], ay[i], az[i]));
+        s.t.push(clock.at(t));
         s.gyr.push(gyr.v[keep[i]]);
-        s.mag.push(Vector3::new(mx[i], my[i], mz[i]));
     }
     s
 }
@@ -294,6 +412,8 @@ pub fn merge(acc: &Track, gyr: &Track, mag: &Track, start_time: f64) -> Sensors 
 pub enum StartSource {
     MetaTimeCsv,
     Flag,
+    /// Neither: sensors.csv starts at [`crate::session::PLACEHOLDER_START`].
+    Placeholder,
 }
 
 /// A phyphox export read whole.
@@ -302,46 +422,88 @@ pub struct Imported {
     pub sensors: Sensors,
     pub start_time: f64,
     pub start_source: StartSource,
+    /// Pauses in meta/time.csv, and the seconds they lasted in all.
+    pub pauses: usize,
+    pub paused_s: f64,
+    /// NaN rows dropped, per sensor file.
+    pub nan_rows: Vec<(String, usize)>,
     /// Canonical gps.csv text from Location.csv, when it has usable fixes.
     pub gps_csv: Option<String>,
     pub gps_fixes: usize,
+    /// Fixes dropped for lacking a positive accuracy or a valid position.
     pub gps_dropped: usize,
+    /// Fixes dropped for repeating or going back in time.
+    pub gps_disordered: usize,
+    pub warnings: Vec<String>,
 }
 
 fn required(export: &mut Export, name: &str) -> Result<Vec<u8>> {
     export.read(name)?.ok_or_else(|| {
+        let names = export.names();
+        let others: Vec<&String> = names
+            .iter()
+            .filter(|n| n.ends_with(".csv") && !n.starts_with("meta/"))
+            .collect();
+        let problem = if others.is_empty() {
+            format!("missing; a phyphox export needs Accelerometer.csv and Gyroscope.csv (found {names:?})")
+        } else {
+            format!("missing, and the export holds {others:?} instead: this looks like a custom phyphox experiment; aigd reads the CSV export of phyphox's sensor experiments, with Accelerometer.csv (acceleration with g), Gyroscope.csv and optionally Magnetometer.csv, headers with units")
+        };
         Error::input(
             Location::file(&export.location(name)),
-            format!("missing; a phyphox export needs Accelerometer.csv, Gyroscope.csv and Magnetometer.csv (found {:?})", export.names()),
-            "record with phyphox's sensor experiments (acceleration with g, gyroscope, magnetometer) and export as CSV",
+            problem,
+            "record with phyphox's built-in \"Acceleration (with g)\" and \"Gyroscope (rotation rate)\" sensors (and \"Magnetometer\" for a north-referenced heading) and export as CSV",
         )
     })
 }
 
 /// Reads an export (folder or zip). `start_flag` is `--start-time`; `meta/time.csv` wins when
-/// present.
+/// present. With neither, the times start at [`crate::session::PLACEHOLDER_START`] and
+/// `start_source` says so: the importer takes no video, so nothing needs the absolute time.
 pub fn import(export: &mut Export, start_flag: Option<f64>) -> Result<Imported> {
-    let (start_time, start_source) = match export.read("meta/time.csv")? {
-        Some(b) => (parse_start_time(&b, &export.location("meta/time.csv"))?, StartSource::MetaTimeCsv),
+    let mut warnings = Vec::new();
+    let (clock, start_source) = match export.read("meta/time.csv")? {
+        Some(b) => (
+            parse_time_csv(&b, &export.location("meta/time.csv"))?,
+            StartSource::MetaTimeCsv,
+        ),
         None => match start_flag {
-            Some(t) => (t, StartSource::Flag),
+            Some(t) => (Timeline::single(t), StartSource::Flag),
             None => {
-                return Err(Error::input(
-                    Location::file(&export.location("meta/time.csv")),
-                    "missing, so the recording's absolute start time is unknown (phyphox times are relative)".to_string(),
-                    "pass --start-time UNIX_SECONDS, or export with phyphox's metadata",
-                ))
+                warnings.push(format!(
+                    "no meta/time.csv and no --start-time: the recording's absolute start is unknown, so times start at the placeholder {} (2001-09-09 UTC) and session.json says start_time_known: false; pass --start-time UNIX_S to set it",
+                    crate::session::PLACEHOLDER_START
+                ));
+                (
+                    Timeline::single(crate::session::PLACEHOLDER_START),
+                    StartSource::Placeholder,
+                )
             }
         },
     };
-    let mut track = |name: &str, q: Quantity| -> Result<Track> {
+    if clock.pauses() > 0 {
+        warnings.push(format!(
+            "meta/time.csv: {} pause(s), {:.1} s in all; each stretch is timed by its own START, and aigd label splits at the gaps",
+            clock.pauses(),
+            clock.paused_s()
+        ));
+    }
+    let mut nan_rows = Vec::new();
+    let mut track = |export: &mut Export, name: &str, q: Quantity| -> Result<Track> {
         let b = required(export, name)?;
-        parse_track(&b, &export.location(name), q)
+        let t = parse_track(&b, &export.location(name), q)?;
+        nan_rows.push((name.to_string(), t.nan_rows));
+        Ok(t)
     };
-    let acc = track("Accelerometer.csv", Quantity::Acceleration)?;
-    let gyr = track("Gyroscope.csv", Quantity::AngularRate)?;
-    let mag = track("Magnetometer.csv", Quantity::MagneticField)?;
-    let sensors = merge(&acc, &gyr, &mag, start_time);
+    let acc = track(export, "Accelerometer.csv", Quantity::Acceleration)?;
+    let gyr = track(export, "Gyroscope.csv", Quantity::AngularRate)?;
+    let mag = if export.read("Magnetometer.csv")?.is_some() {
+        Some(track(export, "Magnetometer.csv", Quantity::MagneticField)?)
+    } else {
+        warnings.push("no Magnetometer.csv: aigd label will use the gyro heading (relative, not north-referenced)".into());
+        None
+    };
+    let sensors = merge(&acc, &gyr, mag.as_ref(), &clock);
     if sensors.t.len() < 2 {
         return Err(Error::input(
             Location::file(&export.location("Gyroscope.csv")),
@@ -349,31 +511,39 @@ pub fn import(export: &mut Export, start_flag: Option<f64>) -> Result<Imported> 
             "",
         ));
     }
-    let (gps_csv, gps_fixes, gps_dropped) = match export.read("Location.csv")? {
-        None => (None, 0, 0),
-        Some(b) => location_to_gps(&b, &export.location("Location.csv"), start_time)?,
+    let gps = match export.read("Location.csv")? {
+        None => Gps::default(),
+        Some(b) => location_to_gps(&b, &export.location("Location.csv"), &clock)?,
     };
     Ok(Imported {
         sensors,
-        start_time,
+        start_time: clock.start_time(),
         start_source,
-        gps_csv,
-        gps_fixes,
-        gps_dropped,
+        pauses: clock.pauses(),
+        paused_s: clock.paused_s(),
+        nan_rows,
+        gps_csv: gps.csv,
+        gps_fixes: gps.fixes,
+        gps_dropped: gps.dropped,
+        gps_disordered: gps.disordered,
+        warnings,
     })
 }
 
-/// Location.csv → canonical gps.csv (time, lat, lon, accuracy_m, altitude_m). Fixes without a
-/// positive horizontal accuracy are dropped and counted.
-fn location_to_gps(
-    bytes: &[u8],
-    path: &Path,
-    start: f64,
-) -> Result<(Option<String>, usize, usize)> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .from_reader(bytes);
+/// gps.csv text made from Location.csv, and what was dropped.
+#[derive(Debug, Default)]
+struct Gps {
+    csv: Option<String>,
+    fixes: usize,
+    dropped: usize,
+    disordered: usize,
+}
+
+/// Location.csv → canonical gps.csv (time, lat, lon, accuracy_m, altitude_m). Fixes without
+/// a positive horizontal accuracy or a valid position are dropped and counted; so are fixes
+/// that repeat or go back in time (phyphox repeats the first fix).
+fn location_to_gps(bytes: &[u8], path: &Path, clock: &Timeline) -> Result<Gps> {
+    let (mut rdr, dialect) = reader(bytes);
     let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
     let find = |want: &str| {
         headers
@@ -398,15 +568,17 @@ fn location_to_gps(
         ));
     };
     let mut out = String::from("time,lat,lon,accuracy_m,altitude_m\n");
-    let (mut n, mut dropped) = (0, 0);
+    let mut g = Gps::default();
+    let mut last_t = f64::NEG_INFINITY;
     for rec in rdr.records() {
         let rec = rec.map_err(|e| csv_error(path, e))?;
         let v = |c: usize| {
             rec.get(c)
-                .and_then(|x| x.parse::<f64>().ok())
+                .and_then(|x| dialect.number(x).ok())
                 .filter(|v| v.is_finite())
         };
         match (v(tc), v(la), v(lo), v(ac)) {
+            (Some(t), _, _, _) if t <= last_t => g.disordered += 1,
             (Some(t), Some(lat), Some(lon), Some(acc))
                 if acc > 0.0
                     && (-90.0..=90.0).contains(&lat)
@@ -415,14 +587,18 @@ fn location_to_gps(
                 let alt = cols.4.and_then(v).unwrap_or(0.0);
                 out.push_str(&format!(
                     "{:.6},{lat:.8},{lon:.8},{acc:.2},{alt:.2}\n",
-                    start + t
+                    clock.at(t)
                 ));
-                n += 1;
+                g.fixes += 1;
+                last_t = t;
             }
-            _ => dropped += 1,
+            _ => g.dropped += 1,
         }
     }
-    Ok(((n > 0).then_some(out), n, dropped))
+    if g.fixes > 0 {
+        g.csv = Some(out);
+    }
+    Ok(g)
 }
 
 /// Reads an unzipped phyphox export folder with a known start time (Unix seconds).
@@ -464,9 +640,49 @@ mod tests {
     }
 
     #[test]
-    fn start_time_from_the_start_event() {
-        let csv = "\"event\",\"experiment time\",\"system time\",\"system time text\"\n\"START\",0.000000000E0,1.586340434587E9,\"2020-04-08 12:07:14.587 UTC+02:00\"\n\"PAUSE\",3.0E1,1.586340464587E9,\"x\"\n";
-        let t = parse_start_time(csv.as_bytes(), Path::new("meta/time.csv")).unwrap();
-        assert!((t - 1_586_340_434.587).abs() < 1e-6);
+    fn each_stretch_is_timed_by_its_own_start() {
+        // Recorded 30 s, paused 26.6 s, recorded on: experiment time runs on from 30.
+        let csv = "\"event\",\"experiment time\",\"system time\",\"system time text\"\n\"START\",0.000000000E0,1.586340434587E9,\"2020-04-08 12:07:14.587 UTC+02:00\"\n\"PAUSE\",3.0E1,1.586340464587E9,\"x\"\n\"START\",3.0E1,1.586340491187E9,\"y\"\n";
+        let c = parse_time_csv(csv.as_bytes(), Path::new("meta/time.csv")).unwrap();
+        assert!((c.start_time() - 1_586_340_434.587).abs() < 1e-6);
+        assert_eq!(c.pauses(), 1);
+        assert!((c.paused_s() - 26.6).abs() < 1e-6, "{}", c.paused_s());
+        assert!((c.at(10.0) - 1_586_340_444.587).abs() < 1e-6);
+        assert!((c.at(29.99) - 1_586_340_464.577).abs() < 1e-6);
+        assert!((c.at(31.0) - 1_586_340_492.187).abs() < 1e-6);
+        // A START before the previous one is refused with its line.
+        let bad = "event,experiment time,system time\nSTART,10,1586340434\nSTART,5,1586340400\n";
+        let e = parse_time_csv(bad.as_bytes(), Path::new("t.csv")).unwrap_err().to_string();
+        assert!(e.starts_with("t.csv:3:2: START at experiment time 5"), "{e}");
+    }
+
+    #[test]
+    fn semicolons_and_decimal_commas_are_read() {
+        let csv = "\"Time (s)\";\"X (rad/s)\";\"Y (rad/s)\";\"Z (rad/s)\"\n0,0;1,5;2;3E-1\n0,01;1;2;3\n";
+        assert_eq!(
+            Dialect::sniff(csv.as_bytes()),
+            Dialect {
+                delimiter: b';',
+                decimal_comma: true
+            }
+        );
+        let t = parse_track(csv.as_bytes(), Path::new("G.csv"), Quantity::AngularRate).unwrap();
+        assert_eq!(t.t, vec![0.0, 0.01]);
+        assert_eq!(t.v[0], Vector3::new(1.5, 2.0, 0.3));
+        let tab = "Time (s)\tX (rad/s)\tY (rad/s)\tZ (rad/s)\n0.5\t1\t2\t3\n0.6\t1\t2\t3\n";
+        let t = parse_track(tab.as_bytes(), Path::new("G.csv"), Quantity::AngularRate).unwrap();
+        assert_eq!(t.t, vec![0.5, 0.6]);
+    }
+
+    #[test]
+    fn nan_rows_are_dropped_and_counted() {
+        let csv = "\"Time (s)\",\"X (rad/s)\",\"Y (rad/s)\",\"Z (rad/s)\"\n0,1,2,3\n0.01,NaN,NaN,NaN\n0.02,,,\n0.03,1,2,3\n";
+        let t = parse_track(csv.as_bytes(), Path::new("G.csv"), Quantity::AngularRate).unwrap();
+        assert_eq!((t.t.len(), t.nan_rows), (2, 2));
+        let csv = "\"Acceleration x\",\"Acceleration y\",\"Acceleration z\",\"Time (s)\"\n";
+        let e = parse_track(csv.as_bytes(), Path::new("A.csv"), Quantity::Acceleration)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("custom phyphox experiment"), "{e}");
     }
 }

@@ -15,7 +15,8 @@
 use super::archive::Export;
 use crate::error::{Error, Location, Result};
 use crate::sensors::filter::interp;
-use crate::session::{csv_error, Sensors};
+use crate::sensors::magnetometer::{self, MagLimits};
+use crate::session::{csv_error, Axes, AxesSource, Sensors};
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::collections::HashMap;
@@ -26,6 +27,18 @@ use std::path::Path;
 pub struct Table {
     pub t: Vec<f64>,
     pub cols: HashMap<String, Vec<f64>>,
+    /// Rows dropped because they repeated the previous row's time (or, with
+    /// [`Order::DropDisordered`], went back in time).
+    pub dropped: usize,
+}
+
+/// What to do with rows whose time does not increase.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Order {
+    /// A repeated time is dropped; a time going back is an error (sensor streams).
+    Strict,
+    /// Both are dropped and counted (Location.csv: the OS re-delivers old fixes).
+    DropDisordered,
 }
 
 impl Table {
@@ -53,9 +66,9 @@ impl Table {
 }
 
 /// Parses a Sensor Logger CSV. `numeric` names the columns to read as numbers; others are
-/// ignored. `time` must be integer nanoseconds since the epoch and strictly increasing (rows
-/// repeating the previous time are dropped).
-pub fn parse_table(bytes: &[u8], path: &Path, numeric: &[&str]) -> Result<Table> {
+/// ignored. `time` must be integer nanoseconds since the epoch and increasing; rows whose time
+/// does not increase are handled by `order`.
+pub fn parse_table(bytes: &[u8], path: &Path, numeric: &[&str], order: Order) -> Result<Table> {
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)
@@ -76,6 +89,7 @@ pub fn parse_table(bytes: &[u8], path: &Path, numeric: &[&str]) -> Result<Table>
         .filter_map(|n| headers.iter().position(|h| h == *n).map(|i| (i, *n)))
         .collect();
     let mut t = Vec::new();
+    let mut dropped = 0;
     let mut cols: HashMap<String, Vec<f64>> = wanted
         .iter()
         .map(|(_, n)| (n.to_string(), Vec::new()))
@@ -101,14 +115,15 @@ pub fn parse_table(bytes: &[u8], path: &Path, numeric: &[&str]) -> Result<Table>
         // Microsecond precision survives in f64 Unix seconds.
         let ts = (ns / 1000) as f64 / 1e6;
         if let Some(&last) = t.last() {
-            if ts < last {
+            if ts < last && order == Order::Strict {
                 return Err(Error::input(
                     Location::at(path, line, tc as u64 + 1),
                     format!("time goes back from {last:.6} to {ts:.6}"),
                     "the export must be in time order",
                 ));
             }
-            if ts == last {
+            if ts <= last {
+                dropped += 1;
                 continue;
             }
         }
@@ -129,7 +144,7 @@ pub fn parse_table(bytes: &[u8], path: &Path, numeric: &[&str]) -> Result<Table>
         }
         t.push(ts);
     }
-    Ok(Table { t, cols })
+    Ok(Table { t, cols, dropped })
 }
 
 /// The sign convention of acceleration and gravity in an export.
@@ -181,11 +196,21 @@ pub fn parse_metadata(bytes: &[u8], path: &Path) -> Result<Metadata> {
     })
 }
 
-/// How the sign convention was decided, for the report.
+/// How the sign convention was decided, for the report and session.json's `import` record.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SignDecision {
     pub signs: Signs,
+    pub source: AxesSource,
     pub reason: String,
+}
+
+impl Signs {
+    pub fn axes(self) -> Axes {
+        match self {
+            Signs::Android => Axes::Android,
+            Signs::Ios => Axes::Ios,
+        }
+    }
 }
 
 /// The dip test: in the northern hemisphere the field points down, so it has a negative
@@ -205,21 +230,10 @@ fn dip_evidence(up_dot: f64, lat: Option<f64>) -> Option<Signs> {
     })
 }
 
-pub fn decide_signs(
-    meta: Option<&Metadata>,
-    forced: Option<Signs>,
-    evidence: Option<Signs>,
-    export: &Path,
-) -> Result<SignDecision> {
-    if let Some(s) = forced {
-        return Ok(SignDecision {
-            signs: s,
-            reason: "--signs".into(),
-        });
-    }
-    let platform = meta.and_then(|m| m.platform.clone());
-    let standardised = meta.and_then(|m| m.standardised);
-    let from_meta = match (platform.as_deref(), standardised) {
+/// What Metadata.csv says about the convention, when it says anything.
+fn signs_from_metadata(meta: Option<&Metadata>) -> Option<(Signs, &'static str)> {
+    let m = meta?;
+    match (m.platform.as_deref(), m.standardised) {
         (Some("android"), _) => Some((Signs::Android, "Metadata.csv: platform android")),
         (Some("ios"), Some(true)) => {
             Some((Signs::Android, "Metadata.csv: platform ios, standardised"))
@@ -228,36 +242,73 @@ pub fn decide_signs(
             Some((Signs::Ios, "Metadata.csv: platform ios, not standardised"))
         }
         _ => None,
-    };
-    let refuse = |why: String| {
-        Error::input(
-            Location::file(export),
-            why,
-            "pass --signs android (Android, or iOS with \"Standardise Units & Frames\" on) or --signs ios",
-        )
-    };
-    match (from_meta, evidence) {
-        (Some((s, why)), Some(e)) if s != e => Err(refuse(format!(
-            "the sign convention is ambiguous: {why} means {s:?} signs, but the magnetic dip at the recorded latitude says {e:?}"
-        ))),
-        (Some((s, why)), Some(_)) => Ok(SignDecision {
-            signs: s,
-            reason: format!("{why}; the magnetic dip agrees"),
-        }),
-        (Some((s, why)), None) => Ok(SignDecision {
-            signs: s,
-            reason: why.to_string(),
-        }),
-        (None, Some(e)) => Ok(SignDecision {
-            signs: e,
-            reason: "the magnetic dip at the recorded latitude (Metadata.csv does not say)".into(),
-        }),
-        (None, None) => Err(refuse(match platform.as_deref() {
-            Some("ios") => "the sign convention is ambiguous: an iOS export whose Metadata.csv does not say whether \"Standardise Units & Frames\" was on, and no Location.csv away from the equator to tell by the magnetic dip".into(),
-            Some(p) => format!("the sign convention is ambiguous: Metadata.csv names platform {p:?}, expected ios or android, and no Location.csv to tell by the magnetic dip"),
-            None => "the sign convention is ambiguous: no Metadata.csv platform, and no Location.csv to tell by the magnetic dip".into(),
-        })),
     }
+}
+
+/// Decides the convention once: `--signs` first; then an explicit Metadata.csv, which is
+/// trusted (a magnetic dip that contradicts it is a magnetometer problem, returned as a
+/// warning, since `aigd label` judges the magnetometer); a silent export is decided by the dip
+/// (`evidence`, from a plausible field at a known latitude) and refused when that cannot tell.
+pub fn decide_signs(
+    meta: Option<&Metadata>,
+    forced: Option<Signs>,
+    evidence: Option<Signs>,
+    export: &Path,
+) -> Result<(SignDecision, Option<String>)> {
+    if let Some(s) = forced {
+        return Ok((
+            SignDecision {
+                signs: s,
+                source: AxesSource::Flag,
+                reason: "--signs".into(),
+            },
+            None,
+        ));
+    }
+    if let Some((s, why)) = signs_from_metadata(meta) {
+        let (reason, warning) = match evidence {
+            Some(e) if e != s => (
+                why.to_string(),
+                Some(format!(
+                    "{why}, but the magnetic dip at the recorded latitude reads like {e:?} signs: Metadata.csv is trusted and the magnetometer is suspect (aigd label checks it and falls back to the gyroscope when it is unusable)"
+                )),
+            ),
+            Some(_) => (format!("{why}; the magnetic dip agrees"), None),
+            None => (why.to_string(), None),
+        };
+        return Ok((
+            SignDecision {
+                signs: s,
+                source: AxesSource::Metadata,
+                reason,
+            },
+            warning,
+        ));
+    }
+    if let Some(e) = evidence {
+        return Ok((
+            SignDecision {
+                signs: e,
+                source: AxesSource::Dip,
+                reason: "the magnetic dip at the recorded latitude (Metadata.csv does not say)"
+                    .into(),
+            },
+            None,
+        ));
+    }
+    let platform = meta.and_then(|m| m.platform.clone());
+    let said = match platform.as_deref() {
+        Some("ios") => "an iOS export whose Metadata.csv does not say whether \"Standardise Units & Frames\" was on".to_string(),
+        Some(p) => format!("Metadata.csv names platform {p:?}, expected ios or android"),
+        None => "no Metadata.csv says the platform".to_string(),
+    };
+    Err(Error::input(
+        Location::file(export),
+        format!(
+            "the sign convention is unknown: {said}, and the data cannot tell (the magnetic dip needs a plausible magnetometer and a Location.csv at least 25° from the equator)"
+        ),
+        "pass --signs android (Android, or iOS with \"Standardise Units & Frames\" on) or --signs ios",
+    ))
 }
 
 /// Per-sensor facts for the report.
@@ -308,6 +359,8 @@ pub struct Imported {
     pub gps_csv: Option<String>,
     pub gps_fixes: usize,
     pub gps_dropped: usize,
+    /// Location rows dropped for repeating or going back in time.
+    pub gps_disordered: usize,
     /// Canonical orientation.csv text from Orientation.csv.
     pub orientation_csv: Option<String>,
     /// `Camera/<epoch ms>.mp4`.
@@ -316,20 +369,31 @@ pub struct Imported {
 }
 
 fn read_table(export: &mut Export, name: &str, cols: &[&str]) -> Result<Option<Table>> {
+    read_table_with(export, name, cols, Order::Strict)
+}
+
+fn read_table_with(
+    export: &mut Export,
+    name: &str,
+    cols: &[&str],
+    order: Order,
+) -> Result<Option<Table>> {
     match export.read(name)? {
         None => Ok(None),
-        Some(b) => parse_table(&b, &export.location(name), cols).map(Some),
+        Some(b) => parse_table(&b, &export.location(name), cols, order).map(Some),
     }
 }
 
 fn need(t: Option<Table>, export: &Export, name: &str, what: &str) -> Result<Table> {
-    t.ok_or_else(|| {
-        Error::input(
-            Location::file(&export.location(name)),
-            format!("missing; {what} (the export has {:?})", export.names()),
-            "enable the sensor in Sensor Logger and record again",
-        )
-    })
+    t.ok_or_else(|| missing(export, name, what))
+}
+
+fn missing(export: &Export, name: &str, what: &str) -> Error {
+    Error::input(
+        Location::file(&export.location(name)),
+        format!("missing; {what} (the export has {:?})", export.names()),
+        "enable the sensor in Sensor Logger and record again",
+    )
 }
 
 fn resample(src: &Table, v: &[Vector3<f64>], at: &[f64]) -> Vec<Vector3<f64>> {
@@ -354,34 +418,35 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
         Some(b) => Some(parse_metadata(&b, &export.location("Metadata.csv"))?),
         None => None,
     };
-    let gyr_t = need(
-        read_table(export, "Gyroscope.csv", &xyz)?,
-        export,
-        "Gyroscope.csv",
-        "the gyroscope is required",
-    )?;
-    let (mag_name, mag_t) = match read_table(export, "Magnetometer.csv", &xyz)? {
-        Some(t) => ("Magnetometer.csv", t),
+    // The calibrated streams, else the uncalibrated ones (some exports hold only those).
+    let (gyr_name, gyr_t) = match read_table(export, "Gyroscope.csv", &xyz)? {
+        Some(t) => ("Gyroscope.csv", t),
         None => (
-            "MagnetometerUncalibrated.csv",
+            "GyroscopeUncalibrated.csv",
             need(
-                read_table(export, "MagnetometerUncalibrated.csv", &xyz)?,
+                read_table(export, "GyroscopeUncalibrated.csv", &xyz)?,
                 export,
-                "Magnetometer.csv",
-                "Magnetometer.csv or MagnetometerUncalibrated.csv is required",
+                "Gyroscope.csv",
+                "the gyroscope (Gyroscope.csv or GyroscopeUncalibrated.csv) is required",
             )?,
         ),
     };
+    // The magnetometer is optional: without it, aigd label uses the gyro heading.
+    let mut mag_src: Option<(&str, Table)> = None;
+    for name in ["Magnetometer.csv", "MagnetometerUncalibrated.csv"] {
+        if let Some(t) = read_table(export, name, &xyz)? {
+            mag_src = Some((name, t));
+            break;
+        }
+    }
     let total_t = read_table(export, "TotalAcceleration.csv", &xyz)?;
-    let (acc_parts, acc_names): (Vec<Table>, Vec<&str>) = match total_t {
-        Some(t) => (vec![t], vec!["TotalAcceleration.csv"]),
-        None => {
-            let user = need(
-                read_table(export, "Accelerometer.csv", &xyz)?,
-                export,
-                "Accelerometer.csv",
-                "acceleration needs TotalAcceleration.csv, or Accelerometer.csv with Gravity.csv",
-            )?;
+    let user_t = read_table(export, "Accelerometer.csv", &xyz)?;
+    let raw_t = read_table(export, "AccelerometerUncalibrated.csv", &xyz)?;
+    // Acceleration with gravity: TotalAcceleration (Android), else Accelerometer (without
+    // gravity) + Gravity, else AccelerometerUncalibrated (with gravity; g on iOS).
+    let (acc_parts, acc_names): (Vec<Table>, Vec<&str>) = match (total_t, user_t, raw_t) {
+        (Some(t), _, _) => (vec![t], vec!["TotalAcceleration.csv"]),
+        (None, Some(user), _) => {
             let grav = need(
                 read_table(export, "Gravity.csv", &xyz)?,
                 export,
@@ -390,8 +455,19 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
             )?;
             (vec![user, grav], vec!["Accelerometer.csv", "Gravity.csv"])
         }
+        (None, None, Some(raw)) => (vec![raw], vec!["AccelerometerUncalibrated.csv"]),
+        (None, None, None) => {
+            return Err(missing(
+                export,
+                "Accelerometer.csv",
+                "acceleration needs TotalAcceleration.csv, Accelerometer.csv with Gravity.csv, or AccelerometerUncalibrated.csv",
+            ))
+        }
     };
-    let mut tables: Vec<(&str, &Table)> = vec![("Gyroscope.csv", &gyr_t), (mag_name, &mag_t)];
+    let mut tables: Vec<(&str, &Table)> = vec![(gyr_name, &gyr_t)];
+    if let Some((n, t)) = &mag_src {
+        tables.push((n, t));
+    }
     for (n, t) in acc_names.iter().zip(&acc_parts) {
         tables.push((n, t));
     }
@@ -422,8 +498,11 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
         ));
     }
     let times: Vec<f64> = keep.iter().map(|&i| gyr_t.t[i]).collect();
-    let gyr = gyr_t.xyz(&export.location("Gyroscope.csv"))?;
-    let mag = resample(&mag_t, &mag_t.xyz(&export.location(mag_name))?, &times);
+    let gyr = gyr_t.xyz(&export.location(gyr_name))?;
+    let mag = match &mag_src {
+        Some((name, t)) => Some(resample(t, &t.xyz(&export.location(name))?, &times)),
+        None => None,
+    };
     let mut acc = vec![Vector3::zeros(); times.len()];
     let mut gravity_dir = Vec::new();
     for (i, (part, name)) in acc_parts.iter().zip(&acc_names).enumerate() {
@@ -450,26 +529,45 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
         ));
     }
     // Location first: its latitude feeds the dip test.
-    let loc = read_table(
+    let loc = read_table_with(
         export,
         "Location.csv",
         &["latitude", "longitude", "horizontalAccuracy", "altitude"],
+        Order::DropDisordered,
     )?;
+    let gps_disordered = loc.as_ref().map_or(0, |l| l.dropped);
     let lat = loc
         .as_ref()
         .and_then(|l| l.cols.get("latitude"))
         .filter(|v| !v.is_empty())
         .map(|v| median(v.clone()));
-    let up_dot = median(
-        gravity_dir
-            .iter()
-            .zip(&mag)
-            .filter(|(g, _)| g.norm() > 1.0)
-            .map(|(g, m)| m.dot(&(g / g.norm())))
-            .collect(),
-    );
-    let evidence = dip_evidence(up_dot, lat);
-    let signs = decide_signs(metadata.as_ref(), forced, evidence, export_path)?;
+    if mag.is_none() {
+        warnings.push("no Magnetometer.csv or MagnetometerUncalibrated.csv: aigd label will use the gyro heading (relative, not north-referenced)".into());
+    }
+    // The dip can decide a silent export only when the field is plausibly Earth's.
+    let evidence = mag.as_ref().and_then(|m| {
+        let probe = Sensors {
+            t: times.clone(),
+            acc: acc.clone(),
+            gyr: keep.iter().map(|&i| gyr[i]).collect(),
+            mag: Some(m.clone()),
+            ..Default::default()
+        };
+        if !magnetometer::assess(&probe, None, &MagLimits::default()).usable() {
+            return None;
+        }
+        let up_dot = median(
+            gravity_dir
+                .iter()
+                .zip(m)
+                .filter(|(g, _)| g.norm() > 1.0)
+                .map(|(g, m)| m.dot(&(g / g.norm())))
+                .collect(),
+        );
+        dip_evidence(up_dot, lat)
+    });
+    let (signs, sign_warning) = decide_signs(metadata.as_ref(), forced, evidence, export_path)?;
+    warnings.extend(sign_warning);
     if signs.signs == Signs::Ios {
         for a in &mut acc {
             *a = -*a;
@@ -490,15 +588,15 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
         })
     });
     let mut sensors = Sensors {
-        path: export.location("Gyroscope.csv"),
+        path: export.location(gyr_name),
         ..Default::default()
     };
     for (j, &i) in keep.iter().enumerate() {
         sensors.t.push(times[j]);
         sensors.acc.push(acc[j]);
         sensors.gyr.push(gyr[i]);
-        sensors.mag.push(mag[j]);
     }
+    sensors.mag = mag;
     if let Some(st) = &steps {
         sensors.steps = Some(st.clone());
     }
@@ -620,6 +718,7 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
         gps_csv,
         gps_fixes,
         gps_dropped,
+        gps_disordered,
         orientation_csv,
         video,
         warnings,
@@ -633,12 +732,18 @@ mod tests {
     #[test]
     fn columns_are_read_by_name_in_any_order() {
         let csv = "time,seconds_elapsed,z,y,x\n1700000000000000000,0,3,2,1\n1700000000010000000,0.01,6,5,4\n";
-        let t = parse_table(csv.as_bytes(), Path::new("G.csv"), &["x", "y", "z"]).unwrap();
+        let t = parse_table(
+            csv.as_bytes(),
+            Path::new("G.csv"),
+            &["x", "y", "z"],
+            Order::Strict,
+        )
+        .unwrap();
         assert_eq!(t.t, vec![1_700_000_000.0, 1_700_000_000.01]);
         let v = t.xyz(Path::new("G.csv")).unwrap();
         assert_eq!(v[0], Vector3::new(1.0, 2.0, 3.0));
         let bad = "time,seconds_elapsed,z,y,x\n1700000000,0,3,2,1\n";
-        let e = parse_table(bad.as_bytes(), Path::new("G.csv"), &["x"])
+        let e = parse_table(bad.as_bytes(), Path::new("G.csv"), &["x"], Order::Strict)
             .unwrap_err()
             .to_string();
         assert!(
@@ -648,46 +753,32 @@ mod tests {
     }
 
     #[test]
-    fn signs_follow_metadata_and_contradictions_are_refused() {
+    fn signs_trust_metadata_and_only_silent_exports_go_by_the_dip() {
         let m = |p: &str, s: Option<bool>| Metadata {
             platform: Some(p.into()),
             standardised: s,
             ..Default::default()
         };
         let p = Path::new("x.zip");
-        assert_eq!(
-            decide_signs(Some(&m("android", None)), None, None, p)
-                .unwrap()
-                .signs,
-            Signs::Android
-        );
-        assert_eq!(
-            decide_signs(Some(&m("ios", Some(false))), None, None, p)
-                .unwrap()
-                .signs,
-            Signs::Ios
-        );
-        assert_eq!(
-            decide_signs(Some(&m("ios", Some(true))), None, None, p)
-                .unwrap()
-                .signs,
-            Signs::Android
-        );
-        assert!(decide_signs(Some(&m("ios", None)), None, None, p).is_err());
-        assert_eq!(
-            decide_signs(Some(&m("ios", None)), None, Some(Signs::Ios), p)
-                .unwrap()
-                .signs,
-            Signs::Ios
-        );
-        let e = decide_signs(Some(&m("android", None)), None, Some(Signs::Ios), p)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("ambiguous") && e.contains("magnetic dip"), "{e}");
-        assert_eq!(
-            decide_signs(None, Some(Signs::Ios), None, p).unwrap().signs,
-            Signs::Ios
-        );
+        let d = |meta: Option<&Metadata>, f, e| decide_signs(meta, f, e, p);
+        let android = m("android", None);
+        let (s, w) = d(Some(&android), None, None).unwrap();
+        assert_eq!((s.signs, s.source, w), (Signs::Android, AxesSource::Metadata, None));
+        assert_eq!(d(Some(&m("ios", Some(false))), None, None).unwrap().0.signs, Signs::Ios);
+        assert_eq!(d(Some(&m("ios", Some(true))), None, None).unwrap().0.signs, Signs::Android);
+        // A silent iOS export: the dip decides, or nothing does.
+        let e = d(Some(&m("ios", None)), None, None).unwrap_err().to_string();
+        assert!(e.contains("unknown") && e.contains("--signs android"), "{e}");
+        let (s, _) = d(Some(&m("ios", None)), None, Some(Signs::Ios)).unwrap();
+        assert_eq!((s.signs, s.source), (Signs::Ios, AxesSource::Dip));
+        // An explicit Metadata.csv contradicted by the dip: trusted, with a warning.
+        let (s, w) = d(Some(&android), None, Some(Signs::Ios)).unwrap();
+        assert_eq!(s.signs, Signs::Android);
+        assert!(w.unwrap().contains("magnetometer is suspect"));
+        let (s, _) = d(None, Some(Signs::Ios), None).unwrap();
+        assert_eq!((s.signs, s.source), (Signs::Ios, AxesSource::Flag));
+        let e = d(None, None, None).unwrap_err().to_string();
+        assert!(e.contains("no Metadata.csv"), "{e}");
     }
 
     #[test]

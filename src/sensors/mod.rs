@@ -2,6 +2,7 @@
 //! world frame.
 
 pub mod filter;
+pub mod magnetometer;
 pub mod world;
 
 use crate::session::Sensors;
@@ -32,7 +33,8 @@ pub struct Uniform {
     pub fs: f64,
     pub acc: Vec<Vector3<f64>>,
     pub gyr: Vec<Vector3<f64>>,
-    pub mag: Vec<Vector3<f64>>,
+    /// `None` when the recording has no magnetometer.
+    pub mag: Option<Vec<Vector3<f64>>>,
 }
 
 impl Uniform {
@@ -63,7 +65,8 @@ pub fn working_rate(t: &[f64]) -> f64 {
 /// Linear interpolation of the samples in `range` onto a uniform grid at `fs`.
 pub fn resample(s: &Sensors, range: Range<usize>, fs: f64) -> Uniform {
     let t = &s.t[range.clone()];
-    let (acc, gyr, mag) = (&s.acc[range.clone()], &s.gyr[range.clone()], &s.mag[range]);
+    let (acc, gyr) = (&s.acc[range.clone()], &s.gyr[range.clone()]);
+    let mag = s.mag.as_ref().map(|m| &m[range]);
     let t0 = t[0];
     let n = ((t[t.len() - 1] - t0) * fs).floor() as usize + 1;
     let mut u = Uniform {
@@ -71,7 +74,7 @@ pub fn resample(s: &Sensors, range: Range<usize>, fs: f64) -> Uniform {
         fs,
         acc: Vec::with_capacity(n),
         gyr: Vec::with_capacity(n),
-        mag: Vec::with_capacity(n),
+        mag: mag.map(|_| Vec::with_capacity(n)),
     };
     let mut j = 0;
     for i in 0..n {
@@ -87,7 +90,9 @@ pub fn resample(s: &Sensors, range: Range<usize>, fs: f64) -> Uniform {
         let lerp = |v: &[Vector3<f64>]| v[j] + (v[(j + 1).min(v.len() - 1)] - v[j]) * f;
         u.acc.push(lerp(acc));
         u.gyr.push(lerp(gyr));
-        u.mag.push(lerp(mag));
+        if let (Some(out), Some(m)) = (u.mag.as_mut(), mag) {
+            out.push(lerp(m));
+        }
     }
     u
 }
@@ -123,7 +128,7 @@ mod tests {
                 Vector3::new(3.0, 0.0, 0.0),
             ],
             gyr: vec![Vector3::zeros(); 3],
-            mag: vec![Vector3::zeros(); 3],
+            mag: None,
             ..Default::default()
         };
         let u = resample(&s, 0..3, 20.0);

@@ -97,6 +97,50 @@ pub struct VideoRef {
     pub start_time: f64,
 }
 
+/// The app an importer read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum App {
+    Sensorlogger,
+    Phyphox,
+}
+
+/// A sign convention of the accelerometer axes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axes {
+    /// The up axis reads +9.81 at rest (Android, phyphox, Sensor Logger standardised).
+    Android,
+    /// Every acceleration axis negated (iOS Sensor Logger without standardisation).
+    Ios,
+}
+
+/// How an importer established the sign convention.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AxesSource {
+    /// The export's own metadata said it (Sensor Logger's Metadata.csv).
+    Metadata,
+    /// The magnetic dip at the recorded latitude told it.
+    Dip,
+    /// The user said it (`--signs`).
+    Flag,
+    /// The app uses one convention on every platform (phyphox).
+    App,
+}
+
+/// What an importer established about the export, so that later stages need not guess. A
+/// session with this record has had its sign convention decided: `aigd label` does not apply
+/// its up-axis plausibility check to it, so a phone that really was upside down labels normally.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImportRecord {
+    pub app: App,
+    /// The export's convention (sensors.csv itself is always in Android's).
+    pub axes: Axes,
+    pub axes_source: AxesSource,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SessionMeta {
@@ -113,7 +157,18 @@ pub struct SessionMeta {
     pub route_index: Option<u32>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub notes: Option<String>,
+    /// Written by `aigd import`: the app and the sign convention it established.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub import: Option<ImportRecord>,
+    /// `false` when sensors.csv's times start at a placeholder because the export did not say
+    /// when it was recorded; absent means known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_time_known: Option<bool>,
 }
+
+/// The start that `aigd import` writes when an export has no absolute time (2001-09-09
+/// 01:46:40 UTC): it passes the readers' epoch check and is recognisable.
+pub const PLACEHOLDER_START: f64 = 1.0e9;
 
 /// Reads and validates `DIR/session.json`, and checks that a named video file exists.
 pub fn read_meta(dir: &Path) -> Result<SessionMeta> {
@@ -158,6 +213,13 @@ fn validate(meta: &SessionMeta, dir: &Path, path: &Path) -> Result<()> {
             loc(),
             "scene is empty",
             "name the place walked, e.g. \"Library 1\"",
+        ));
+    }
+    if let (Some(_), Some(false)) = (&meta.video, meta.start_time_known) {
+        return Err(Error::input(
+            loc(),
+            "the session has a video but start_time_known is false: the sensor times start at a placeholder, so no video time can be aligned to them".to_string(),
+            "re-import the export with --start-time UNIX_S (the recording's start), or remove the \"video\" entry",
         ));
     }
     if let Some(v) = &meta.video {

@@ -6,8 +6,13 @@ mod sensors_csv;
 
 pub(crate) use sensors_csv::csv_error;
 
-pub use meta::{is_safe_id, read_meta, Axis, Environment, SessionMeta, VideoRef, FORMAT};
-pub use sensors_csv::{read_sensors, read_sensors_with, SensorChecks, Sensors, SENSOR_COLUMNS};
+pub use meta::{
+    is_safe_id, read_meta, App, Axes, AxesSource, Axis, Environment, ImportRecord, SessionMeta,
+    VideoRef, FORMAT, PLACEHOLDER_START,
+};
+pub use sensors_csv::{
+    read_sensors, read_sensors_with, SensorChecks, Sensors, MAG_COLUMNS, SENSOR_COLUMNS,
+};
 
 use crate::error::Result;
 use crate::intent::directions::{read_directions, Route};
@@ -33,6 +38,11 @@ pub struct Session {
 /// `dir`, and checks that files named in session.json exist.
 pub fn read_session(dir: &Path, checks: SensorChecks) -> Result<Session> {
     let meta = read_meta(dir)?;
+    // An importer that recorded the sign convention has decided it; the up-axis guess is for
+    // sessions written by hand or by other tools.
+    let checks = SensorChecks {
+        allow_inverted: checks.allow_inverted || meta.import.is_some(),
+    };
     let sensors = read_sensors_with(&dir.join("sensors.csv"), checks)?;
     let gps_path = dir.join("gps.csv");
     let gps = if gps_path.is_file() {

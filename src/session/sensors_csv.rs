@@ -5,8 +5,9 @@ use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
 /// Required columns, in the order the schema lists them. Column order in the file is free.
-pub const SENSOR_COLUMNS: [&str; 10] =
-    ["time", "ax", "ay", "az", "gx", "gy", "gz", "mx", "my", "mz"];
+pub const SENSOR_COLUMNS: [&str; 7] = ["time", "ax", "ay", "az", "gx", "gy", "gz"];
+/// The magnetometer columns: all three or none.
+pub const MAG_COLUMNS: [&str; 3] = ["mx", "my", "mz"];
 const STEPS: &str = "steps";
 
 /// Validated sensor rows, strictly increasing in time.
@@ -19,8 +20,8 @@ pub struct Sensors {
     pub acc: Vec<Vector3<f64>>,
     /// rad/s.
     pub gyr: Vec<Vector3<f64>>,
-    /// µT, raw.
-    pub mag: Vec<Vector3<f64>>,
+    /// µT, raw; `None` when the recording has no magnetometer.
+    pub mag: Option<Vec<Vector3<f64>>>,
     /// Cumulative pedometer count, when the file has a `steps` column.
     pub steps: Option<Vec<f64>>,
     /// Header names that were not used.
@@ -60,17 +61,18 @@ pub fn read_sensors_with(path: &Path, checks: SensorChecks) -> Result<Sensors> {
             ));
         }
     }
-    let mut idx = [0usize; 10];
+    let mut idx = [0usize; 7];
     for (k, want) in SENSOR_COLUMNS.iter().enumerate() {
         idx[k] = match names.iter().position(|n| n == want) {
             Some(i) => i,
             None => return Err(missing_column(path, want, &names)),
         };
     }
+    let mag_idx = mag_columns(path, &names)?;
     let steps_idx = names.iter().position(|n| *n == STEPS);
     let ignored_columns = names
         .iter()
-        .filter(|n| !SENSOR_COLUMNS.contains(n) && **n != STEPS)
+        .filter(|n| !SENSOR_COLUMNS.contains(n) && !MAG_COLUMNS.contains(n) && **n != STEPS)
         .map(|s| s.to_string())
         .collect();
 
@@ -80,6 +82,7 @@ pub fn read_sensors_with(path: &Path, checks: SensorChecks) -> Result<Sensors> {
         ..Default::default()
     };
     let mut steps = steps_idx.map(|_| Vec::new());
+    let mut mags = mag_idx.map(|_| Vec::new());
     let mut prev_line = 0u64;
     let mut rec = csv::StringRecord::new();
     loop {
@@ -89,10 +92,18 @@ pub fn read_sensors_with(path: &Path, checks: SensorChecks) -> Result<Sensors> {
             Err(e) => return Err(csv_error(path, e)),
         }
         let line = rec.position().map(|p| p.line()).unwrap_or(0);
-        let mut v = [0f64; 10];
+        let mut v = [0f64; 7];
         for (k, &i) in idx.iter().enumerate() {
             v[k] = number(path, line, i, SENSOR_COLUMNS[k], &rec)?;
         }
+        let mag = match mag_idx {
+            Some(m) => Some(Vector3::new(
+                number(path, line, m[0], "mx", &rec)?,
+                number(path, line, m[1], "my", &rec)?,
+                number(path, line, m[2], "mz", &rec)?,
+            )),
+            None => None,
+        };
         let st = match steps_idx {
             Some(i) => Some(number(path, line, i, STEPS, &rec)?),
             None => None,
@@ -100,7 +111,6 @@ pub fn read_sensors_with(path: &Path, checks: SensorChecks) -> Result<Sensors> {
         let t = v[0];
         let acc = Vector3::new(v[1], v[2], v[3]);
         let gyr = Vector3::new(v[4], v[5], v[6]);
-        let mag = Vector3::new(v[7], v[8], v[9]);
         if let Some(&last) = s.t.last() {
             if t < last {
                 return Err(Error::input(
@@ -113,7 +123,7 @@ pub fn read_sensors_with(path: &Path, checks: SensorChecks) -> Result<Sensors> {
                 let n = s.t.len() - 1;
                 let same = s.acc[n] == acc
                     && s.gyr[n] == gyr
-                    && s.mag[n] == mag
+                    && mags.as_ref().map(|v: &Vec<Vector3<f64>>| v[n]) == mag
                     && steps.as_ref().map(|v: &Vec<f64>| v[n]) == st;
                 if same {
                     s.duplicate_rows += 1;
@@ -129,13 +139,16 @@ pub fn read_sensors_with(path: &Path, checks: SensorChecks) -> Result<Sensors> {
         s.t.push(t);
         s.acc.push(acc);
         s.gyr.push(gyr);
-        s.mag.push(mag);
+        if let (Some(v), Some(m)) = (mags.as_mut(), mag) {
+            v.push(m);
+        }
         if let (Some(v), Some(x)) = (steps.as_mut(), st) {
             v.push(x);
         }
         prev_line = line;
     }
     s.steps = steps;
+    s.mag = mags;
     check_whole(&s, checks)?;
     Ok(s)
 }
@@ -163,6 +176,31 @@ pub(crate) fn csv_error(path: &Path, e: csv::Error) -> Error {
     }
 }
 
+/// The indices of mx, my, mz: all three, or none (no magnetometer).
+fn mag_columns(path: &Path, names: &[&str]) -> Result<Option<[usize; 3]>> {
+    let found: Vec<Option<usize>> = MAG_COLUMNS
+        .iter()
+        .map(|w| names.iter().position(|n| n == w))
+        .collect();
+    match found.as_slice() {
+        [Some(x), Some(y), Some(z)] => Ok(Some([*x, *y, *z])),
+        [None, None, None] => Ok(None),
+        _ => {
+            let want = MAG_COLUMNS
+                .iter()
+                .zip(&found)
+                .find(|(_, f)| f.is_none())
+                .map(|(w, _)| *w)
+                .unwrap_or("mx");
+            let mut e = missing_column(path, want, names);
+            if let Error::Input { fix, .. } = &mut e {
+                fix.push_str("; the magnetometer columns mx,my,mz come together, or not at all");
+            }
+            Err(e)
+        }
+    }
+}
+
 fn missing_column(path: &Path, want: &str, names: &[&str]) -> Error {
     let close = names.iter().find(|n| {
         let n = n.to_ascii_lowercase();
@@ -174,7 +212,7 @@ fn missing_column(path: &Path, want: &str, names: &[&str]) -> Error {
     let fix = match close {
         Some(c) => format!("rename column {c:?} to {want:?} (names are exact and lower-case, units are fixed by the format)"),
         None => format!(
-            "the header must name {}; see docs/session-format.md",
+            "the header must name {} (and optionally mx,my,mz and steps); see docs/session-format.md",
             SENSOR_COLUMNS.join(",")
         ),
     };
@@ -217,7 +255,9 @@ fn median(mut v: Vec<f64>) -> f64 {
     crate::sensors::filter::median_in_place(&mut v)
 }
 
-/// Whole-file checks: enough rows, absolute time, units and sign convention.
+/// Whole-file checks: enough rows, absolute time, units and sign convention. The sampling
+/// rate is checked against the label window by the labeller, and the magnetometer's health by
+/// `sensors::magnetometer`: neither is a property of the file alone.
 fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
     let path = &s.path;
     let loc = || Location::file(path);
@@ -243,15 +283,6 @@ fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
             loc(),
             format!("time starts at {t0}, which looks like milliseconds or nanoseconds, expected Unix seconds"),
             "divide time by 1e3 (ms) or 1e9 (ns)",
-        ));
-    }
-    let dts: Vec<f64> = s.t.windows(2).map(|w| w[1] - w[0]).collect();
-    let rate = 1.0 / median(dts);
-    if rate < 4.0 {
-        return Err(Error::input(
-            loc(),
-            format!("median sampling rate is {rate:.2} Hz, expected 5 Hz to 200 Hz"),
-            "record at 5 Hz or faster; 0.5 s turn windows need several samples each",
         ));
     }
     let amag = median(s.acc.iter().map(|a| a.norm()).collect());
@@ -292,21 +323,6 @@ fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
             loc(),
             format!("median |gyro| is {gmag:.1}, which looks like deg/s, expected rad/s"),
             "multiply gx, gy, gz by pi/180 (0.0174533)",
-        ));
-    }
-    let mmag = median(s.mag.iter().map(|m| m.norm()).collect());
-    if !(10.0..=150.0).contains(&mmag) {
-        let hint = if (0.1..1.5).contains(&mmag) {
-            "this looks like gauss or a normalised field: multiply gauss by 100 to get µT"
-        } else if mmag > 1000.0 {
-            "this looks like nT: divide by 1000 to get µT"
-        } else {
-            "write the magnetometer in µT; Earth's field is 25-65 µT"
-        };
-        return Err(Error::input(
-            loc(),
-            format!("median magnetometer magnitude is {mmag:.2}, expected 10 µT to 150 µT"),
-            hint,
         ));
     }
     Ok(())

@@ -9,8 +9,12 @@ use std::path::Path;
 /// Key of the file-level metadata entry that records the tool version and parameters.
 pub const METADATA_KEY: &str = "aigd";
 
-/// The labels table of one session, in frame order.
-pub fn labels_frame(session_id: &str, frames: &[Frame]) -> PolarsResult<DataFrame> {
+/// The labels table of one session, in frame order. `heading_source` names the estimator used.
+pub fn labels_frame(
+    session_id: &str,
+    heading_source: &str,
+    frames: &[Frame],
+) -> PolarsResult<DataFrame> {
     let n = frames.len();
     let is = |d: Turn| frames.iter().map(|f| f.turn == d).collect::<Vec<bool>>();
     DataFrame::new(
@@ -26,6 +30,7 @@ pub fn labels_frame(session_id: &str, frames: &[Frame]) -> PolarsResult<DataFram
                 "heading_deg".into(),
                 frames.iter().map(|f| f.heading_deg).collect::<Vec<f64>>(),
             ),
+            Column::new("heading_source".into(), vec![heading_source; n]),
             Column::new(
                 "delta_deg".into(),
                 frames.iter().map(|f| f.delta_deg).collect::<Vec<f64>>(),

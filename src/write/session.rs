@@ -63,29 +63,37 @@ fn put(path: &Path, bytes: &[u8]) -> Result<()> {
     f.sync_all().map_err(|e| Error::io(path, e))
 }
 
-/// Canonical `sensors.csv` text of `s`, with a `steps` column when it has one.
+/// Canonical `sensors.csv` text of `s`, with `mx,my,mz` and `steps` columns when it has them.
 pub fn sensors_csv_of(s: &crate::session::Sensors) -> String {
     let steps = s.steps.as_ref();
+    let mag = s.mag.as_ref();
     sensors_csv(
         (0..s.t.len()).map(|i| {
             (
                 s.t[i],
                 s.acc[i].into(),
                 s.gyr[i].into(),
-                s.mag[i].into(),
+                mag.map(|m| m[i].into()),
                 steps.map(|v| v[i]),
             )
         }),
+        mag.is_some(),
         steps.is_some(),
     )
 }
 
+/// One sensors.csv row: time, acceleration, rotation rate, field (when recorded), steps.
+pub type SensorRow = (f64, [f64; 3], [f64; 3], Option<[f64; 3]>, Option<f64>);
+
 /// Formats canonical `sensors.csv` text. Times keep microseconds, readings six decimals.
-pub fn sensors_csv<'a, I>(rows: I, with_steps: bool) -> String
+pub fn sensors_csv<I>(rows: I, with_mag: bool, with_steps: bool) -> String
 where
-    I: IntoIterator<Item = (f64, [f64; 3], [f64; 3], [f64; 3], Option<f64>)> + 'a,
+    I: IntoIterator<Item = SensorRow>,
 {
-    let mut s = String::from("time,ax,ay,az,gx,gy,gz,mx,my,mz");
+    let mut s = String::from("time,ax,ay,az,gx,gy,gz");
+    if with_mag {
+        s.push_str(",mx,my,mz");
+    }
     if with_steps {
         s.push_str(",steps");
     }
@@ -93,9 +101,12 @@ where
     for (t, a, g, m, steps) in rows {
         let _ = write!(
             s,
-            "{t:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
-            a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2]
+            "{t:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+            a[0], a[1], a[2], g[0], g[1], g[2]
         );
+        if let (true, Some(m)) = (with_mag, m) {
+            let _ = write!(s, ",{:.6},{:.6},{:.6}", m[0], m[1], m[2]);
+        }
         if let (true, Some(st)) = (with_steps, steps) {
             let _ = write!(s, ",{st}");
         }

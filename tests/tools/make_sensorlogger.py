@@ -18,6 +18,14 @@ usage: make_sensorlogger.py SESSION_DIR OUT_DIR PLATFORM [options]
   --timed-metadata MS with --camera: add the timed-metadata track (add_timed_metadata.py) and
                       name the file MS milliseconds before the video's real start, as the app
                       names it at the session start
+  --no-magnetometer   write no Magnetometer.csv (the sensor left off)
+  --only-total        write only Gyroscope.csv and TotalAcceleration.csv (plus what other
+                      options add), as some exports hold
+  --mag-scale F       multiply the magnetometer by F (a badly calibrated one: 0.3 gives 15 µT)
+  --legacy            the 2021 app's layout: header time,z,y,x without seconds_elapsed
+  --gyro-upsample N   write N gyroscope rows per source row, linearly interpolated (a 500 Hz
+                      gyroscope beside 100 Hz sensors, as on a Samsung phone)
+  --repeat-location   repeat the first Location.csv row, and add one row back in time
 """
 import csv
 import json
@@ -65,6 +73,12 @@ def main(argv):
     camera = False
     early_ms = None
     orientation = False
+    with_mag = True
+    only_total = False
+    mag_scale = 1.0
+    legacy = False
+    gyro_up = 1
+    repeat_location = False
     i = 0
     while i < len(opts):
         o = opts[i]
@@ -83,6 +97,20 @@ def main(argv):
         elif o == "--timed-metadata":
             early_ms = int(opts[i + 1])
             i += 1
+        elif o == "--no-magnetometer":
+            with_mag = False
+        elif o == "--only-total":
+            only_total = True
+        elif o == "--mag-scale":
+            mag_scale = float(opts[i + 1])
+            i += 1
+        elif o == "--legacy":
+            legacy = True
+        elif o == "--gyro-upsample":
+            gyro_up = int(opts[i + 1])
+            i += 1
+        elif o == "--repeat-location":
+            repeat_location = True
         else:
             sys.exit(f"unknown option {o}")
         i += 1
@@ -103,20 +131,37 @@ def main(argv):
     flip = platform == "ios" and standardised != "yes"
     s = -1.0 if flip else 1.0
 
-    def write(name, cols, values, every=1):
+    def write(name, cols, values, every=1, times=None):
+        times = ns if times is None else times
         with open(os.path.join(out, name), "w", newline="") as f:
             w = csv.writer(f)
-            w.writerow(["time", "seconds_elapsed"] + cols)
-            for j in range(0, len(ns), every):
-                w.writerow([ns[j], repr((ns[j] - t0) / 1e9)] + [repr(v) for v in values[j]])
+            w.writerow(["time"] + ([] if legacy else ["seconds_elapsed"]) + cols)
+            for j in range(0, len(times), every):
+                elapsed = [] if legacy else [repr((times[j] - t0) / 1e9)]
+                w.writerow([times[j]] + elapsed + [repr(v) for v in values[j]])
 
     zyx = lambda v: [v[2], v[1], v[0]]
-    write("Accelerometer.csv", ["z", "y", "x"], [zyx([s * x for x in u]) for u in user])
-    write("Gravity.csv", ["z", "y", "x"], [zyx([s * x for x in g]) for g in grav])
-    if platform == "android":
-        write("TotalAcceleration.csv", ["z", "y", "x"], [zyx(a) for a in acc])
-    write("Gyroscope.csv", ["z", "y", "x"], [zyx([float(r[k]) for k in ("gx", "gy", "gz")]) for r in rows])
-    write("Magnetometer.csv", ["z", "y", "x"], [zyx([float(r[k]) for k in ("mx", "my", "mz")]) for r in rows], mag_every)
+    if not only_total:
+        write("Accelerometer.csv", ["z", "y", "x"], [zyx([s * x for x in u]) for u in user])
+        write("Gravity.csv", ["z", "y", "x"], [zyx([s * x for x in g]) for g in grav])
+    if platform == "android" or only_total:
+        write("TotalAcceleration.csv", ["z", "y", "x"], [zyx([s * x for x in a]) for a in acc])
+    gyr = [[float(r[k]) for k in ("gx", "gy", "gz")] for r in rows]
+    if gyro_up > 1:
+        gt, gv = [], []
+        for j in range(len(ns) - 1):
+            for q in range(gyro_up):
+                f = q / gyro_up
+                gt.append(ns[j] + int(round((ns[j + 1] - ns[j]) * f / 1000)) * 1000)
+                gv.append([a + (b - a) * f for a, b in zip(gyr[j], gyr[j + 1])])
+        gt.append(ns[-1])
+        gv.append(gyr[-1])
+        write("Gyroscope.csv", ["z", "y", "x"], [zyx(g) for g in gv], times=gt)
+    else:
+        write("Gyroscope.csv", ["z", "y", "x"], [zyx(g) for g in gyr])
+    if with_mag and "mx" in rows[0]:
+        write("Magnetometer.csv", ["z", "y", "x"],
+              [zyx([mag_scale * float(r[k]) for k in ("mx", "my", "mz")]) for r in rows], mag_every)
     if "steps" in rows[0]:
         write("Pedometer.csv", ["steps"], [[int(float(r["steps"]))] for r in rows])
     gps = os.path.join(src, "gps.csv")
@@ -125,9 +170,15 @@ def main(argv):
             w = csv.writer(f)
             w.writerow(["time", "seconds_elapsed", "bearingAccuracy", "speedAccuracy", "verticalAccuracy",
                         "horizontalAccuracy", "speed", "bearing", "altitude", "longitude", "latitude"])
+            loc = []
             for r in csv.DictReader(open(gps)):
                 n = int(round(float(r["time"]) * 1e6)) * 1000
-                w.writerow([n, (n - t0) / 1e9, -1, -1, 3.0, r["accuracy_m"], -1, -1, 10.0, r["lon"], r["lat"]])
+                loc.append([n, (n - t0) / 1e9, -1, -1, 3.0, r["accuracy_m"], -1, -1, 10.0, r["lon"], r["lat"]])
+            if repeat_location and len(loc) > 3:
+                # The OS re-delivers its first fix, and a late fix arrives out of order.
+                loc.insert(1, loc[0])
+                loc.insert(4, loc[2])
+            w.writerows(loc)
     if orientation:
         mag = [[float(r[k]) for k in ("mx", "my", "mz")] for r in rows]
         quats, yaws = [], []
@@ -147,7 +198,8 @@ def main(argv):
         cols = ["version", "device name", "recording epoch time", "recording time", "recording timezone",
                 "platform", "appVersion", "device id", "sensors", "sampleRateMs"]
         vals = ["3", "test phone", str(t0 // 1_000_000), "x", "UTC", platform, "1.40.0", "0",
-                "Accelerometer|Gravity|Gyroscope|Magnetometer", "10"]
+                "|".join(["TotalAcceleration", "Gyroscope"] if only_total else ["Accelerometer", "Gravity", "Gyroscope"])
+                + ("|Magnetometer" if with_mag else ""), "10"]
         if standardised != "absent":
             cols.append("standardisation")
             vals.append("true" if standardised == "yes" else "false")

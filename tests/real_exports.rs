@@ -1,0 +1,440 @@
+//! Real exports as the apps write them (issue 11): every usable export imports and labels with
+//! default flags; the others are refused with one line naming the cause and the fix. The
+//! exports are written from canonical sessions by tests/tools/make_phyphox.py and
+//! make_sensorlogger.py in the apps' real layouts, one option per cause; the real Sensor Logger
+//! mall walk comes from ../shared/realdata.
+
+mod common;
+use common::*;
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+fn tool(script: &str, args: &[&str]) {
+    let o = std::process::Command::new("python3")
+        .arg(root().join("tests/tools").join(script))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{script} {args:?}: {}", stderr(&o));
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// `aigd import APP EXPORT -o OUT --scene … --environment ENV EXTRA…`
+fn import(app: &str, export: &Path, out: &Path, env: &str, extra: &[&str]) -> Output {
+    let mut a = vec!["import", app, s(export), "-o", s(out), "--scene", "walk", "--environment", env];
+    a.extend_from_slice(extra);
+    run(&a)
+}
+
+/// `aigd label SESSION -o OUT --json EXTRA…`, asserted to succeed; its summary and the labels.
+fn label(session: &Path, out: &Path, extra: &[&str]) -> (serde_json::Value, Vec<LabelRow>) {
+    let mut a = vec!["label", s(session), "-o", s(out), "--json"];
+    a.extend_from_slice(extra);
+    let o = run(&a);
+    assert!(o.status.success(), "label {}: {}", session.display(), stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let (rows, _) = read_labels(&out.join("labels.parquet"));
+    (v, rows)
+}
+
+fn letters(rows: &[LabelRow]) -> String {
+    rows.iter().map(|r| r.letter()).collect()
+}
+
+/// The one line a refusal prints: exit 1, a single line on stderr, nothing written.
+fn refused(o: &Output, out: &Path) -> String {
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(o));
+    let e = stderr(o);
+    assert_eq!(e.trim().lines().count(), 1, "more than one line: {e}");
+    assert!(!out.exists(), "{} was written", out.display());
+    e
+}
+
+/// Clear frames labelled as the truth says, in percent.
+fn agreement(rows: &[LabelRow], truth: &Path) -> f64 {
+    let (a, n) = clear_agreement(rows, &read_truth(truth));
+    assert!(n > 50, "too few clear frames: {n}");
+    100.0 * a as f64 / n as f64
+}
+
+/// An outdoor street walk with GPS and video, 100 Hz, with turns.
+fn street(dir: &Path, seed: u64) -> PathBuf {
+    synth(
+        dir,
+        seed,
+        &["--duration", "90", "--rate", "100", "--environment", "outdoor", "--scene", "street"],
+    )
+}
+
+fn env_of(session: &Path) -> String {
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(session.join("session.json")).unwrap()).unwrap();
+    v["environment"].as_str().unwrap().to_string()
+}
+
+#[test]
+fn every_importer_output_of_every_fixture_labels_and_ingests_unchanged() {
+    let t = tempfile::tempdir().unwrap();
+    let mut fixtures: Vec<PathBuf> = std::fs::read_dir(root().join("fixtures/sessions"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    fixtures.sort();
+    assert!(fixtures.len() >= 5);
+    let variants: [(&str, &str, &[&str]); 8] = [
+        ("phyphox", "make_phyphox.py", &[]),
+        ("phyphox", "make_phyphox.py", &["--no-magnetometer", "--nan-rows", "2"]),
+        ("phyphox", "make_phyphox.py", &["--pause", "8", "3", "--upside-down"]),
+        ("sensorlogger", "android", &["--camera"]),
+        ("sensorlogger", "ios", &["--standardised", "no"]),
+        ("sensorlogger", "ios", &["--standardised", "yes", "--mag-every", "3"]),
+        ("sensorlogger", "android", &["--no-magnetometer", "--only-total", "--legacy"]),
+        ("sensorlogger", "android", &["--mag-scale", "0.3"]),
+    ];
+    let work = t.path().join("work");
+    let mut sessions = Vec::new();
+    let mut sources = std::collections::BTreeMap::new();
+    for f in &fixtures {
+        let name = f.file_name().unwrap().to_string_lossy().into_owned();
+        let env = env_of(f);
+        for (k, (app, how, opts)) in variants.iter().enumerate() {
+            let e = t.path().join(format!("{name}-{k}-export"));
+            let mut args = vec![s(f), s(&e)];
+            let script = if *app == "phyphox" {
+                "make_phyphox.py"
+            } else {
+                args.push(how);
+                "make_sensorlogger.py"
+            };
+            args.extend_from_slice(opts);
+            tool(script, &args);
+            let out = t.path().join(format!("{name}-{k}"));
+            let id = format!("{name}-{k}");
+            let o = import(app, &e, &out, &env, &["--session-id", &id]);
+            assert!(o.status.success(), "{name} {app} {opts:?}: {}", stderr(&o));
+            let v = validate_session_json(&out.join("session.json"));
+            assert!(v.status.success(), "{name} {opts:?}: {}", stderr(&v));
+            let (sum, rows) = label(&out, &t.path().join(format!("{id}-labels")), &[]);
+            assert!(!rows.is_empty(), "{name} {opts:?}");
+            *sources
+                .entry(sum["heading_source"].as_str().unwrap().to_string())
+                .or_insert(0) += 1;
+            sessions.push(out);
+        }
+    }
+    // The same sessions ingest, all in one run, with default flags.
+    let mut a = vec!["ingest".to_string()];
+    a.extend(sessions.iter().map(|p| s(p).to_string()));
+    a.extend(["-o".into(), s(&work).into(), "--json".into()]);
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    let o = run(&a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o).lines().count(), sessions.len() + 1, "{}", stdout(&o));
+    for sd in &sessions {
+        let id = sd.file_name().unwrap().to_string_lossy();
+        let rec: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(work.join(&*id).join("ingest.json")).unwrap())
+                .unwrap();
+        assert_eq!(rec["params"]["heading"], "auto", "{id}");
+        assert!(["fused", "gyro"].contains(&rec["heading_source"].as_str().unwrap()), "{rec}");
+    }
+    // Both estimators were exercised: the exports without a usable magnetometer went gyro.
+    println!("heading sources over {} imports: {sources:?}", sessions.len());
+    assert_eq!(sources.get("gyro"), Some(&(3 * fixtures.len())), "{sources:?}");
+    assert_eq!(sources.get("fused"), Some(&(5 * fixtures.len())), "{sources:?}");
+}
+
+#[test]
+fn the_real_sensor_logger_mall_walk_imports_with_signs_and_labels_with_the_gyro() {
+    let t = tempfile::tempdir().unwrap();
+    let mall = realdata("sensorlogger-ronin-mall");
+    let out = t.path().join("mall");
+    // No Metadata.csv and no magnetometer: nothing can tell the sign convention.
+    let e = refused(&import("sensorlogger", &mall, &out, "indoor", &[]), &out);
+    assert!(e.contains("sign convention is unknown") && e.contains("pass --signs android"), "{e}");
+    let o = import("sensorlogger", &mall, &out, "indoor", &["--signs", "android", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["magnetometer"], false);
+    assert_eq!(r["import"]["axes_source"], "flag");
+    assert!(stderr(&o).contains("no Magnetometer.csv"), "{}", stderr(&o));
+    let (g, gyro) = label(&out, &t.path().join("gyro"), &[]);
+    assert_eq!(g["heading_source"], "gyro");
+    assert_eq!(g["report"]["magnetometer"]["status"], "absent");
+    let (_, os) = label(&out, &t.path().join("os"), &["--heading", "os"]);
+    let (a, b) = (letters(&gyro), letters(&os));
+    assert_eq!(a.len(), b.len());
+    let same = a.chars().zip(b.chars()).filter(|(x, y)| x == y).count();
+    let turns = |s: &str| s.chars().filter(|c| *c != 'F').count();
+    let swapped = a
+        .chars()
+        .zip(b.chars())
+        .filter(|p| matches!(p, ('L', 'R') | ('R', 'L')))
+        .count();
+    println!(
+        "ronin mall, {} frames: gyro and os labels agree on {same} ({:.1}%); turn frames gyro {} os {}; LEFT/RIGHT swaps {swapped}",
+        a.len(),
+        100.0 * same as f64 / a.len() as f64,
+        turns(&a),
+        turns(&b)
+    );
+    assert!(a.len() > 400, "{}", a.len());
+    assert!(turns(&a) > 40, "a figure-eight walk in a mall turns: {a}");
+    assert!(same as f64 >= 0.85 * a.len() as f64, "gyro {a}\nos   {b}");
+    assert_eq!(swapped, 0, "gyro {a}\nos   {b}");
+    // An explicit magnetic estimator is refused, with the reason.
+    for m in ["fused", "compass"] {
+        let o = run(&["label", s(&out), "-o", s(&t.path().join(m)), "--heading", m]);
+        let e = refused(&o, &t.path().join(m));
+        assert!(e.contains("needs a usable magnetometer, and this session's is absent"), "{e}");
+    }
+}
+
+#[test]
+fn a_sensor_logger_export_without_magnetometer_labels_with_the_gyro() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = street(&t.path().join("s"), 21);
+    let e = t.path().join("e");
+    tool("make_sensorlogger.py", &[s(&orig), s(&e), "android", "--no-magnetometer", "--only-total"]);
+    let out = t.path().join("o");
+    let o = import("sensorlogger", &e, &out, "outdoor", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let head = std::fs::read_to_string(out.join("sensors.csv")).unwrap();
+    assert!(head.starts_with("time,ax,ay,az,gx,gy,gz,steps\n"), "{}", &head[..60]);
+    let (sum, rows) = label(&out, &t.path().join("l"), &[]);
+    assert_eq!(sum["heading_source"], "gyro");
+    let pct = agreement(&rows, &orig.join("truth.csv"));
+    println!("Sensor Logger without magnetometer: {pct:.1}% of clear frames right (gyro)");
+    assert!(pct >= 95.0, "{pct}");
+    // An iOS export without the standardisation flag and without a magnetometer cannot be
+    // decided by the dip.
+    let f = t.path().join("f");
+    tool("make_sensorlogger.py", &[s(&orig), s(&f), "ios", "--standardised", "absent", "--no-magnetometer"]);
+    let e = refused(&import("sensorlogger", &f, &t.path().join("o2"), "outdoor", &[]), &t.path().join("o2"));
+    assert!(e.contains("iOS export whose Metadata.csv does not say"), "{e}");
+}
+
+#[test]
+fn the_2021_sensor_logger_layout_imports_like_the_current_one() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = street(&t.path().join("s"), 22);
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    tool("make_sensorlogger.py", &[s(&orig), s(&a), "android"]);
+    tool("make_sensorlogger.py", &[s(&orig), s(&b), "android", "--legacy"]);
+    let head = std::fs::read_to_string(b.join("Gyroscope.csv")).unwrap();
+    assert!(head.starts_with("time,z,y,x\n"), "{}", &head[..40]);
+    let (oa, ob) = (t.path().join("oa"), t.path().join("ob"));
+    assert!(import("sensorlogger", &a, &oa, "outdoor", &[]).status.success());
+    let o = import("sensorlogger", &b, &ob, "outdoor", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(oa.join("sensors.csv")).unwrap(),
+        std::fs::read(ob.join("sensors.csv")).unwrap()
+    );
+}
+
+#[test]
+fn a_miscalibrated_magnetometer_falls_back_to_the_gyro_and_is_never_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = street(&t.path().join("s"), 23);
+    // An Android export whose calibrated field reads about 15 µT.
+    let e = t.path().join("e");
+    tool("make_sensorlogger.py", &[s(&orig), s(&e), "android", "--mag-scale", "0.3"]);
+    let out = t.path().join("o");
+    let o = import("sensorlogger", &e, &out, "outdoor", &["--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["import"]["axes"], "android");
+    assert_eq!(r["import"]["axes_source"], "metadata");
+    let l = t.path().join("l");
+    let o = run(&["label", s(&out), "-o", s(&l)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let w = stderr(&o);
+    assert!(w.contains("magnetometer unusable: median |B| is 1") && w.contains("outside the 25–70 µT"), "{w}");
+    assert!(stdout(&o).contains("heading gyro (magnetometer unusable)"), "{}", stdout(&o));
+    let (rows, meta) = read_labels(&l.join("labels.parquet"));
+    assert_eq!(meta["report"]["heading_source"], "gyro");
+    assert_eq!(meta["params"]["heading"], "auto");
+    let pct = agreement(&rows, &orig.join("truth.csv"));
+    println!("15 µT magnetometer: {pct:.1}% of clear frames right (gyro)");
+    assert!(pct >= 95.0, "{pct}");
+    let o = run(&["label", s(&out), "-o", s(&t.path().join("f")), "--heading", "fused"]);
+    let e = refused(&o, &t.path().join("f"));
+    assert!(e.contains("--heading fused needs a usable magnetometer, and this session's is unusable (median |B| is"), "{e}");
+    // A field with the wrong sign: the dip contradicts Metadata.csv. Metadata.csv is trusted,
+    // the import warns, and the labeller finds the field pointing up at a northern latitude.
+    let f = t.path().join("f-export");
+    tool("make_sensorlogger.py", &[s(&orig), s(&f), "android", "--mag-scale", "-1"]);
+    let out2 = t.path().join("o2");
+    let o = import("sensorlogger", &f, &out2, "outdoor", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the magnetometer is suspect"), "{}", stderr(&o));
+    let o = run(&["label", s(&out2), "-o", s(&t.path().join("l2"))]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the field points up"), "{}", stderr(&o));
+    assert!(stdout(&o).contains("heading gyro"), "{}", stdout(&o));
+}
+
+#[test]
+fn phyphox_pauses_keep_their_real_gap_and_repeated_fixes_are_dropped() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = street(&t.path().join("s"), 24);
+    let e = t.path().join("e");
+    tool("make_phyphox.py", &[s(&orig), s(&e), "--pause", "30", "20", "--repeat-location", "--nan-rows", "3"]);
+    let out = t.path().join("o");
+    let o = import("phyphox", &e, &out, "outdoor", &["--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["pauses"], 1, "{r}");
+    assert!((r["paused_s"].as_f64().unwrap() - 20.0).abs() < 1e-3, "{r}");
+    assert_eq!(r["gps_disordered"], 2, "{r}");
+    assert_eq!(r["nan_rows"]["Gyroscope.csv"], 3, "{r}");
+    assert_eq!(r["gaps"], 1, "{r}");
+    assert_eq!(r["import"]["axes_source"], "app");
+    // Every imported sample keeps the time it was recorded at.
+    let times = |p: &Path| -> Vec<f64> {
+        std::fs::read_to_string(p.join("sensors.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect()
+    };
+    let (got, want) = (times(&out), times(&orig));
+    let t0 = want[0];
+    let kept: Vec<f64> = want
+        .iter()
+        .copied()
+        .filter(|t| !(t0 + 30.0..t0 + 50.0).contains(t))
+        .collect();
+    assert_eq!(got.len(), kept.len());
+    for (g, w) in got.iter().zip(&kept) {
+        assert!((g - w).abs() < 2e-5, "{g} vs {w}");
+    }
+    // No label window straddles the pause, and the rest label as the truth says.
+    let (_, rows) = label(&out, &t.path().join("l"), &[]);
+    for r in &rows {
+        assert!(
+            r.t + 1.0 < t0 + 30.0 || r.t + 0.5 > t0 + 50.0,
+            "frame {} at +{:.1} s has a window in the pause",
+            r.frame_index,
+            r.t - t0
+        );
+    }
+    let pct = agreement(&rows, &orig.join("truth.csv"));
+    println!("phyphox with a 20 s pause: {pct:.1}% of clear frames right, {} frames", rows.len());
+    assert!(pct >= 95.0, "{pct}");
+}
+
+#[test]
+fn phyphox_without_meta_imports_at_a_placeholder_start_that_no_video_can_use() {
+    let t = tempfile::tempdir().unwrap();
+    let src = root().join("fixtures/sessions/synth-11");
+    let e = t.path().join("e");
+    tool("make_phyphox.py", &[s(&src), s(&e), "--no-meta"]);
+    let out = t.path().join("o");
+    let o = import("phyphox", &e, &out, "indoor", &["--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no meta/time.csv and no --start-time"), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["start_source"], "placeholder");
+    assert_eq!(r["start_time"], 1.0e9);
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("session.json")).unwrap()).unwrap();
+    assert_eq!(meta["start_time_known"], false);
+    let (_, rows) = label(&out, &t.path().join("l"), &[]);
+    assert!((rows[0].t - 1.0e9).abs() < 1.0, "{}", rows[0].t);
+    // The same labels as at the real start.
+    let (_, real) = label(&src, &t.path().join("real"), &[]);
+    assert_eq!(letters(&rows), letters(&real));
+    // A video added by hand cannot be aligned to a placeholder.
+    std::fs::copy(root().join("fixtures/sessions/synth-12/clip.mp4"), out.join("clip.mp4")).unwrap();
+    let mut m = meta.clone();
+    m["video"] = serde_json::json!({"path": "clip.mp4", "start_time": 1.0e9});
+    std::fs::write(out.join("session.json"), m.to_string()).unwrap();
+    let o = run(&["label", s(&out), "-o", s(&t.path().join("v"))]);
+    let e = refused(&o, &t.path().join("v"));
+    assert!(e.contains("start_time_known is false") && e.contains("--start-time"), "{e}");
+}
+
+#[test]
+fn an_upside_down_phone_labels_like_an_upright_one() {
+    let t = tempfile::tempdir().unwrap();
+    let src = root().join("fixtures/sessions/synth-11");
+    let (up, down) = (t.path().join("up"), t.path().join("down"));
+    tool("make_phyphox.py", &[s(&src), s(&up)]);
+    tool("make_phyphox.py", &[s(&src), s(&down), "--upside-down"]);
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    assert!(import("phyphox", &up, &a, "indoor", &[]).status.success());
+    let o = import("phyphox", &down, &b, "indoor", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, ra) = label(&a, &t.path().join("la"), &[]);
+    let (sb, rb) = label(&down_session(&b), &t.path().join("lb"), &[]);
+    assert_eq!(sb["report"]["forward_axis"], "-z");
+    assert_eq!(letters(&ra), letters(&rb));
+    assert!(letters(&ra).contains('L') && letters(&ra).contains('R'));
+    // The same rows in a session without an import record are still questioned.
+    let bare = t.path().join("bare");
+    std::fs::create_dir(&bare).unwrap();
+    std::fs::copy(b.join("sensors.csv"), bare.join("sensors.csv")).unwrap();
+    std::fs::write(bare.join("session.json"), SESSION_JSON).unwrap();
+    let o = run(&["label", s(&bare), "-o", s(&t.path().join("lc"))]);
+    let e = refused(&o, &t.path().join("lc"));
+    assert!(e.contains("the up axis is -y"), "{e}");
+}
+
+/// The session as imported (a seam for checks on the session directory).
+fn down_session(p: &Path) -> PathBuf {
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(p.join("session.json")).unwrap()).unwrap();
+    assert_eq!(meta["import"]["app"], "phyphox");
+    assert_eq!(meta["import"]["axes"], "android");
+    p.to_path_buf()
+}
+
+#[test]
+fn custom_phyphox_experiments_and_slow_recordings_are_refused_with_the_reason() {
+    let t = tempfile::tempdir().unwrap();
+    let src = root().join("fixtures/sessions/synth-12");
+    let e = t.path().join("e");
+    tool("make_phyphox.py", &[s(&src), s(&e), "--custom"]);
+    let out = t.path().join("o");
+    let msg = refused(&import("phyphox", &e, &out, "indoor", &[]), &out);
+    assert!(
+        msg.contains("Accelerometer.csv: missing, and the export holds") && msg.contains("custom phyphox experiment"),
+        "{msg}"
+    );
+    // Renamed to the expected file, the headers without units are named instead.
+    std::fs::rename(e.join("Acceleration.csv"), e.join("Accelerometer.csv")).unwrap();
+    let msg = refused(&import("phyphox", &e, &out, "indoor", &[]), &out);
+    assert!(msg.contains("Accelerometer.csv:1:") && msg.contains("carries no unit"), "{msg}");
+    // 5 Hz: two or three samples per 0.5 s window.
+    let slow = synth(&t.path().join("slow"), 31, &["--rate", "5", "--duration", "40"]);
+    let o = run(&["label", s(&slow), "-o", s(&t.path().join("l"))]);
+    let msg = refused(&o, &t.path().join("l"));
+    assert!(msg.contains("median sampling rate is 5.00 Hz") && msg.contains("record at 8 Hz or faster"), "{msg}");
+    // …which a longer window resolves.
+    assert!(run(&["label", s(&slow), "-o", s(&t.path().join("l")), "--window", "1"]).status.success());
+}
+
+#[test]
+fn a_500_hz_gyroscope_beside_100_hz_sensors_imports_and_labels() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = street(&t.path().join("s"), 25);
+    let e = t.path().join("e");
+    tool("make_sensorlogger.py", &[s(&orig), s(&e), "android", "--gyro-upsample", "5"]);
+    let out = t.path().join("o");
+    let o = import("sensorlogger", &e, &out, "outdoor", &["--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let rate = r["rate_hz"].as_f64().unwrap();
+    assert!((480.0..520.0).contains(&rate), "{rate}");
+    let (sum, rows) = label(&out, &t.path().join("l"), &[]);
+    assert_eq!(sum["heading_source"], "fused");
+    let pct = agreement(&rows, &orig.join("truth.csv"));
+    println!("500 Hz gyroscope: {pct:.1}% of clear frames right");
+    assert!(pct >= 95.0, "{pct}");
+}
