@@ -103,7 +103,8 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
                 sn.t[seg.start],
                 sn.t[seg.end - 1],
                 &fwd,
-            ),
+            )
+            .smoothed(fs, o.fused.smooth_hz),
             HeadingMethod::Fused | HeadingMethod::Auto => {
                 let u = resample(sn, seg.clone(), fs);
                 let (track, rep) = fused::estimate(&u, &fwd, &o.fused);

@@ -127,4 +127,18 @@ impl HeadingTrack {
     pub fn compass_at(&self, t: f64) -> f64 {
         wrap360(self.at(t))
     }
+
+    /// The track resampled onto a uniform grid at `fs` and low-passed at `hz` (4th-order
+    /// Butterworth, zero-phase), as the fused and gyro headings are: removes gait sway from a
+    /// heading that carries it, such as the phone's own orientation.
+    pub fn smoothed(&self, fs: f64, hz: f64) -> HeadingTrack {
+        if self.t.len() < 2 {
+            return self.clone();
+        }
+        let n = ((self.end() - self.start()) * fs).floor() as usize + 1;
+        let t: Vec<f64> = (0..n).map(|i| self.start() + i as f64 / fs).collect();
+        let psi: Vec<f64> = t.iter().map(|&x| self.at(x)).collect();
+        let psi = crate::sensors::filter::Butterworth::lowpass(4, hz, fs).filtfilt(&psi);
+        HeadingTrack { t, psi }
+    }
 }
