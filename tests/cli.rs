@@ -262,15 +262,16 @@ fn a_gap_over_one_second_splits_the_recording() {
 }
 
 #[test]
-fn rates_from_5_to_200_hz_label() {
+fn rates_from_8_to_200_hz_label_and_5_hz_with_a_longer_window() {
     let dir = tempfile::tempdir().unwrap();
-    for rate in ["5", "200"] {
+    // At least 4 samples per window W: 8 Hz at the default W = 0.5 s, 4 Hz at W = 1 s.
+    for (rate, extra) in [("8", &[][..]), ("200", &[][..]), ("5", &["--window", "1"][..])] {
         let sd = synth(
             &dir.path().join(rate),
             16,
             &["--duration", "40", "--rate", rate],
         );
-        let s = label_json(&sd, &dir.path().join(format!("out{rate}")), &[]);
+        let s = label_json(&sd, &dir.path().join(format!("out{rate}")), extra);
         assert!(s["frames"].as_u64().unwrap() > 70, "{rate}: {s}");
         assert!(s["turn_runs"].as_u64().unwrap() > 0, "{rate}: {s}");
     }

@@ -220,13 +220,28 @@ fn a_missing_sensor_is_named() {
     let t = tempfile::tempdir().unwrap();
     let d = t.path().join("partial");
     std::fs::create_dir_all(&d).unwrap();
-    for n in ["Accelerometer.csv", "Gyroscope.csv"] {
+    for n in ["Accelerometer.csv", "Magnetometer.csv"] {
         std::fs::copy(hallway().join(n), d.join(n)).unwrap();
     }
     let o = import(&d, &t.path().join("s"), &["--start-time", "1700000000"]);
     assert_eq!(o.status.code(), Some(1));
     let e = stderr(&o);
-    assert!(e.contains("Magnetometer.csv: missing"), "{e}");
+    assert!(e.contains("Gyroscope.csv: missing"), "{e}");
+    assert!(!t.path().join("s").exists());
+    // The magnetometer is optional: the hallway walk without it imports and labels, with the
+    // gyro heading, to the same four LEFT runs.
+    std::fs::remove_file(d.join("Magnetometer.csv")).unwrap();
+    std::fs::copy(hallway().join("Gyroscope.csv"), d.join("Gyroscope.csv")).unwrap();
+    let o = import(&d, &t.path().join("s"), &["--start-time", "1700000000"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no Magnetometer.csv"), "{}", stderr(&o));
+    let l = t.path().join("l");
+    let out = ok(&["label", t.path().join("s").to_str().unwrap(), "-o", l.to_str().unwrap()]);
+    assert!(out.contains("heading gyro (magnetometer absent)"), "{out}");
+    let (labels, _) = read_labels(&l.join("labels.parquet"));
+    let s: String = labels.iter().map(|r| r.letter()).collect();
+    assert_eq!(s.split('F').filter(|r| !r.is_empty()).count(), 4, "{s}");
+    assert!(!s.contains('R'), "{s}");
 }
 
 #[test]

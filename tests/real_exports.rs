@@ -29,13 +29,18 @@ fn import(app: &str, export: &Path, out: &Path, env: &str, extra: &[&str]) -> Ou
     run(&a)
 }
 
-/// `aigd label SESSION -o OUT --json EXTRA…`, asserted to succeed; its summary and the labels.
-fn label(session: &Path, out: &Path, extra: &[&str]) -> (serde_json::Value, Vec<LabelRow>) {
+/// `aigd label SESSION -o OUT --json EXTRA…`, asserted to succeed; its summary.
+fn label_summary(session: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
     let mut a = vec!["label", s(session), "-o", s(out), "--json"];
     a.extend_from_slice(extra);
     let o = run(&a);
     assert!(o.status.success(), "label {}: {}", session.display(), stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    serde_json::from_str(&stdout(&o)).unwrap()
+}
+
+/// As [`label_summary`], with the labels read back by the independent readers.
+fn label(session: &Path, out: &Path, extra: &[&str]) -> (serde_json::Value, Vec<LabelRow>) {
+    let v = label_summary(session, out, extra);
     let (rows, _) = read_labels(&out.join("labels.parquet"));
     (v, rows)
 }
@@ -126,8 +131,8 @@ fn every_importer_output_of_every_fixture_labels_and_ingests_unchanged() {
             assert!(o.status.success(), "{name} {app} {opts:?}: {}", stderr(&o));
             let v = validate_session_json(&out.join("session.json"));
             assert!(v.status.success(), "{name} {opts:?}: {}", stderr(&v));
-            let (sum, rows) = label(&out, &t.path().join(format!("{id}-labels")), &[]);
-            assert!(!rows.is_empty(), "{name} {opts:?}");
+            let sum = label_summary(&out, &t.path().join(format!("{id}-labels")), &[]);
+            assert!(sum["frames"].as_u64().unwrap() > 20, "{name} {opts:?}: {sum}");
             *sources
                 .entry(sum["heading_source"].as_str().unwrap().to_string())
                 .or_insert(0) += 1;
@@ -450,4 +455,40 @@ fn a_500_hz_gyroscope_beside_100_hz_sensors_imports_and_labels() {
     let pct = agreement(&rows, &orig.join("truth.csv"));
     println!("500 Hz gyroscope: {pct:.1}% of clear frames right");
     assert!(pct >= 95.0, "{pct}");
+}
+
+/// A real iOS export holding only the uncalibrated streams, with no Metadata.csv
+/// (tests/data/sensorlogger-ios-uncalibrated, MIT; see its SOURCE.txt).
+#[test]
+fn a_real_ios_export_with_only_uncalibrated_streams_imports_with_signs() {
+    let t = tempfile::tempdir().unwrap();
+    let e = root().join("tests/data/sensorlogger-ios-uncalibrated");
+    let out = t.path().join("o");
+    let msg = refused(&import("sensorlogger", &e, &out, "indoor", &["--session-id", "sx"]), &out);
+    assert!(msg.contains("no Metadata.csv says the platform") && msg.contains("--signs ios"), "{msg}");
+    let o = import("sensorlogger", &e, &out, "indoor", &["--session-id", "sx", "--signs", "ios", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("taken as g and converted"), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let files: Vec<&str> = r["sources"].as_array().unwrap().iter().map(|s| s["file"].as_str().unwrap()).collect();
+    assert_eq!(
+        files,
+        ["GyroscopeUncalibrated.csv", "MagnetometerUncalibrated.csv", "AccelerometerUncalibrated.csv"]
+    );
+    // iOS signs negated, g converted: the up axis reads about +9.8 (the phone lay face up).
+    let rows: Vec<Vec<f64>> = std::fs::read_to_string(out.join("sensors.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .take(50)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let az = rows.iter().map(|r| r[3]).sum::<f64>() / rows.len() as f64;
+    assert!((8.5..10.5).contains(&az), "{az}");
+    // The raw field (about 600 µT with the phone's own offset) is unusable, so the gyro labels.
+    let (sum, _) = label(&out, &t.path().join("l"), &[]);
+    assert_eq!(sum["heading_source"], "gyro");
+    let m = &sum["report"]["magnetometer"];
+    assert_eq!(m["status"], "unusable");
+    assert!(m["median_ut"].as_f64().unwrap() > 500.0, "{m}");
 }
