@@ -1,9 +1,15 @@
 //! Outdoor intent: GPS and Maps steps in labels.parquet, on synthetic street walks with known
-//! steps, and each bad directions.json or gps.csv.
+//! steps, on routes that double back at their waypoints (both API forms), and each bad
+//! directions.json or gps.csv.
 
 mod common;
+mod intent_routes;
 
+use aigd::intent::directions::parse_directions;
+use aigd::intent::frame_intents;
+use aigd::intent::gps::GpsCleaning;
 use common::*;
+use intent_routes::*;
 use std::path::Path;
 
 fn truth_rows(path: &Path) -> Vec<(u32, u32, String, f64)> {
@@ -318,4 +324,193 @@ fn gps_far_from_the_route_warns_and_leaves_intent_null() {
             "{col}"
         );
     }
+}
+
+/// The route's frames at 2 fps, labelled by the library from a walk at 1.3 m/s with 3 m of GPS
+/// noise per axis: (seconds from the start, step, upcoming maneuver).
+fn label_walk(laid: &[Laid], directions: &str, seed: u64) -> Vec<(f64, u32, String)> {
+    let route = parse_directions(Path::new("directions.json"), directions, 0).unwrap();
+    assert_eq!(route.steps.len(), laid.len());
+    let t0 = 1_700_000_000.0;
+    let fixes = walk(laid, 1.3, 20.0, 3.0, seed, t0);
+    let end = fixes.last().unwrap().t - t0;
+    let times: Vec<f64> = (0..=(end * 2.0) as usize)
+        .map(|k| t0 + k as f64 / 2.0)
+        .collect();
+    let (fr, rep) = frame_intents(&times, Some(&fixes), Some(&route), &GpsCleaning::default());
+    assert!(rep.warnings.is_empty(), "{:?}", rep.warnings);
+    times
+        .iter()
+        .zip(fr)
+        .map(|(t, f)| {
+            let step = f.step_index.expect("every frame of the walk has a step");
+            (t - t0, step, f.maneuver.unwrap().to_string())
+        })
+        .collect()
+}
+
+#[test]
+fn routes_that_double_back_at_waypoints_in_both_api_forms() {
+    for (spec, seeds) in [
+        (three_legs_doubling_back(), 0..4u64),
+        (out_and_back(), 0..20),
+        (zero_length_turn(), 0..20),
+    ] {
+        let laid = lay(&spec);
+        let mut sc = Score::default();
+        for seed in seeds {
+            let legacy = label_walk(&laid, &legacy_json(&laid), seed);
+            let v2 = label_walk(&laid, &routes_v2_json(&laid), seed);
+            // The same route in either form is the same route.
+            assert_eq!(legacy, v2, "{}: seed {seed}", spec.name);
+            let frames: Vec<(f64, u32, &str)> = legacy
+                .iter()
+                .map(|(t, k, m)| (*t, *k, m.as_str()))
+                .collect();
+            sc.add(score(&laid, 1.3, &frames));
+            // Standing at the destination: the last step, and the action is to arrive.
+            let (_, k, m) = legacy.last().unwrap();
+            assert_eq!(
+                (*k as usize, m.as_str()),
+                (laid.len() - 1, "arrive"),
+                "{}",
+                spec.name
+            );
+        }
+        println!(
+            "{}: {} legs, {} steps, {:.0} m; {} frames, {} more than 10 m from a step boundary; \
+             step right {:.1}% ({}), maneuver right {:.1}% ({}); step_index went back {} times \
+             (Directions and Routes API forms alike)",
+            spec.name,
+            spec.legs.len(),
+            laid.len(),
+            total(&laid),
+            sc.frames,
+            sc.far,
+            sc.step_pct(),
+            sc.step_ok,
+            sc.maneuver_pct(),
+            sc.maneuver_ok,
+            sc.backward
+        );
+        assert!(sc.far > 1000, "{}: {}", spec.name, sc.far);
+        assert!(
+            sc.step_pct() >= 98.0 && sc.maneuver_pct() >= 98.0,
+            "{}: {sc:?}",
+            spec.name
+        );
+        assert_eq!(sc.backward, 0, "{}", spec.name);
+    }
+}
+
+/// A synthetic outdoor session whose gps.csv and directions.json are replaced by a walk along
+/// `spec` (written by `form`), starting at the session's start; returns the session directory,
+/// the layout and the walk's start time.
+fn session_on_route(
+    d: &Path,
+    seed: u64,
+    spec: &RouteSpec,
+    form: fn(&[Laid]) -> String,
+) -> (std::path::PathBuf, Vec<Laid>, f64) {
+    let laid = lay(spec);
+    let secs = (total(&laid) / 1.3 + 30.0).ceil().to_string();
+    let sd = synth(d, seed, &["--duration", &secs, "--environment", "outdoor"]);
+    let old = std::fs::read_to_string(sd.join("gps.csv")).unwrap();
+    let t0: f64 = old
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let mut gps = String::from("time,lat,lon,accuracy_m\n");
+    for (i, f) in walk(&laid, 1.3, 20.0, 3.0, seed, t0).iter().enumerate() {
+        let row = format!("{:.3},{:.8},{:.8},{:.2}\n", f.t, f.lat, f.lon, f.accuracy_m);
+        gps.push_str(&row);
+        if i == 0 {
+            // As a phyphox export does: its first Location row twice.
+            gps.push_str(&row);
+        }
+    }
+    std::fs::write(sd.join("gps.csv"), gps).unwrap();
+    std::fs::write(sd.join("directions.json"), form(&laid)).unwrap();
+    (sd, laid, t0)
+}
+
+#[test]
+fn a_routes_api_route_that_doubles_back_through_aigd_label() {
+    let d = tempfile::tempdir().unwrap();
+    let (sd, laid, t0) = session_on_route(d.path(), 340, &out_and_back(), routes_v2_json);
+    let out = d.path().join("o");
+    let o = run(&["label", sd.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let c = intent_columns(&out.join("labels.parquet"));
+    let mut frames = Vec::new();
+    for i in 0..c["t"].as_array().unwrap().len() {
+        if let Some(k) = c["step_index"][i].as_u64() {
+            let t = c["t"][i].as_f64().unwrap() - t0;
+            frames.push((t, k as u32, c["maneuver"][i].as_str().unwrap()));
+        }
+    }
+    let sc = score(&laid, 1.3, &frames);
+    println!(
+        "out and back through aigd label (Routes API form): {} frames with a step, {} more than \
+         10 m from a boundary; step right {:.1}%, maneuver right {:.1}%; back {} times",
+        sc.frames,
+        sc.far,
+        sc.step_pct(),
+        sc.maneuver_pct(),
+        sc.backward
+    );
+    assert!(sc.far > 500, "{sc:?}");
+    assert!(sc.step_pct() >= 98.0 && sc.maneuver_pct() >= 98.0, "{sc:?}");
+    assert_eq!(sc.backward, 0);
+    let (_, k, m) = frames.last().unwrap();
+    assert_eq!((*k as usize, *m), (laid.len() - 1, "arrive"));
+}
+
+#[test]
+fn bad_routes_api_directions_and_repeated_gps_times() {
+    let d = tempfile::tempdir().unwrap();
+    let edit = |sd: &Path, f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(sd.join("directions.json")).unwrap()).unwrap();
+        f(&mut v);
+        std::fs::write(sd.join("directions.json"), v.to_string()).unwrap();
+    };
+    let (sd, _, _) = session_on_route(&d.path().join("a"), 341, &out_and_back(), routes_v2_json);
+    edit(&sd, &|v| {
+        v["routes"][0]["legs"][1]["steps"][2]["travelMode"] = "DRIVE".into()
+    });
+    fails_naming(
+        &sd,
+        "directions.json",
+        "routes[0].legs[1].steps[2].travelMode is \"DRIVE\", expected \"WALK\"",
+    );
+
+    let (sd, _, _) = session_on_route(&d.path().join("b"), 342, &out_and_back(), routes_v2_json);
+    edit(&sd, &|v| {
+        v["routes"][0]["legs"][0]["steps"][1]["staticDuration"] = 73.into()
+    });
+    fails_naming(
+        &sd,
+        "directions.json",
+        "routes[0].legs[0].steps[1].staticDuration is 73, expected seconds such as \"73s\"",
+    );
+
+    let (sd, _, _) = session_on_route(&d.path().join("c"), 343, &out_and_back(), routes_v2_json);
+    std::fs::write(sd.join("directions.json"), "{}").unwrap();
+    fails_naming(&sd, "directions.json", "the response has no routes");
+
+    // The same time with other values is refused, naming the line.
+    let (sd, _, _) = session_on_route(&d.path().join("e"), 344, &out_and_back(), legacy_json);
+    let text = std::fs::read_to_string(sd.join("gps.csv")).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut f: Vec<String> = lines[4].split(',').map(String::from).collect();
+    f[0] = lines[3].split(',').next().unwrap().to_string();
+    lines[4] = f.join(",");
+    std::fs::write(sd.join("gps.csv"), lines.join("\n") + "\n").unwrap();
+    fails_naming(&sd, "gps.csv:5:1", "repeats line 4 with different values");
 }

@@ -1,11 +1,13 @@
-//! `directions.json`: a Google Maps Directions API response in walking mode, read into steps.
+//! `directions.json`: a Google Maps walking route, as a Directions API response or a Routes API
+//! (v2) response, read into steps with legs concatenated.
 //!
-//! Step k's `maneuver` is the turn that *begins* step k (the first step usually has none). The
-//! paper's intent is the action at the end of the current step, so for a walker on step k it is
-//! step k+1's maneuver, and `arrive` on the last step (`upcoming`).
+//! Step k's maneuver is the turn that *begins* step k (the first step usually has none, or
+//! `DEPART`). The paper's intent is the action at the end of the current step, so for a walker
+//! on step k it is step k+1's maneuver, and `arrive` on the last step (`upcoming`).
 
 use super::polyline::{decode, LatLon};
 use crate::error::{Error, Location, Result};
+use geo::{Haversine, Length, LineString};
 use serde_json::Value;
 use std::path::Path;
 
@@ -78,6 +80,10 @@ pub fn classify(maneuver: Option<&str>) -> (WalkClass, bool) {
     (c, false)
 }
 
+/// Steps shorter than this along their path count as zero-length: below the 1e-5° precision of
+/// an encoded polyline, they are points (Google ends some routes with one).
+pub const ZERO_LENGTH_M: f64 = 0.5;
+
 /// One walking step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Step {
@@ -94,12 +100,37 @@ pub struct Step {
     pub instructions: String,
 }
 
-/// The action at the end of step `k`: step k+1's maneuver, or `Arrive` on the last step.
+impl Step {
+    /// Length of `path` on the sphere, in metres.
+    pub fn length_m(&self) -> f64 {
+        let line: LineString<f64> = self.path.iter().map(|p| (p.lon, p.lat)).collect();
+        Haversine.length(&line)
+    }
+
+    /// Shorter than `ZERO_LENGTH_M`: a point, which a walker passes rather than walks.
+    pub fn is_zero_length(&self) -> bool {
+        self.length_m() < ZERO_LENGTH_M
+    }
+}
+
+/// The action at the end of step `k`: the maneuver that begins the next step, or `Arrive` on
+/// the last step. Zero-length steps in between are passed: their maneuver is taken when the
+/// next step with a length begins straight (both happen at the same point), and when only
+/// zero-length steps follow, the action is to arrive.
 pub fn upcoming(steps: &[Step], k: usize) -> WalkClass {
-    steps
-        .get(k + 1)
-        .map(|s| s.begins_with)
-        .unwrap_or(WalkClass::Arrive)
+    let mut at_point = None;
+    for s in steps.iter().skip(k + 1) {
+        if !s.is_zero_length() {
+            return match (at_point, s.begins_with) {
+                (Some(m), WalkClass::Straight) => m,
+                (_, b) => b,
+            };
+        }
+        if at_point.is_none() && s.begins_with != WalkClass::Straight {
+            at_point = Some(s.begins_with);
+        }
+    }
+    WalkClass::Arrive
 }
 
 /// Steps of the chosen route, legs concatenated, and the unknown maneuvers seen (for warnings).
@@ -109,21 +140,15 @@ pub struct Route {
     pub unknown_maneuvers: Vec<String>,
 }
 
-fn latlon(v: &Value) -> Option<LatLon> {
-    let lat = v.get("lat")?.as_f64()?;
-    let lon = v.get("lng")?.as_f64()?;
-    ((-90.0..=90.0).contains(&lat) && (-180.0..=180.0).contains(&lon))
-        .then_some(LatLon { lat, lon })
-}
-
 /// Reads `path` and picks route `route_index`.
 pub fn read_directions(path: &Path, route_index: usize) -> Result<Route> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     parse_directions(path, &text, route_index)
 }
 
+/// Parses a Directions API response (top-level `status`) or a Routes API v2 response (no
+/// `status`, just `routes`) and picks route `route_index`.
 pub fn parse_directions(path: &Path, text: &str, route_index: usize) -> Result<Route> {
-    let bad = |problem: String, fix: &str| Error::input(Location::file(path), problem, fix);
     let v: Value = serde_json::from_str(text).map_err(|e| {
         Error::input(
             Location::at(path, e.line() as u64, e.column() as u64),
@@ -131,24 +156,51 @@ pub fn parse_directions(path: &Path, text: &str, route_index: usize) -> Result<R
                 "not valid JSON: {}",
                 e.to_string().split(" at line ").next().unwrap_or_default()
             ),
-            "save the Directions API response as it came",
+            "save the Directions API or Routes API response as it came",
         )
     })?;
-    match v.get("status").and_then(Value::as_str) {
-        Some("OK") => {}
-        Some(s) => {
-            return Err(bad(
-                format!("status is {s:?}, expected \"OK\""),
-                "request the directions again; only a successful response has a route",
-            ))
-        }
-        None => {
-            return Err(bad(
-                "no \"status\" field: not a Directions API response".into(),
-                "",
-            ))
-        }
+    let bad = |problem: String, fix: &str| Error::input(Location::file(path), problem, fix);
+    let mut r = Route {
+        steps: Vec::new(),
+        unknown_maneuvers: Vec::new(),
+    };
+    if v.get("status").is_some() {
+        legacy(&v, route_index, &bad, &mut r)?;
+    } else if let Some(e) = v.get("error") {
+        let field = |k: &str| e.get(k).map_or_else(|| "(none)".into(), |x| x.to_string());
+        return Err(bad(
+            format!(
+                "the Routes API returned an error: status {}, code {}, message {}",
+                field("status"),
+                field("code"),
+                field("message")
+            ),
+            "request the route again; only a successful response has a route",
+        ));
+    } else if v.get("routes").is_some() || v.as_object().is_some_and(|o| o.is_empty()) {
+        // The Routes API answers `{}` when it finds no route.
+        routes_v2(&v, route_index, &bad, &mut r)?;
+    } else {
+        return Err(bad(
+            "neither a Directions API response (no \"status\" field) nor a Routes API response \
+             (no \"routes\" field)"
+                .into(),
+            "save the Directions API or Routes API response as it came",
+        ));
     }
+    if r.steps.is_empty() {
+        return Err(bad(
+            format!("route {route_index} has no steps"),
+            "request the steps too (Routes API: a field mask with routes.legs.steps)",
+        ));
+    }
+    Ok(r)
+}
+
+type Bad<'a> = dyn Fn(String, &str) -> Error + 'a;
+
+/// `routes[route_index]`, or an error saying how many there are.
+fn pick_route<'v>(v: &'v Value, route_index: usize, bad: &Bad) -> Result<&'v Value> {
     let routes = v
         .get("routes")
         .and_then(Value::as_array)
@@ -160,7 +212,7 @@ pub fn parse_directions(path: &Path, text: &str, route_index: usize) -> Result<R
             "request walking directions between two reachable places",
         ));
     }
-    let route = routes.get(route_index).ok_or_else(|| {
+    routes.get(route_index).ok_or_else(|| {
         bad(
             format!(
                 "route_index {route_index} is out of range: the response has {} route(s)",
@@ -168,85 +220,264 @@ pub fn parse_directions(path: &Path, text: &str, route_index: usize) -> Result<R
             ),
             "set route_index in session.json to a route that exists (0-based)",
         )
-    })?;
-    let mut steps = Vec::new();
-    let mut unknown = Vec::new();
-    let legs = route
-        .get("legs")
-        .and_then(Value::as_array)
+    })
+}
+
+fn list(v: Option<&Value>) -> &[Value] {
+    v.and_then(Value::as_array)
         .map(Vec::as_slice)
-        .unwrap_or(&[]);
-    for (li, leg) in legs.iter().enumerate() {
-        let raw = leg
-            .get("steps")
-            .and_then(Value::as_array)
-            .map(Vec::as_slice)
-            .unwrap_or(&[]);
-        for (si, s) in raw.iter().enumerate() {
-            let at = format!("routes[{route_index}].legs[{li}].steps[{si}]");
-            let mode = s.get("travel_mode").and_then(Value::as_str).unwrap_or("");
-            if mode != "WALKING" {
-                return Err(bad(
-                    format!("{at}.travel_mode is {mode:?}, expected \"WALKING\""),
-                    "request directions with mode=walking",
-                ));
-            }
-            let start = s.get("start_location").and_then(latlon);
-            let end = s.get("end_location").and_then(latlon);
-            let (Some(start), Some(end)) = (start, end) else {
-                return Err(bad(
-                    format!("{at} lacks a valid start_location or end_location {{lat, lng}}"),
-                    "",
-                ));
-            };
-            let points = s
-                .get("polyline")
-                .and_then(|p| p.get("points"))
-                .and_then(Value::as_str)
-                .unwrap_or("");
-            let mut path_pts = decode(points).map_err(|e| {
-                bad(
-                    format!("{at}.polyline.points is malformed: {e}"),
-                    "save the response without editing the polylines",
-                )
-            })?;
-            if path_pts.len() < 2 {
-                path_pts = vec![start, end];
-            }
-            let maneuver = s.get("maneuver").and_then(Value::as_str).map(String::from);
-            let (begins_with, is_unknown) = classify(maneuver.as_deref());
-            if is_unknown {
-                unknown.push(maneuver.clone().unwrap_or_default());
-            }
-            let num = |k: &str| {
-                s.get(k)
-                    .and_then(|d| d.get("value"))
-                    .and_then(Value::as_f64)
-                    .unwrap_or(f64::NAN)
-            };
-            steps.push(Step {
-                start,
-                end,
-                path: path_pts,
-                maneuver,
-                begins_with,
-                distance_m: num("distance"),
-                duration_s: num("duration"),
-                instructions: s
-                    .get("html_instructions")
-                    .and_then(Value::as_str)
-                    .unwrap_or("")
-                    .to_string(),
-            });
+        .unwrap_or(&[])
+}
+
+/// `(leg index, step index, step)` of a route, legs in order.
+fn steps_of(route: &Value) -> impl Iterator<Item = (usize, usize, &Value)> {
+    list(route.get("legs"))
+        .iter()
+        .enumerate()
+        .flat_map(move |(li, leg)| {
+            list(leg.get("steps"))
+                .iter()
+                .enumerate()
+                .map(move |(si, s)| (li, si, s))
+        })
+}
+
+fn push_step(
+    r: &mut Route,
+    start: LatLon,
+    end: LatLon,
+    mut path: Vec<LatLon>,
+    maneuver: Option<String>,
+    numbers: (f64, f64),
+    instructions: String,
+) {
+    if path.len() < 2 {
+        path = vec![start, end];
+    }
+    let (begins_with, is_unknown) = classify(maneuver.as_deref());
+    if is_unknown {
+        r.unknown_maneuvers
+            .push(maneuver.clone().unwrap_or_default());
+    }
+    r.steps.push(Step {
+        start,
+        end,
+        path,
+        maneuver,
+        begins_with,
+        distance_m: numbers.0,
+        duration_s: numbers.1,
+        instructions,
+    });
+}
+
+fn in_globe(lat: f64, lon: f64) -> Option<LatLon> {
+    ((-90.0..=90.0).contains(&lat) && (-180.0..=180.0).contains(&lon))
+        .then_some(LatLon { lat, lon })
+}
+
+/// The Directions API: `status`, `routes[].legs[].steps[]` with `start_location {lat, lng}`,
+/// `maneuver`, `polyline.points`, `distance.value`, `duration.value`, `html_instructions` and
+/// `travel_mode`.
+fn legacy(v: &Value, route_index: usize, bad: &Bad, r: &mut Route) -> Result<()> {
+    match v.get("status").and_then(Value::as_str) {
+        Some("OK") => {}
+        Some(s) => {
+            return Err(bad(
+                format!("status is {s:?}, expected \"OK\""),
+                "request the directions again; only a successful response has a route",
+            ))
+        }
+        None => {
+            return Err(bad(
+                format!("status is {}, expected \"OK\"", v["status"]),
+                "save the Directions API response as it came",
+            ))
         }
     }
-    if steps.is_empty() {
-        return Err(bad(format!("route {route_index} has no steps"), ""));
+    let route = pick_route(v, route_index, bad)?;
+    let latlon = |v: &Value| in_globe(v.get("lat")?.as_f64()?, v.get("lng")?.as_f64()?);
+    for (li, si, s) in steps_of(route) {
+        let at = format!("routes[{route_index}].legs[{li}].steps[{si}]");
+        let mode = s.get("travel_mode").and_then(Value::as_str).unwrap_or("");
+        if mode != "WALKING" {
+            return Err(bad(
+                format!("{at}.travel_mode is {mode:?}, expected \"WALKING\""),
+                "request directions with mode=walking",
+            ));
+        }
+        let start = s.get("start_location").and_then(latlon);
+        let end = s.get("end_location").and_then(latlon);
+        let (Some(start), Some(end)) = (start, end) else {
+            return Err(bad(
+                format!("{at} lacks a valid start_location or end_location {{lat, lng}}"),
+                "",
+            ));
+        };
+        let points = s
+            .get("polyline")
+            .and_then(|p| p.get("points"))
+            .and_then(Value::as_str)
+            .unwrap_or("");
+        let path = decode(points).map_err(|e| {
+            bad(
+                format!("{at}.polyline.points is malformed: {e}"),
+                "save the response without editing the polylines",
+            )
+        })?;
+        let num = |k: &str| {
+            s.get(k)
+                .and_then(|d| d.get("value"))
+                .and_then(Value::as_f64)
+                .unwrap_or(f64::NAN)
+        };
+        let text = |k: &str| s.get(k).and_then(Value::as_str).map(String::from);
+        push_step(
+            r,
+            start,
+            end,
+            path,
+            text("maneuver"),
+            (num("distance"), num("duration")),
+            text("html_instructions").unwrap_or_default(),
+        );
     }
-    Ok(Route {
-        steps,
-        unknown_maneuvers: unknown,
-    })
+    Ok(())
+}
+
+/// The Routes API (v2): `routes[].legs[].steps[]` with `startLocation.latLng {latitude,
+/// longitude}`, `navigationInstruction {maneuver, instructions}`, `polyline.encodedPolyline`
+/// (or `polyline.geoJsonLinestring`), `distanceMeters`, `staticDuration` ("73s") and
+/// `travelMode`. Fields left out by a field mask are allowed; present ones must be well formed.
+fn routes_v2(v: &Value, route_index: usize, bad: &Bad, r: &mut Route) -> Result<()> {
+    let route = pick_route(v, route_index, bad)?;
+    for (li, si, s) in steps_of(route) {
+        let at = format!("routes[{route_index}].legs[{li}].steps[{si}]");
+        let wrong = |field: &str, seen: &Value, expected: &str| {
+            bad(
+                format!("{at}.{field} is {seen}, expected {expected}"),
+                "save the Routes API response as it came",
+            )
+        };
+        if let Some(m) = s.get("travelMode") {
+            if !matches!(m.as_str(), Some("WALK" | "WALKING")) {
+                return Err(bad(
+                    format!("{at}.travelMode is {m}, expected \"WALK\""),
+                    "request the route with travelMode WALK",
+                ));
+            }
+        }
+        let location = |key: &str| -> Result<LatLon> {
+            let mut deg = [0.0; 2];
+            for (k, (name, lim)) in [("latitude", 90.0), ("longitude", 180.0)]
+                .into_iter()
+                .enumerate()
+            {
+                let field = format!("{key}.latLng.{name}");
+                let x = s
+                    .get(key)
+                    .and_then(|l| l.get("latLng"))
+                    .and_then(|l| l.get(name));
+                deg[k] = match x.and_then(Value::as_f64) {
+                    Some(d) if (-lim..=lim).contains(&d) => d,
+                    _ => {
+                        return Err(wrong(
+                            &field,
+                            x.unwrap_or(&Value::Null),
+                            &format!("degrees in [-{lim}, {lim}]"),
+                        ))
+                    }
+                };
+            }
+            Ok(LatLon {
+                lat: deg[0],
+                lon: deg[1],
+            })
+        };
+        let start = location("startLocation")?;
+        let end = location("endLocation")?;
+        let poly = s.get("polyline");
+        let path = match (
+            poly.and_then(|p| p.get("encodedPolyline")),
+            poly.and_then(|p| p.get("geoJsonLinestring")),
+        ) {
+            (Some(e), _) => {
+                let text = e
+                    .as_str()
+                    .ok_or_else(|| wrong("polyline.encodedPolyline", e, "a string"))?;
+                decode(text).map_err(|err| {
+                    bad(
+                        format!("{at}.polyline.encodedPolyline is malformed: {err}"),
+                        "save the response without editing the polylines",
+                    )
+                })?
+            }
+            (None, Some(g)) => geojson_path(g).ok_or_else(|| {
+                wrong(
+                    "polyline.geoJsonLinestring.coordinates",
+                    g.get("coordinates").unwrap_or(&Value::Null),
+                    "[[longitude, latitude], ...] in degrees",
+                )
+            })?,
+            (None, None) => Vec::new(),
+        };
+        let nav = s.get("navigationInstruction");
+        let text = |key: &str, expected: &str| -> Result<Option<String>> {
+            match nav.and_then(|n| n.get(key)) {
+                None => Ok(None),
+                Some(Value::String(t)) => Ok(Some(t.clone())),
+                Some(x) => Err(wrong(&format!("navigationInstruction.{key}"), x, expected)),
+            }
+        };
+        let maneuver = text("maneuver", "a maneuver name such as \"TURN_LEFT\"")?;
+        let instructions = text("instructions", "a string")?.unwrap_or_default();
+        // Absent: zero, as proto3 JSON leaves zero values out (zero-length steps come that way).
+        let distance_m = match s.get("distanceMeters") {
+            None => 0.0,
+            Some(x) => x
+                .as_f64()
+                .filter(|d| *d >= 0.0)
+                .ok_or_else(|| wrong("distanceMeters", x, "metres, a number ≥ 0"))?,
+        };
+        let duration_s = match s.get("staticDuration") {
+            None => f64::NAN,
+            Some(x) => x
+                .as_str()
+                .and_then(parse_duration)
+                .ok_or_else(|| wrong("staticDuration", x, "seconds such as \"73s\""))?,
+        };
+        push_step(
+            r,
+            start,
+            end,
+            path,
+            maneuver,
+            (distance_m, duration_s),
+            instructions,
+        );
+    }
+    Ok(())
+}
+
+/// A protobuf Duration in JSON: seconds with an `s` suffix, such as "73s" or "1.5s".
+fn parse_duration(s: &str) -> Option<f64> {
+    let n = s.strip_suffix('s')?;
+    if n.is_empty() || !n.bytes().all(|b| b.is_ascii_digit() || b == b'.') {
+        return None;
+    }
+    n.parse::<f64>().ok().filter(|d| d.is_finite())
+}
+
+/// A GeoJSON LineString's `coordinates`, `[longitude, latitude]` pairs.
+fn geojson_path(g: &Value) -> Option<Vec<LatLon>> {
+    g.get("coordinates")?
+        .as_array()?
+        .iter()
+        .map(|c| match c.as_array()?.as_slice() {
+            [lon, lat, ..] => in_globe(lat.as_f64()?, lon.as_f64()?),
+            _ => None,
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -346,5 +577,320 @@ mod tests {
             e.contains("d.json:2:") && e.contains("not valid JSON"),
             "{e}"
         );
+    }
+
+    /// The Routes API's Maneuver enum (routes v2 reference), with the class each maps to.
+    const ROUTES_V2: [(&str, WalkClass); 21] = [
+        ("MANEUVER_UNSPECIFIED", WalkClass::Other),
+        ("TURN_SLIGHT_LEFT", WalkClass::TurnSlightLeft),
+        ("TURN_SHARP_LEFT", WalkClass::TurnSharpLeft),
+        ("UTURN_LEFT", WalkClass::TurnSharpLeft),
+        ("TURN_LEFT", WalkClass::TurnLeft),
+        ("TURN_SLIGHT_RIGHT", WalkClass::TurnSlightRight),
+        ("TURN_SHARP_RIGHT", WalkClass::TurnSharpRight),
+        ("UTURN_RIGHT", WalkClass::TurnSharpRight),
+        ("TURN_RIGHT", WalkClass::TurnRight),
+        ("STRAIGHT", WalkClass::Straight),
+        ("RAMP_LEFT", WalkClass::TurnSlightLeft),
+        ("RAMP_RIGHT", WalkClass::TurnSlightRight),
+        ("MERGE", WalkClass::Straight),
+        ("FORK_LEFT", WalkClass::TurnSlightLeft),
+        ("FORK_RIGHT", WalkClass::TurnSlightRight),
+        ("FERRY", WalkClass::Other),
+        ("FERRY_TRAIN", WalkClass::Other),
+        ("ROUNDABOUT_LEFT", WalkClass::Other),
+        ("ROUNDABOUT_RIGHT", WalkClass::Other),
+        ("DEPART", WalkClass::Straight),
+        ("NAME_CHANGE", WalkClass::Straight),
+    ];
+
+    #[test]
+    fn every_routes_api_maneuver_is_known() {
+        for (m, class) in ROUTES_V2 {
+            assert_eq!(classify(Some(m)), (class, false), "{m}");
+        }
+    }
+
+    fn v2_step(maneuver: Option<&str>, from: (f64, f64), to: (f64, f64)) -> Value {
+        let ll = |(lat, lon): (f64, f64)| serde_json::json!({"latLng": {"latitude": lat, "longitude": lon}});
+        let mut s = serde_json::json!({
+            "distanceMeters": 111,
+            "staticDuration": "80s",
+            "polyline": {"encodedPolyline": ""},
+            "startLocation": ll(from),
+            "endLocation": ll(to),
+            "navigationInstruction": {"instructions": "Head north"},
+            "travelMode": "WALK"
+        });
+        if let Some(m) = maneuver {
+            s["navigationInstruction"]["maneuver"] = Value::from(m);
+        }
+        s
+    }
+
+    fn v2_response(legs: Vec<Vec<Value>>) -> Value {
+        let legs: Vec<Value> = legs
+            .into_iter()
+            .map(|steps| serde_json::json!({"steps": steps}))
+            .collect();
+        serde_json::json!({"routes": [{"legs": legs, "distanceMeters": 333}]})
+    }
+
+    #[test]
+    fn a_routes_api_response_with_two_legs() {
+        let (a, b, c) = ((40.0, -80.0), (40.001, -80.0), (40.001, -79.999));
+        let mut v = v2_response(vec![
+            vec![v2_step(Some("DEPART"), a, b)],
+            vec![
+                v2_step(Some("DEPART"), b, a),
+                v2_step(Some("TURN_LEFT"), a, c),
+            ],
+        ]);
+        v["routes"][0]["legs"][1]["steps"][1]["polyline"] = serde_json::json!({"geoJsonLinestring": {"type": "LineString", "coordinates": [[-80.0, 40.0], [-79.9995, 40.0005], [-79.999, 40.001]]}});
+        v["routes"][0]["legs"][1]["steps"][1]
+            .as_object_mut()
+            .unwrap()
+            .remove("staticDuration");
+        let r = parse_directions(Path::new("d.json"), &v.to_string(), 0).unwrap();
+        assert_eq!(r.steps.len(), 3);
+        assert_eq!(
+            r.steps[1].start,
+            LatLon {
+                lat: 40.001,
+                lon: -80.0
+            }
+        );
+        assert_eq!(r.steps[1].path, vec![r.steps[1].start, r.steps[1].end]);
+        assert_eq!(r.steps[2].path.len(), 3);
+        assert_eq!(
+            r.steps[2].path[1],
+            LatLon {
+                lat: 40.0005,
+                lon: -79.9995
+            }
+        );
+        assert_eq!(r.steps[0].distance_m, 111.0);
+        assert_eq!(r.steps[0].duration_s, 80.0);
+        assert!(r.steps[2].duration_s.is_nan());
+        assert_eq!(r.steps[0].instructions, "Head north");
+        assert_eq!(r.steps[2].maneuver.as_deref(), Some("TURN_LEFT"));
+        assert_eq!(upcoming(&r.steps, 0), WalkClass::Straight);
+        assert_eq!(upcoming(&r.steps, 1), WalkClass::TurnLeft);
+        assert_eq!(upcoming(&r.steps, 2), WalkClass::Arrive);
+        // Encoded polylines decode as in the legacy form.
+        let mut v = v2_response(vec![vec![v2_step(None, a, b)]]);
+        v["routes"][0]["legs"][0]["steps"][0]["polyline"]["encodedPolyline"] =
+            Value::from(crate::intent::polyline::encode(&[
+                LatLon {
+                    lat: 40.0,
+                    lon: -80.0,
+                },
+                LatLon {
+                    lat: 40.001,
+                    lon: -80.0,
+                },
+            ]));
+        let r = parse_directions(Path::new("d.json"), &v.to_string(), 0).unwrap();
+        assert_eq!(r.steps[0].path.len(), 2);
+        assert!(
+            (r.steps[0].length_m() - 111.2).abs() < 0.1,
+            "{}",
+            r.steps[0].length_m()
+        );
+        assert_eq!(r.steps[0].begins_with, WalkClass::Straight);
+    }
+
+    #[test]
+    fn durations_in_protobuf_json() {
+        assert_eq!(parse_duration("73s"), Some(73.0));
+        assert_eq!(parse_duration("1.5s"), Some(1.5));
+        assert_eq!(parse_duration("0s"), Some(0.0));
+        for bad in ["73", "73 s", "-3s", "s", "1e3s", "73m"] {
+            assert_eq!(parse_duration(bad), None, "{bad}");
+        }
+    }
+
+    #[test]
+    fn bad_routes_api_responses_name_the_field_the_value_and_what_was_expected() {
+        let p = Path::new("d.json");
+        let (a, b) = ((40.0, -80.0), (40.001, -80.0));
+        let err = |f: &dyn Fn(&mut Value)| {
+            let mut v = v2_response(vec![vec![
+                v2_step(None, a, b),
+                v2_step(Some("TURN_LEFT"), b, a),
+            ]]);
+            f(&mut v);
+            parse_directions(p, &v.to_string(), 0)
+                .unwrap_err()
+                .to_string()
+        };
+        let at = "routes[0].legs[0].steps[1]";
+        type Edit = Box<dyn Fn(&mut Value)>;
+        let cases: Vec<(Edit, String)> = vec![
+            (
+                Box::new(|v| v["routes"][0]["legs"][0]["steps"][1]["travelMode"] = "DRIVE".into()),
+                format!("{at}.travelMode is \"DRIVE\", expected \"WALK\""),
+            ),
+            (
+                Box::new(|v| v["routes"][0]["legs"][0]["steps"][1]["startLocation"]["latLng"]["latitude"] = "40.1".into()),
+                format!("{at}.startLocation.latLng.latitude is \"40.1\", expected degrees in [-90, 90]"),
+            ),
+            (
+                Box::new(|v| v["routes"][0]["legs"][0]["steps"][1]["endLocation"]["latLng"]["longitude"] = 200.0.into()),
+                format!("{at}.endLocation.latLng.longitude is 200.0, expected degrees in [-180, 180]"),
+            ),
+            (
+                Box::new(|v| {
+                    v["routes"][0]["legs"][0]["steps"][1]
+                        .as_object_mut()
+                        .unwrap()
+                        .remove("endLocation");
+                }),
+                format!("{at}.endLocation.latLng.latitude is null, expected degrees in [-90, 90]"),
+            ),
+            (
+                Box::new(|v| v["routes"][0]["legs"][0]["steps"][1]["staticDuration"] = "80 sec".into()),
+                format!("{at}.staticDuration is \"80 sec\", expected seconds such as \"73s\""),
+            ),
+            (
+                Box::new(|v| v["routes"][0]["legs"][0]["steps"][1]["distanceMeters"] = (-4).into()),
+                format!("{at}.distanceMeters is -4, expected metres, a number ≥ 0"),
+            ),
+            (
+                Box::new(|v| v["routes"][0]["legs"][0]["steps"][1]["navigationInstruction"]["maneuver"] = 7.into()),
+                format!("{at}.navigationInstruction.maneuver is 7, expected a maneuver name such as \"TURN_LEFT\""),
+            ),
+            (
+                Box::new(|v| v["routes"][0]["legs"][0]["steps"][1]["polyline"]["encodedPolyline"] = "_p~iF".into()),
+                format!("{at}.polyline.encodedPolyline is malformed: a latitude without its longitude"),
+            ),
+            (
+                Box::new(|v| v["routes"][0]["legs"][0]["steps"][1]["polyline"] = serde_json::json!({"geoJsonLinestring": {"coordinates": [[-80.0]]}})),
+                format!("{at}.polyline.geoJsonLinestring.coordinates is [[-80.0]], expected [[longitude, latitude], ...] in degrees"),
+            ),
+            (
+                Box::new(|v| v["routes"][0]["legs"] = serde_json::json!([{"distanceMeters": 3}])),
+                "route 0 has no steps".to_string(),
+            ),
+            (
+                Box::new(|v| *v = serde_json::json!({})),
+                "the response has no routes".to_string(),
+            ),
+            (
+                Box::new(|v| *v = serde_json::json!({"error": {"code": 403, "message": "API key not valid", "status": "PERMISSION_DENIED"}})),
+                "the Routes API returned an error: status \"PERMISSION_DENIED\", code 403, message \"API key not valid\"".to_string(),
+            ),
+            (
+                Box::new(|v| *v = serde_json::json!({"geocoded_waypoints": []})),
+                "neither a Directions API response".to_string(),
+            ),
+        ];
+        for (f, want) in cases {
+            let e = err(&*f);
+            assert!(
+                e.starts_with("d.json: ") && e.contains(&want),
+                "want {want:?} in {e}"
+            );
+        }
+        let e = parse_directions(
+            p,
+            &v2_response(vec![vec![v2_step(None, a, b)]]).to_string(),
+            2,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("route_index 2 is out of range: the response has 1 route(s)"),
+            "{e}"
+        );
+        // Absent optional fields are allowed: a field mask may leave them out.
+        let mut v = v2_response(vec![vec![v2_step(None, a, b)]]);
+        for k in [
+            "travelMode",
+            "polyline",
+            "navigationInstruction",
+            "distanceMeters",
+            "staticDuration",
+        ] {
+            v["routes"][0]["legs"][0]["steps"][0]
+                .as_object_mut()
+                .unwrap()
+                .remove(k);
+        }
+        let r = parse_directions(p, &v.to_string(), 0).unwrap();
+        assert_eq!(r.steps[0].distance_m, 0.0);
+        assert_eq!(r.steps[0].maneuver, None);
+    }
+
+    fn point_step(m: WalkClass, len_deg: f64) -> Step {
+        let a = LatLon {
+            lat: 40.0,
+            lon: -80.0,
+        };
+        let b = LatLon {
+            lat: 40.0 + len_deg,
+            lon: -80.0,
+        };
+        Step {
+            start: a,
+            end: b,
+            path: vec![a, b],
+            maneuver: None,
+            begins_with: m,
+            distance_m: 0.0,
+            duration_s: 0.0,
+            instructions: String::new(),
+        }
+    }
+
+    #[test]
+    fn zero_length_steps_are_passed_by_upcoming() {
+        use WalkClass::*;
+        let long = 0.001; // 111 m
+        let zero = 0.0;
+        // A zero-length last step: the final stretch's upcoming action is to arrive.
+        let s = [
+            point_step(Straight, long),
+            point_step(TurnLeft, long),
+            point_step(TurnRight, zero),
+        ];
+        assert!(s[2].is_zero_length() && !s[1].is_zero_length());
+        assert_eq!(upcoming(&s, 0), TurnLeft);
+        assert_eq!(upcoming(&s, 1), Arrive);
+        assert_eq!(upcoming(&s, 2), Arrive);
+        // One between: its turn is taken when the next step begins straight...
+        let s = [
+            point_step(Straight, long),
+            point_step(TurnLeft, zero),
+            point_step(Straight, long),
+        ];
+        assert_eq!(upcoming(&s, 0), TurnLeft);
+        // ...and the next step's own turn otherwise.
+        let s = [
+            point_step(Straight, long),
+            point_step(Straight, zero),
+            point_step(TurnRight, long),
+        ];
+        assert_eq!(upcoming(&s, 0), TurnRight);
+        // Under half a metre is a point; a metre is a step.
+        assert!(point_step(Straight, 0.4 / 111_195.0).is_zero_length());
+        assert!(!point_step(Straight, 1.0 / 111_195.0).is_zero_length());
+    }
+
+    #[test]
+    fn legacy_multi_leg_route_with_a_zero_length_last_step() {
+        let mut last = step(Some("turn-left"), "", "WALKING");
+        last["end_location"] = last["start_location"].clone();
+        let text = serde_json::json!({"status": "OK", "routes": [{"legs": [
+            {"steps": [step(None, "", "WALKING")]},
+            {"steps": [step(None, "", "WALKING"), step(Some("turn-right"), "", "WALKING"), last]}
+        ]}]})
+        .to_string();
+        let r = parse_directions(Path::new("d.json"), &text, 0).unwrap();
+        assert_eq!(r.steps.len(), 4);
+        assert!(r.steps[3].is_zero_length());
+        assert_eq!(upcoming(&r.steps, 0), WalkClass::Straight);
+        assert_eq!(upcoming(&r.steps, 1), WalkClass::TurnRight);
+        assert_eq!(upcoming(&r.steps, 2), WalkClass::Arrive);
     }
 }

@@ -52,9 +52,24 @@ pub struct GpsTrack {
     pub dropped_jumps: usize,
 }
 
+/// gps.csv as read: the fixes, and how many rows exactly repeated the row before them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GpsFile {
+    pub fixes: Vec<Fix>,
+    /// Rows equal to the previous row in every column (a phyphox export repeats its first
+    /// Location row), dropped.
+    pub repeated_rows: usize,
+}
+
 /// Reads gps.csv: `time`, `lat`, `lon`, `accuracy_m` (other columns, such as `altitude_m`,
-/// `speed_mps` and `course_deg`, are allowed and not used).
+/// `speed_mps` and `course_deg`, are allowed and not used). Rows that exactly repeat the row
+/// before are dropped (`read_gps_file` counts them).
 pub fn read_gps(path: &Path) -> Result<Vec<Fix>> {
+    read_gps_file(path).map(|g| g.fixes)
+}
+
+/// `read_gps`, with the count of repeated rows that were dropped.
+pub fn read_gps_file(path: &Path) -> Result<GpsFile> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
@@ -75,6 +90,8 @@ pub fn read_gps(path: &Path) -> Result<Vec<Fix>> {
         })?;
     }
     let mut out: Vec<Fix> = Vec::new();
+    let mut repeated_rows = 0;
+    let mut prev: Option<(csv::StringRecord, u64)> = None;
     for rec in rdr.records() {
         let rec = rec.map_err(|e| csv_error(path, e))?;
         let line = rec.position().map(|p| p.line()).unwrap_or(0);
@@ -109,18 +126,44 @@ pub fn read_gps(path: &Path) -> Result<Vec<Fix>> {
                 "write lat and lon in decimal degrees (WGS 84)",
             ));
         }
-        if let Some(prev) = out.last() {
-            if fix.t <= prev.t {
+        if let (Some(last), Some((prev_rec, prev_line))) = (out.last(), &prev) {
+            if fix.t == last.t {
+                if same_row(&rec, prev_rec) {
+                    repeated_rows += 1;
+                    continue;
+                }
                 return Err(Error::input(
                     Location::at(path, line, idx[0] as u64 + 1),
-                    format!("time {} does not increase after {}", fix.t, prev.t),
-                    "sort the fixes by time and drop repeated ones",
+                    format!(
+                        "time {} repeats line {prev_line} with different values",
+                        fix.t
+                    ),
+                    "each time may appear once (a row that exactly repeats the one before is dropped)",
+                ));
+            }
+            if fix.t < last.t {
+                return Err(Error::input(
+                    Location::at(path, line, idx[0] as u64 + 1),
+                    format!("time {} does not increase after {}", fix.t, last.t),
+                    "sort the fixes by time",
                 ));
             }
         }
         out.push(fix);
+        prev = Some((rec, line));
     }
-    Ok(out)
+    Ok(GpsFile {
+        fixes: out,
+        repeated_rows,
+    })
+}
+
+/// Every cell equal, as text or as the same number ("1.50" and "1.5").
+fn same_row(a: &csv::StringRecord, b: &csv::StringRecord) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b.iter()).all(|(x, y)| {
+            x == y || matches!((x.parse::<f64>(), y.parse::<f64>()), (Ok(p), Ok(q)) if p == q)
+        })
 }
 
 /// Drops fixes with poor accuracy, then fixes that imply walking faster than `max_speed_mps`
@@ -225,5 +268,50 @@ mod tests {
         assert!(position_at(&t, -4.0, 5.0).is_some());
         assert!(position_at(&t, -6.0, 5.0).is_none());
         assert!(position_at(&t, 26.0, 5.0).is_none());
+    }
+
+    fn read_text(text: &str) -> Result<GpsFile> {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("gps.csv");
+        std::fs::write(&p, text).unwrap();
+        read_gps_file(&p)
+    }
+
+    #[test]
+    fn a_row_that_repeats_the_one_before_is_dropped_and_counted() {
+        // As a phyphox export writes its first Location row twice.
+        let g = read_text(
+            "time,lat,lon,accuracy_m,altitude_m\n\
+             100.5,40.0,-80.0,5.00,260.1\n\
+             100.5,40.0,-80.0,5.0,260.10\n\
+             101.5,40.00001,-80.0,5.0,260.1\n\
+             101.5,40.00001,-80.0,5.0,260.1\n",
+        )
+        .unwrap();
+        assert_eq!(g.repeated_rows, 2);
+        let t: Vec<f64> = g.fixes.iter().map(|f| f.t).collect();
+        assert_eq!(t, vec![100.5, 101.5]);
+    }
+
+    #[test]
+    fn the_same_time_with_other_values_is_refused() {
+        for (text, want) in [
+            (
+                "time,lat,lon,accuracy_m\n100.5,40.0,-80.0,5\n100.5,40.0001,-80.0,5\n",
+                "gps.csv:3:1: time 100.5 repeats line 2 with different values",
+            ),
+            (
+                // Another column differs: not an exact repeat either.
+                "time,lat,lon,accuracy_m,altitude_m\n100.5,40.0,-80.0,5,260\n100.5,40.0,-80.0,5,261\n",
+                "gps.csv:3:1: time 100.5 repeats line 2 with different values",
+            ),
+            (
+                "time,lat,lon,accuracy_m\n100.5,40.0,-80.0,5\n99.5,40.0,-80.0,5\n",
+                "gps.csv:3:1: time 99.5 does not increase after 100.5",
+            ),
+        ] {
+            let e = read_text(text).unwrap_err().to_string();
+            assert!(e.contains(want), "want {want:?} in {e}");
+        }
     }
 }

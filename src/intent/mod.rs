@@ -1,8 +1,8 @@
 //! Outdoor intent (paper, "Intent-based Navigation"): Google Maps walking steps.
 //!
 //! directions.json into steps with decoded paths and walking classes (`directions`,
-//! `polyline`), gps.csv cleaning and interpolation (`gps`), step selection with forward-only
-//! hysteresis (`select`), and the per-frame columns and intent vector (here). See
+//! `polyline`), gps.csv cleaning and interpolation (`gps`), step selection by progress along
+//! the route, forward only (`select`), and the per-frame columns and intent vector (here). See
 //! docs/intent.md.
 
 pub mod directions;
@@ -75,7 +75,7 @@ pub fn frame_intents(
             rep.warnings
                 .push(format!("unknown maneuver {m:?} mapped to \"other\""));
         }
-        let sel = select_steps(&route.steps, &pos, &SelectParams::default());
+        let sel = select_steps(&route.steps, times, &pos, &SelectParams::default());
         for ((o, s), p) in out.iter_mut().zip(&sel).zip(&pos) {
             if let (Some(s), Some(p)) = (s, p) {
                 let k = s.step_index as usize;
