@@ -155,7 +155,11 @@ pub fn ingest_session(
     let started = Instant::now();
     let session = read_session(dir, o.checks)?;
     let (labelled, label_report) = label_session(&session, &o.label)?;
-    for w in label_report.warnings.iter().chain(&label_report.intent.warnings) {
+    for w in label_report
+        .warnings
+        .iter()
+        .chain(&label_report.intent.warnings)
+    {
         eprintln!("warning: {id}: {w}");
     }
     report.dropped_outside_coverage = labelled.dropped;

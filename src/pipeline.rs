@@ -149,6 +149,12 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
             .warnings
             .push("indoor session: gps.csv and directions.json are ignored".into());
     }
+    if s.gps_repeated_rows > 0 {
+        intent.warnings.push(format!(
+            "gps.csv: {} row(s) repeating the previous row exactly were dropped",
+            s.gps_repeated_rows
+        ));
+    }
     for (f, i) in labelled.frames.iter_mut().zip(intents) {
         f.intent = i;
     }

@@ -133,7 +133,10 @@ fn fused_meets_targets_on_synthetic_walks_at_10_and_100_hz() {
 fn gyro_alone_meets_the_same_targets() {
     for rate in ["10", "100"] {
         let s = score(rate, "gyro", &[]);
-        assert!(s.straight > 500 && s.turn > 100, "too few frames to judge: {s:?}");
+        assert!(
+            s.straight > 500 && s.turn > 100,
+            "too few frames to judge: {s:?}"
+        );
         assert!(s.front_pct() >= 97.0, "{rate} Hz: {s:?}");
         assert!(s.turn_pct() >= 95.0, "{rate} Hz: {s:?}");
         assert_eq!(s.swapped, 0, "{rate} Hz: {s:?}");

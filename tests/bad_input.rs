@@ -279,11 +279,19 @@ fn magnetometer_out_of_range_falls_back_to_the_gyro() {
                 && e.contains(hint),
             "{e}"
         );
-        assert!(stdout(&o).contains("heading gyro (magnetometer unusable)"), "{}", stdout(&o));
+        assert!(
+            stdout(&o).contains("heading gyro (magnetometer unusable)"),
+            "{}",
+            stdout(&o)
+        );
         fails_with(
             &sd,
             &["--heading", "compass"],
-            &["--heading compass needs a usable magnetometer", hint, "--heading gyro"],
+            &[
+                "--heading compass needs a usable magnetometer",
+                hint,
+                "--heading gyro",
+            ],
         );
     }
 }

@@ -265,7 +265,11 @@ fn a_gap_over_one_second_splits_the_recording() {
 fn rates_from_8_to_200_hz_label_and_5_hz_with_a_longer_window() {
     let dir = tempfile::tempdir().unwrap();
     // At least 4 samples per window W: 8 Hz at the default W = 0.5 s, 4 Hz at W = 1 s.
-    for (rate, extra) in [("8", &[][..]), ("200", &[][..]), ("5", &["--window", "1"][..])] {
+    for (rate, extra) in [
+        ("8", &[][..]),
+        ("200", &[][..]),
+        ("5", &["--window", "1"][..]),
+    ] {
         let sd = synth(
             &dir.path().join(rate),
             16,

@@ -236,7 +236,12 @@ fn a_missing_sensor_is_named() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("no Magnetometer.csv"), "{}", stderr(&o));
     let l = t.path().join("l");
-    let out = ok(&["label", t.path().join("s").to_str().unwrap(), "-o", l.to_str().unwrap()]);
+    let out = ok(&[
+        "label",
+        t.path().join("s").to_str().unwrap(),
+        "-o",
+        l.to_str().unwrap(),
+    ]);
     assert!(out.contains("heading gyro (magnetometer absent)"), "{out}");
     let (labels, _) = read_labels(&l.join("labels.parquet"));
     let s: String = labels.iter().map(|r| r.letter()).collect();

@@ -34,6 +34,7 @@ fn labels_of(p: &SynthParams) -> Vec<Frame> {
         meta,
         sensors,
         gps: None,
+        gps_repeated_rows: 0,
         route: None,
         orientation: None,
     };

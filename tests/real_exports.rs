@@ -24,7 +24,17 @@ fn s(p: &Path) -> &str {
 
 /// `aigd import APP EXPORT -o OUT --scene … --environment ENV EXTRA…`
 fn import(app: &str, export: &Path, out: &Path, env: &str, extra: &[&str]) -> Output {
-    let mut a = vec!["import", app, s(export), "-o", s(out), "--scene", "walk", "--environment", env];
+    let mut a = vec![
+        "import",
+        app,
+        s(export),
+        "-o",
+        s(out),
+        "--scene",
+        "walk",
+        "--environment",
+        env,
+    ];
     a.extend_from_slice(extra);
     run(&a)
 }
@@ -34,7 +44,12 @@ fn label_summary(session: &Path, out: &Path, extra: &[&str]) -> serde_json::Valu
     let mut a = vec!["label", s(session), "-o", s(out), "--json"];
     a.extend_from_slice(extra);
     let o = run(&a);
-    assert!(o.status.success(), "label {}: {}", session.display(), stderr(&o));
+    assert!(
+        o.status.success(),
+        "label {}: {}",
+        session.display(),
+        stderr(&o)
+    );
     serde_json::from_str(&stdout(&o)).unwrap()
 }
 
@@ -55,7 +70,10 @@ fn refused(o: &Output, out: &Path) -> String {
     let e = stderr(o);
     let lines: Vec<&str> = e.trim().lines().collect();
     assert!(lines[0].starts_with("error: "), "{e}");
-    assert!(lines[1..].iter().all(|l| l.starts_with("  fix: ")), "more than one error: {e}");
+    assert!(
+        lines[1..].iter().all(|l| l.starts_with("  fix: ")),
+        "more than one error: {e}"
+    );
     assert!(lines.len() <= 2, "{e}");
     assert!(!out.exists(), "{} was written", out.display());
     e
@@ -78,7 +96,16 @@ fn street(dir: &Path, seed: u64) -> PathBuf {
     synth(
         dir,
         seed,
-        &["--duration", "90", "--rate", "100", "--environment", "outdoor", "--scene", "street"],
+        &[
+            "--duration",
+            "90",
+            "--rate",
+            "100",
+            "--environment",
+            "outdoor",
+            "--scene",
+            "street",
+        ],
     )
 }
 
@@ -99,12 +126,28 @@ fn every_importer_output_of_every_fixture_labels_and_ingests_unchanged() {
     assert!(fixtures.len() >= 5);
     let variants: [(&str, &str, &[&str]); 8] = [
         ("phyphox", "make_phyphox.py", &[]),
-        ("phyphox", "make_phyphox.py", &["--no-magnetometer", "--nan-rows", "2"]),
-        ("phyphox", "make_phyphox.py", &["--pause", "8", "3", "--upside-down"]),
+        (
+            "phyphox",
+            "make_phyphox.py",
+            &["--no-magnetometer", "--nan-rows", "2"],
+        ),
+        (
+            "phyphox",
+            "make_phyphox.py",
+            &["--pause", "8", "3", "--upside-down"],
+        ),
         ("sensorlogger", "android", &["--camera"]),
         ("sensorlogger", "ios", &["--standardised", "no"]),
-        ("sensorlogger", "ios", &["--standardised", "yes", "--mag-every", "3"]),
-        ("sensorlogger", "android", &["--no-magnetometer", "--only-total", "--legacy"]),
+        (
+            "sensorlogger",
+            "ios",
+            &["--standardised", "yes", "--mag-every", "3"],
+        ),
+        (
+            "sensorlogger",
+            "android",
+            &["--no-magnetometer", "--only-total", "--legacy"],
+        ),
         ("sensorlogger", "android", &["--mag-scale", "0.3"]),
     ];
     let work = t.path().join("work");
@@ -132,7 +175,10 @@ fn every_importer_output_of_every_fixture_labels_and_ingests_unchanged() {
             let v = validate_session_json(&out.join("session.json"));
             assert!(v.status.success(), "{name} {opts:?}: {}", stderr(&v));
             let sum = label_summary(&out, &t.path().join(format!("{id}-labels")), &[]);
-            assert!(sum["frames"].as_u64().unwrap() > 20, "{name} {opts:?}: {sum}");
+            assert!(
+                sum["frames"].as_u64().unwrap() > 20,
+                "{name} {opts:?}: {sum}"
+            );
             *sources
                 .entry(sum["heading_source"].as_str().unwrap().to_string())
                 .or_insert(0) += 1;
@@ -155,12 +201,26 @@ fn every_importer_output_of_every_fixture_labels_and_ingests_unchanged() {
             serde_json::from_slice(&std::fs::read(work.join(&*id).join("ingest.json")).unwrap())
                 .unwrap();
         assert_eq!(rec["params"]["heading"], "auto", "{id}");
-        assert!(["fused", "gyro"].contains(&rec["heading_source"].as_str().unwrap()), "{rec}");
+        assert!(
+            ["fused", "gyro"].contains(&rec["heading_source"].as_str().unwrap()),
+            "{rec}"
+        );
     }
     // Both estimators were exercised: the exports without a usable magnetometer went gyro.
-    println!("heading sources over {} imports: {sources:?}", sessions.len());
-    assert_eq!(sources.get("gyro"), Some(&(3 * fixtures.len())), "{sources:?}");
-    assert_eq!(sources.get("fused"), Some(&(5 * fixtures.len())), "{sources:?}");
+    println!(
+        "heading sources over {} imports: {sources:?}",
+        sessions.len()
+    );
+    assert_eq!(
+        sources.get("gyro"),
+        Some(&(3 * fixtures.len())),
+        "{sources:?}"
+    );
+    assert_eq!(
+        sources.get("fused"),
+        Some(&(5 * fixtures.len())),
+        "{sources:?}"
+    );
 }
 
 #[test]
@@ -170,8 +230,17 @@ fn the_real_sensor_logger_mall_walk_imports_with_signs_and_labels_with_the_gyro(
     let out = t.path().join("mall");
     // No Metadata.csv and no magnetometer: nothing can tell the sign convention.
     let e = refused(&import("sensorlogger", &mall, &out, "indoor", &[]), &out);
-    assert!(e.contains("sign convention is unknown") && e.contains("pass --signs android"), "{e}");
-    let o = import("sensorlogger", &mall, &out, "indoor", &["--signs", "android", "--json"]);
+    assert!(
+        e.contains("sign convention is unknown") && e.contains("pass --signs android"),
+        "{e}"
+    );
+    let o = import(
+        "sensorlogger",
+        &mall,
+        &out,
+        "indoor",
+        &["--signs", "android", "--json"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(r["magnetometer"], false);
@@ -207,7 +276,10 @@ fn the_real_sensor_logger_mall_walk_imports_with_signs_and_labels_with_the_gyro(
     for m in ["fused", "compass"] {
         let o = run(&["label", s(&out), "-o", s(&t.path().join(m)), "--heading", m]);
         let e = refused(&o, &t.path().join(m));
-        assert!(e.contains("needs a usable magnetometer, and this session's is absent"), "{e}");
+        assert!(
+            e.contains("needs a usable magnetometer, and this session's is absent"),
+            "{e}"
+        );
     }
 }
 
@@ -216,12 +288,25 @@ fn a_sensor_logger_export_without_magnetometer_labels_with_the_gyro() {
     let t = tempfile::tempdir().unwrap();
     let orig = street(&t.path().join("s"), 21);
     let e = t.path().join("e");
-    tool("make_sensorlogger.py", &[s(&orig), s(&e), "android", "--no-magnetometer", "--only-total"]);
+    tool(
+        "make_sensorlogger.py",
+        &[
+            s(&orig),
+            s(&e),
+            "android",
+            "--no-magnetometer",
+            "--only-total",
+        ],
+    );
     let out = t.path().join("o");
     let o = import("sensorlogger", &e, &out, "outdoor", &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let head = std::fs::read_to_string(out.join("sensors.csv")).unwrap();
-    assert!(head.starts_with("time,ax,ay,az,gx,gy,gz,steps\n"), "{}", &head[..60]);
+    assert!(
+        head.starts_with("time,ax,ay,az,gx,gy,gz,steps\n"),
+        "{}",
+        &head[..60]
+    );
     let (sum, rows) = label(&out, &t.path().join("l"), &[]);
     assert_eq!(sum["heading_source"], "gyro");
     let pct = agreement(&rows, &orig.join("truth.csv"));
@@ -230,9 +315,25 @@ fn a_sensor_logger_export_without_magnetometer_labels_with_the_gyro() {
     // An iOS export without the standardisation flag and without a magnetometer cannot be
     // decided by the dip.
     let f = t.path().join("f");
-    tool("make_sensorlogger.py", &[s(&orig), s(&f), "ios", "--standardised", "absent", "--no-magnetometer"]);
-    let e = refused(&import("sensorlogger", &f, &t.path().join("o2"), "outdoor", &[]), &t.path().join("o2"));
-    assert!(e.contains("iOS export whose Metadata.csv does not say"), "{e}");
+    tool(
+        "make_sensorlogger.py",
+        &[
+            s(&orig),
+            s(&f),
+            "ios",
+            "--standardised",
+            "absent",
+            "--no-magnetometer",
+        ],
+    );
+    let e = refused(
+        &import("sensorlogger", &f, &t.path().join("o2"), "outdoor", &[]),
+        &t.path().join("o2"),
+    );
+    assert!(
+        e.contains("iOS export whose Metadata.csv does not say"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -241,11 +342,16 @@ fn the_2021_sensor_logger_layout_imports_like_the_current_one() {
     let orig = street(&t.path().join("s"), 22);
     let (a, b) = (t.path().join("a"), t.path().join("b"));
     tool("make_sensorlogger.py", &[s(&orig), s(&a), "android"]);
-    tool("make_sensorlogger.py", &[s(&orig), s(&b), "android", "--legacy"]);
+    tool(
+        "make_sensorlogger.py",
+        &[s(&orig), s(&b), "android", "--legacy"],
+    );
     let head = std::fs::read_to_string(b.join("Gyroscope.csv")).unwrap();
     assert_eq!(head.lines().next(), Some("time,z,y,x"));
     let (oa, ob) = (t.path().join("oa"), t.path().join("ob"));
-    assert!(import("sensorlogger", &a, &oa, "outdoor", &[]).status.success());
+    assert!(import("sensorlogger", &a, &oa, "outdoor", &[])
+        .status
+        .success());
     let o = import("sensorlogger", &b, &ob, "outdoor", &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
@@ -260,7 +366,10 @@ fn a_miscalibrated_magnetometer_falls_back_to_the_gyro_and_is_never_refused() {
     let orig = street(&t.path().join("s"), 23);
     // An Android export whose calibrated field reads about 15 µT.
     let e = t.path().join("e");
-    tool("make_sensorlogger.py", &[s(&orig), s(&e), "android", "--mag-scale", "0.3"]);
+    tool(
+        "make_sensorlogger.py",
+        &[s(&orig), s(&e), "android", "--mag-scale", "0.3"],
+    );
     let out = t.path().join("o");
     let o = import("sensorlogger", &e, &out, "outdoor", &["--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -271,25 +380,46 @@ fn a_miscalibrated_magnetometer_falls_back_to_the_gyro_and_is_never_refused() {
     let o = run(&["label", s(&out), "-o", s(&l)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let w = stderr(&o);
-    assert!(w.contains("magnetometer unusable: median |B| is 1") && w.contains("outside the 25–70 µT"), "{w}");
-    assert!(stdout(&o).contains("heading gyro (magnetometer unusable)"), "{}", stdout(&o));
+    assert!(
+        w.contains("magnetometer unusable: median |B| is 1") && w.contains("outside the 25–70 µT"),
+        "{w}"
+    );
+    assert!(
+        stdout(&o).contains("heading gyro (magnetometer unusable)"),
+        "{}",
+        stdout(&o)
+    );
     let (rows, meta) = read_labels(&l.join("labels.parquet"));
     assert_eq!(meta["report"]["heading_source"], "gyro");
     assert_eq!(meta["params"]["heading"], "auto");
     let pct = agreement(&rows, &orig.join("truth.csv"));
     println!("15 µT magnetometer: {pct:.1}% of clear frames right (gyro)");
     assert!(pct >= 95.0, "{pct}");
-    let o = run(&["label", s(&out), "-o", s(&t.path().join("f")), "--heading", "fused"]);
+    let o = run(&[
+        "label",
+        s(&out),
+        "-o",
+        s(&t.path().join("f")),
+        "--heading",
+        "fused",
+    ]);
     let e = refused(&o, &t.path().join("f"));
     assert!(e.contains("--heading fused needs a usable magnetometer, and this session's is unusable (median |B| is"), "{e}");
     // A field with the wrong sign: the dip contradicts Metadata.csv. Metadata.csv is trusted,
     // the import warns, and the labeller finds the field pointing up at a northern latitude.
     let f = t.path().join("f-export");
-    tool("make_sensorlogger.py", &[s(&orig), s(&f), "android", "--mag-scale", "-1"]);
+    tool(
+        "make_sensorlogger.py",
+        &[s(&orig), s(&f), "android", "--mag-scale", "-1"],
+    );
     let out2 = t.path().join("o2");
     let o = import("sensorlogger", &f, &out2, "outdoor", &[]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("the magnetometer is suspect"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("the magnetometer is suspect"),
+        "{}",
+        stderr(&o)
+    );
     let o = run(&["label", s(&out2), "-o", s(&t.path().join("l2"))]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("the field points up"), "{}", stderr(&o));
@@ -301,7 +431,19 @@ fn phyphox_pauses_keep_their_real_gap_and_repeated_fixes_are_dropped() {
     let t = tempfile::tempdir().unwrap();
     let orig = street(&t.path().join("s"), 24);
     let e = t.path().join("e");
-    tool("make_phyphox.py", &[s(&orig), s(&e), "--pause", "30", "20", "--repeat-location", "--nan-rows", "3"]);
+    tool(
+        "make_phyphox.py",
+        &[
+            s(&orig),
+            s(&e),
+            "--pause",
+            "30",
+            "20",
+            "--repeat-location",
+            "--nan-rows",
+            "3",
+        ],
+    );
     let out = t.path().join("o");
     let o = import("phyphox", &e, &out, "outdoor", &["--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -343,7 +485,10 @@ fn phyphox_pauses_keep_their_real_gap_and_repeated_fixes_are_dropped() {
         );
     }
     let pct = agreement(&rows, &orig.join("truth.csv"));
-    println!("phyphox with a 20 s pause: {pct:.1}% of clear frames right, {} frames", rows.len());
+    println!(
+        "phyphox with a 20 s pause: {pct:.1}% of clear frames right, {} frames",
+        rows.len()
+    );
     assert!(pct >= 95.0, "{pct}");
 }
 
@@ -356,7 +501,11 @@ fn phyphox_without_meta_imports_at_a_placeholder_start_that_no_video_can_use() {
     let out = t.path().join("o");
     let o = import("phyphox", &e, &out, "indoor", &["--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("no meta/time.csv and no --start-time"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("no meta/time.csv and no --start-time"),
+        "{}",
+        stderr(&o)
+    );
     let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(r["start_source"], "placeholder");
     assert_eq!(r["start_time"], 1.0e9);
@@ -369,13 +518,20 @@ fn phyphox_without_meta_imports_at_a_placeholder_start_that_no_video_can_use() {
     let (_, real) = label(&src, &t.path().join("real"), &[]);
     assert_eq!(letters(&rows), letters(&real));
     // A video added by hand cannot be aligned to a placeholder.
-    std::fs::copy(root().join("fixtures/sessions/synth-12/clip.mp4"), out.join("clip.mp4")).unwrap();
+    std::fs::copy(
+        root().join("fixtures/sessions/synth-12/clip.mp4"),
+        out.join("clip.mp4"),
+    )
+    .unwrap();
     let mut m = meta.clone();
     m["video"] = serde_json::json!({"path": "clip.mp4", "start_time": 1.0e9});
     std::fs::write(out.join("session.json"), m.to_string()).unwrap();
     let o = run(&["label", s(&out), "-o", s(&t.path().join("v"))]);
     let e = refused(&o, &t.path().join("v"));
-    assert!(e.contains("start_time_known is false") && e.contains("--start-time"), "{e}");
+    assert!(
+        e.contains("start_time_known is false") && e.contains("--start-time"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -422,20 +578,40 @@ fn custom_phyphox_experiments_and_slow_recordings_are_refused_with_the_reason() 
     let out = t.path().join("o");
     let msg = refused(&import("phyphox", &e, &out, "indoor", &[]), &out);
     assert!(
-        msg.contains("Accelerometer.csv: missing, and the export holds") && msg.contains("custom phyphox experiment"),
+        msg.contains("Accelerometer.csv: missing, and the export holds")
+            && msg.contains("custom phyphox experiment"),
         "{msg}"
     );
     // Renamed to the expected file, the headers without units are named instead.
     std::fs::rename(e.join("Acceleration.csv"), e.join("Accelerometer.csv")).unwrap();
     let msg = refused(&import("phyphox", &e, &out, "indoor", &[]), &out);
-    assert!(msg.contains("Accelerometer.csv:1:") && msg.contains("carries no unit"), "{msg}");
+    assert!(
+        msg.contains("Accelerometer.csv:1:") && msg.contains("carries no unit"),
+        "{msg}"
+    );
     // 5 Hz: two or three samples per 0.5 s window.
-    let slow = synth(&t.path().join("slow"), 31, &["--rate", "5", "--duration", "40"]);
+    let slow = synth(
+        &t.path().join("slow"),
+        31,
+        &["--rate", "5", "--duration", "40"],
+    );
     let o = run(&["label", s(&slow), "-o", s(&t.path().join("l"))]);
     let msg = refused(&o, &t.path().join("l"));
-    assert!(msg.contains("median sampling rate is 5.0") && msg.contains("record at 8 Hz or faster"), "{msg}");
+    assert!(
+        msg.contains("median sampling rate is 5.0") && msg.contains("record at 8 Hz or faster"),
+        "{msg}"
+    );
     // …which a longer window resolves.
-    assert!(run(&["label", s(&slow), "-o", s(&t.path().join("l")), "--window", "1"]).status.success());
+    assert!(run(&[
+        "label",
+        s(&slow),
+        "-o",
+        s(&t.path().join("l")),
+        "--window",
+        "1"
+    ])
+    .status
+    .success());
 }
 
 #[test]
@@ -443,7 +619,10 @@ fn a_500_hz_gyroscope_beside_100_hz_sensors_imports_and_labels() {
     let t = tempfile::tempdir().unwrap();
     let orig = street(&t.path().join("s"), 25);
     let e = t.path().join("e");
-    tool("make_sensorlogger.py", &[s(&orig), s(&e), "android", "--gyro-upsample", "5"]);
+    tool(
+        "make_sensorlogger.py",
+        &[s(&orig), s(&e), "android", "--gyro-upsample", "5"],
+    );
     let out = t.path().join("o");
     let o = import("sensorlogger", &e, &out, "outdoor", &["--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -464,16 +643,41 @@ fn a_real_ios_export_with_only_uncalibrated_streams_imports_with_signs() {
     let t = tempfile::tempdir().unwrap();
     let e = root().join("tests/data/sensorlogger-ios-uncalibrated");
     let out = t.path().join("o");
-    let msg = refused(&import("sensorlogger", &e, &out, "indoor", &["--session-id", "sx"]), &out);
-    assert!(msg.contains("no Metadata.csv says the platform") && msg.contains("--signs ios"), "{msg}");
-    let o = import("sensorlogger", &e, &out, "indoor", &["--session-id", "sx", "--signs", "ios", "--json"]);
+    let msg = refused(
+        &import("sensorlogger", &e, &out, "indoor", &["--session-id", "sx"]),
+        &out,
+    );
+    assert!(
+        msg.contains("no Metadata.csv says the platform") && msg.contains("--signs ios"),
+        "{msg}"
+    );
+    let o = import(
+        "sensorlogger",
+        &e,
+        &out,
+        "indoor",
+        &["--session-id", "sx", "--signs", "ios", "--json"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("taken as g and converted"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("taken as g and converted"),
+        "{}",
+        stderr(&o)
+    );
     let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
-    let files: Vec<&str> = r["sources"].as_array().unwrap().iter().map(|s| s["file"].as_str().unwrap()).collect();
+    let files: Vec<&str> = r["sources"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["file"].as_str().unwrap())
+        .collect();
     assert_eq!(
         files,
-        ["GyroscopeUncalibrated.csv", "MagnetometerUncalibrated.csv", "AccelerometerUncalibrated.csv"]
+        [
+            "GyroscopeUncalibrated.csv",
+            "MagnetometerUncalibrated.csv",
+            "AccelerometerUncalibrated.csv"
+        ]
     );
     // iOS signs negated, g converted: the up axis reads about +9.8 (the phone lay face up).
     let rows: Vec<Vec<f64>> = std::fs::read_to_string(out.join("sensors.csv"))

@@ -140,8 +140,7 @@ fn phyphox_run(a: &PhyphoxArgs) -> anyhow::Result<()> {
             axes: Axes::Android,
             axes_source: AxesSource::App,
         }),
-        start_time_known: (imp.start_source == phyphox::StartSource::Placeholder)
-            .then_some(false),
+        start_time_known: (imp.start_source == phyphox::StartSource::Placeholder).then_some(false),
     };
     write_session_dir(&c.out_dir, c.force, &meta, &files)?;
     for w in &imp.warnings {

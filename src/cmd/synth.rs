@@ -47,9 +47,15 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
             )),
         };
         let sensors = sensors_csv(
-            s.rows
-                .iter()
-                .map(|r| (r.t, r.acc.into(), r.gyr.into(), Some(r.mag.into()), Some(r.steps))),
+            s.rows.iter().map(|r| {
+                (
+                    r.t,
+                    r.acc.into(),
+                    r.gyr.into(),
+                    Some(r.mag.into()),
+                    Some(r.steps),
+                )
+            }),
             true,
             true,
         );

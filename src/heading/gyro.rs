@@ -81,6 +81,10 @@ mod tests {
         assert!((g.rate[0] - 30.0).abs() < 1e-9);
         let tr = estimate(&u, &FusedParams::default());
         // The low-pass keeps a ramp's middle.
-        assert!((tr.at(1.7e9 + 1.5) - 45.0).abs() < 0.5, "{}", tr.at(1.7e9 + 1.5));
+        assert!(
+            (tr.at(1.7e9 + 1.5) - 45.0).abs() < 0.5,
+            "{}",
+            tr.at(1.7e9 + 1.5)
+        );
     }
 }

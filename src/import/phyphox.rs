@@ -228,7 +228,11 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
             }
         };
         let t = num(time_col)? * tf;
-        let v = [num(axes[0])? * f[0], num(axes[1])? * f[1], num(axes[2])? * f[2]];
+        let v = [
+            num(axes[0])? * f[0],
+            num(axes[1])? * f[1],
+            num(axes[2])? * f[2],
+        ];
         if t.is_nan() || v.iter().any(|x| x.is_nan()) {
             tr.nan_rows += 1;
             continue;
@@ -387,23 +391,25 @@ pub fn merge(acc: &Track, gyr: &Track, mag: Option<&Track>, clock: &Timeline) ->
         .filter(|&i| gyr.t[i] >= lo && gyr.t[i] <= hi)
         .collect();
     let times: Vec<f64> = keep.iter().map(|&i| gyr.t[i]).collect();
-    let on_gyro = |tr: &Track| -> Vec<Vector3<f64>> {
-        let comp = |k: usize| -> Vec<f64> {
-            let ys: Vec<f64> = tr.v.iter().map(|v| v[k]).collect();
-            times.iter().map(|&t| interp(&tr.t, &ys, t)).collect()
-        };
-        let (x, y, z) = (comp(0), comp(1), comp(2));
-        (0..times.len())
-            .map(|i| Vector3::new(x[i], y[i], z[i]))
-            .collect()
-    };
-    s.acc = on_gyro(acc);
-    s.mag = mag.map(on_gyro);
+    s.acc = on_times(acc, &times);
+    s.mag = mag.map(|m| on_times(m, &times));
     for (i, &t) in times.iter().enumerate() {
         s.t.push(clock.at(t));
         s.gyr.push(gyr.v[keep[i]]);
     }
     s
+}
+
+/// A track linearly interpolated at `times`.
+fn on_times(tr: &Track, times: &[f64]) -> Vec<Vector3<f64>> {
+    let comp = |k: usize| -> Vec<f64> {
+        let ys: Vec<f64> = tr.v.iter().map(|v| v[k]).collect();
+        times.iter().map(|&t| interp(&tr.t, &ys, t)).collect()
+    };
+    let (x, y, z) = (comp(0), comp(1), comp(2));
+    (0..times.len())
+        .map(|i| Vector3::new(x[i], y[i], z[i]))
+        .collect()
 }
 
 /// Where the start time came from.
@@ -652,13 +658,19 @@ mod tests {
         assert!((c.at(31.0) - 1_586_340_492.187).abs() < 1e-6);
         // A START before the previous one is refused with its line.
         let bad = "event,experiment time,system time\nSTART,10,1586340434\nSTART,5,1586340400\n";
-        let e = parse_time_csv(bad.as_bytes(), Path::new("t.csv")).unwrap_err().to_string();
-        assert!(e.starts_with("t.csv:3:2: START at experiment time 5"), "{e}");
+        let e = parse_time_csv(bad.as_bytes(), Path::new("t.csv"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("t.csv:3:2: START at experiment time 5"),
+            "{e}"
+        );
     }
 
     #[test]
     fn semicolons_and_decimal_commas_are_read() {
-        let csv = "\"Time (s)\";\"X (rad/s)\";\"Y (rad/s)\";\"Z (rad/s)\"\n0,0;1,5;2;3E-1\n0,01;1;2;3\n";
+        let csv =
+            "\"Time (s)\";\"X (rad/s)\";\"Y (rad/s)\";\"Z (rad/s)\"\n0,0;1,5;2;3E-1\n0,01;1;2;3\n";
         assert_eq!(
             Dialect::sniff(csv.as_bytes()),
             Dialect {

@@ -763,12 +763,26 @@ mod tests {
         let d = |meta: Option<&Metadata>, f, e| decide_signs(meta, f, e, p);
         let android = m("android", None);
         let (s, w) = d(Some(&android), None, None).unwrap();
-        assert_eq!((s.signs, s.source, w), (Signs::Android, AxesSource::Metadata, None));
-        assert_eq!(d(Some(&m("ios", Some(false))), None, None).unwrap().0.signs, Signs::Ios);
-        assert_eq!(d(Some(&m("ios", Some(true))), None, None).unwrap().0.signs, Signs::Android);
+        assert_eq!(
+            (s.signs, s.source, w),
+            (Signs::Android, AxesSource::Metadata, None)
+        );
+        assert_eq!(
+            d(Some(&m("ios", Some(false))), None, None).unwrap().0.signs,
+            Signs::Ios
+        );
+        assert_eq!(
+            d(Some(&m("ios", Some(true))), None, None).unwrap().0.signs,
+            Signs::Android
+        );
         // A silent iOS export: the dip decides, or nothing does.
-        let e = d(Some(&m("ios", None)), None, None).unwrap_err().to_string();
-        assert!(e.contains("unknown") && e.contains("--signs android"), "{e}");
+        let e = d(Some(&m("ios", None)), None, None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("unknown") && e.contains("--signs android"),
+            "{e}"
+        );
         let (s, _) = d(Some(&m("ios", None)), None, Some(Signs::Ios)).unwrap();
         assert_eq!((s.signs, s.source), (Signs::Ios, AxesSource::Dip));
         // An explicit Metadata.csv contradicted by the dip: trusted, with a warning.

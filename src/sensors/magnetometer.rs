@@ -170,7 +170,10 @@ pub fn assess(s: &Sensors, latitude: Option<f64>, lim: &MagLimits) -> MagHealth 
         ));
     }
     if let Some(lat) = latitude.filter(|l| l.abs() >= lim.min_abs_lat_deg) {
-        if vertical.is_finite() && vertical.abs() >= lim.min_vertical_ut && (vertical > 0.0) != (lat > 0.0) {
+        if vertical.is_finite()
+            && vertical.abs() >= lim.min_vertical_ut
+            && (vertical > 0.0) != (lat > 0.0)
+        {
             reasons.push(format!(
                 "the field points {} ({:.1} µT vertical) at latitude {lat:.1}°, where Earth's points {}: the magnetometer's axes or calibration do not match the accelerometer's",
                 if vertical > 0.0 { "down" } else { "up" },
@@ -220,7 +223,8 @@ fn bins_1s(s: &Sensors, mag: &[Vector3<f64>], offset: &Vector3<f64>) -> Vec<Bin>
             Some(up) => {
                 let down = -b.dot(&up);
                 Bin {
-                    dip_deg: (b.norm() > 1e-6).then(|| (down / b.norm()).clamp(-1.0, 1.0).asin().to_degrees()),
+                    dip_deg: (b.norm() > 1e-6)
+                        .then(|| (down / b.norm()).clamp(-1.0, 1.0).asin().to_degrees()),
                     down_ut: Some(down),
                     rate_deg_s: w.dot(&up).to_degrees(),
                 }
@@ -261,7 +265,10 @@ mod tests {
     /// `wobble` µT per bin (a disturbance that changes the dip).
     fn walk(strength: f64, dip: f64, wobble: f64, secs: usize) -> Sensors {
         let n = secs * 50;
-        let (d, h) = (dip.to_radians().sin() * strength, dip.to_radians().cos() * strength);
+        let (d, h) = (
+            dip.to_radians().sin() * strength,
+            dip.to_radians().cos() * strength,
+        );
         let mut s = Sensors::default();
         for i in 0..n {
             s.t.push(1.7e9 + i as f64 / 50.0);
@@ -269,7 +276,9 @@ mod tests {
             s.gyr.push(Vector3::zeros());
             let w = if (i / 50) % 2 == 0 { wobble } else { -wobble };
             // North is -z (the back camera looks ahead), down is -y.
-            s.mag.get_or_insert_with(Vec::new).push(Vector3::new(0.0, -(d + w), -h));
+            s.mag
+                .get_or_insert_with(Vec::new)
+                .push(Vector3::new(0.0, -(d + w), -h));
         }
         s
     }
@@ -285,7 +294,10 @@ mod tests {
         // The miscalibrated Android phone of issue 11 read 13-21 µT.
         let weak = assess(&walk(15.0, 65.0, 0.0, 30), Some(47.6), &lim);
         assert_eq!(weak.status, MagStatus::Unusable);
-        assert!(weak.reasons[0].starts_with("median |B| is 15.0 µT"), "{weak:?}");
+        assert!(
+            weak.reasons[0].starts_with("median |B| is 15.0 µT"),
+            "{weak:?}"
+        );
         let gauss = assess(&walk(0.48, 65.0, 0.0, 30), None, &lim);
         assert!(gauss.reasons[0].contains("gauss"), "{gauss:?}");
     }

@@ -16,7 +16,7 @@ pub use sensors_csv::{
 
 use crate::error::Result;
 use crate::intent::directions::{read_directions, Route};
-use crate::intent::gps::{read_gps, Fix};
+use crate::intent::gps::{read_gps_file, Fix};
 use std::path::{Path, PathBuf};
 
 /// A session directory, read and validated.
@@ -27,6 +27,8 @@ pub struct Session {
     pub sensors: Sensors,
     /// `gps.csv`, when the session has one.
     pub gps: Option<Vec<Fix>>,
+    /// Rows of gps.csv that repeated the previous row exactly, dropped.
+    pub gps_repeated_rows: usize,
     /// `directions.json` (route `route_index`), when the session has one.
     pub route: Option<Route>,
     /// `orientation.csv`, the phone's own orientation, when the session has one.
@@ -45,10 +47,11 @@ pub fn read_session(dir: &Path, checks: SensorChecks) -> Result<Session> {
     };
     let sensors = read_sensors_with(&dir.join("sensors.csv"), checks)?;
     let gps_path = dir.join("gps.csv");
-    let gps = if gps_path.is_file() {
-        Some(read_gps(&gps_path)?)
+    let (gps, gps_repeated_rows) = if gps_path.is_file() {
+        let g = read_gps_file(&gps_path)?;
+        (Some(g.fixes), g.repeated_rows)
     } else {
-        None
+        (None, 0)
     };
     let dir_path = dir.join("directions.json");
     let route = if dir_path.is_file() {
@@ -70,6 +73,7 @@ pub fn read_session(dir: &Path, checks: SensorChecks) -> Result<Session> {
         meta,
         sensors,
         gps,
+        gps_repeated_rows,
         route,
         orientation,
     })
