@@ -245,6 +245,18 @@ fn signs_from_metadata(meta: Option<&Metadata>) -> Option<(Signs, &'static str)>
     }
 }
 
+/// An iOS export's app version when it is older than 1.29, the version that added "Standardise
+/// Units & Frames" (awesome-sensor-logger CROSSPLATFORM.md): such an export has iOS signs.
+fn predates_standardisation(m: &Metadata) -> Option<&str> {
+    if m.platform.as_deref() != Some("ios") || m.standardised.is_some() {
+        return None;
+    }
+    let v = m.app_version.as_deref()?;
+    let mut parts = v.split('.').map(|p| p.trim().parse::<u32>().ok());
+    let (major, minor) = (parts.next()??, parts.next().flatten().unwrap_or(0));
+    ((major, minor) < (1, 29)).then_some(v)
+}
+
 /// Decides the convention once: `--signs` first; then an explicit Metadata.csv, which is
 /// trusted (a magnetic dip that contradicts it is a magnetometer problem, returned as a
 /// warning, since `aigd label` judges the magnetometer); a silent export is decided by the dip
@@ -292,6 +304,16 @@ pub fn decide_signs(
                 source: AxesSource::Dip,
                 reason: "the magnetic dip at the recorded latitude (Metadata.csv does not say)"
                     .into(),
+            },
+            None,
+        ));
+    }
+    if let Some(v) = meta.and_then(predates_standardisation) {
+        return Ok((
+            SignDecision {
+                signs: Signs::Ios,
+                source: AxesSource::Metadata,
+                reason: format!("Metadata.csv: platform ios, app {v}, older than 1.29, which added \"Standardise Units & Frames\""),
             },
             None,
         ));
@@ -775,6 +797,19 @@ mod tests {
             d(Some(&m("ios", Some(true))), None, None).unwrap().0.signs,
             Signs::Android
         );
+        // An iOS export from before the setting existed has iOS signs.
+        let old_ios = Metadata {
+            app_version: Some("1.10.4".into()),
+            ..m("ios", None)
+        };
+        let (s, _) = d(Some(&old_ios), None, None).unwrap();
+        assert_eq!((s.signs, s.source), (Signs::Ios, AxesSource::Metadata));
+        assert!(s.reason.contains("older than 1.29"), "{}", s.reason);
+        let new_ios = Metadata {
+            app_version: Some("1.54".into()),
+            ..m("ios", None)
+        };
+        assert!(d(Some(&new_ios), None, None).is_err());
         // A silent iOS export: the dip decides, or nothing does.
         let e = d(Some(&m("ios", None)), None, None)
             .unwrap_err()

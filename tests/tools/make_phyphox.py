@@ -19,49 +19,34 @@ usage: make_phyphox.py SESSION_DIR OUT_DIR [options]
   --custom              write a custom experiment instead: Acceleration.csv with headers
                         without units ("Acceleration x"), thinned to 5 Hz
 """
+import argparse
 import csv
 import os
 import sys
 
 
 def fmt(v):
-    return "NaN" if v != v else "%.9E" % v
+    """A number as phyphox (Java) writes it: 1.707798615E0, 3.446083327E-3, NaN."""
+    if v != v:
+        return "NaN"
+    m, e = ("%.9E" % v).split("E")
+    return f"{m}E{int(e)}"
 
 
 def main(argv):
-    if len(argv) < 2:
-        sys.exit(__doc__)
-    src, out = argv[0], argv[1]
-    opts = argv[2:]
-    pause = None
-    meta = True
-    mag = True
-    repeat_location = False
-    nan_rows = 0
-    upside_down = False
-    custom = False
-    i = 0
-    while i < len(opts):
-        o = opts[i]
-        if o == "--pause":
-            pause = (float(opts[i + 1]), float(opts[i + 2]))
-            i += 2
-        elif o == "--no-meta":
-            meta = False
-        elif o == "--no-magnetometer":
-            mag = False
-        elif o == "--repeat-location":
-            repeat_location = True
-        elif o == "--nan-rows":
-            nan_rows = int(opts[i + 1])
-            i += 1
-        elif o == "--upside-down":
-            upside_down = True
-        elif o == "--custom":
-            custom = True
-        else:
-            sys.exit(f"unknown option {o}")
-        i += 1
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("src")
+    ap.add_argument("out")
+    ap.add_argument("--pause", nargs=2, type=float, metavar=("AT", "LEN"))
+    ap.add_argument("--no-meta", dest="meta", action="store_false")
+    ap.add_argument("--no-magnetometer", dest="mag", action="store_false")
+    ap.add_argument("--repeat-location", action="store_true")
+    ap.add_argument("--nan-rows", type=int, default=0)
+    ap.add_argument("--upside-down", action="store_true")
+    ap.add_argument("--custom", action="store_true")
+    a = ap.parse_args(argv)
+    src, out, pause, meta, mag = a.src, a.out, a.pause, a.meta, a.mag
+    repeat_location, nan_rows, upside_down, custom = a.repeat_location, a.nan_rows, a.upside_down, a.custom
     os.makedirs(out, exist_ok=True)
     rows = list(csv.DictReader(open(os.path.join(src, "sensors.csv"))))
     t0 = float(rows[0]["time"])

@@ -27,6 +27,7 @@ usage: make_sensorlogger.py SESSION_DIR OUT_DIR PLATFORM [options]
                       gyroscope beside 100 Hz sensors, as on a Samsung phone)
   --repeat-location   repeat the first Location.csv row, and add one row back in time
 """
+import argparse
 import csv
 import json
 import math
@@ -63,57 +64,27 @@ def quat_from_rows(r0, r1, r2):
 
 
 def main(argv):
-    if len(argv) < 3:
-        sys.exit(__doc__)
-    src, out, platform = argv[0], argv[1], argv[2]
-    opts = argv[3:]
-    standardised = "no"
-    metadata = True
-    mag_every = 1
-    camera = False
-    early_ms = None
-    orientation = False
-    with_mag = True
-    only_total = False
-    mag_scale = 1.0
-    legacy = False
-    gyro_up = 1
-    repeat_location = False
-    i = 0
-    while i < len(opts):
-        o = opts[i]
-        if o == "--standardised":
-            standardised = opts[i + 1]
-            i += 1
-        elif o == "--no-metadata":
-            metadata = False
-        elif o == "--mag-every":
-            mag_every = int(opts[i + 1])
-            i += 1
-        elif o == "--camera":
-            camera = True
-        elif o == "--orientation":
-            orientation = True
-        elif o == "--timed-metadata":
-            early_ms = int(opts[i + 1])
-            i += 1
-        elif o == "--no-magnetometer":
-            with_mag = False
-        elif o == "--only-total":
-            only_total = True
-        elif o == "--mag-scale":
-            mag_scale = float(opts[i + 1])
-            i += 1
-        elif o == "--legacy":
-            legacy = True
-        elif o == "--gyro-upsample":
-            gyro_up = int(opts[i + 1])
-            i += 1
-        elif o == "--repeat-location":
-            repeat_location = True
-        else:
-            sys.exit(f"unknown option {o}")
-        i += 1
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("src")
+    ap.add_argument("out")
+    ap.add_argument("platform", choices=["ios", "android"])
+    ap.add_argument("--standardised", choices=["yes", "no", "absent"], default="no")
+    ap.add_argument("--no-metadata", dest="metadata", action="store_false")
+    ap.add_argument("--mag-every", type=int, default=1)
+    ap.add_argument("--camera", action="store_true")
+    ap.add_argument("--orientation", action="store_true")
+    ap.add_argument("--timed-metadata", type=int, dest="early_ms")
+    ap.add_argument("--no-magnetometer", dest="with_mag", action="store_false")
+    ap.add_argument("--only-total", action="store_true")
+    ap.add_argument("--mag-scale", type=float, default=1.0)
+    ap.add_argument("--legacy", action="store_true")
+    ap.add_argument("--gyro-upsample", type=int, default=1, dest="gyro_up")
+    ap.add_argument("--repeat-location", action="store_true")
+    a = ap.parse_args(argv)
+    src, out, platform, standardised, metadata = a.src, a.out, a.platform, a.standardised, a.metadata
+    mag_every, camera, early_ms, orientation = a.mag_every, a.camera, a.early_ms, a.orientation
+    with_mag, only_total, mag_scale, legacy = a.with_mag, a.only_total, a.mag_scale, a.legacy
+    gyro_up, repeat_location = a.gyro_up, a.repeat_location
     os.makedirs(out, exist_ok=True)
     rows = list(csv.DictReader(open(os.path.join(src, "sensors.csv"))))
     t = [float(r["time"]) for r in rows]
