@@ -636,6 +636,58 @@ fn a_500_hz_gyroscope_beside_100_hz_sensors_imports_and_labels() {
     assert!(pct >= 95.0, "{pct}");
 }
 
+/// An iOS export with the gravity sensor off: the uncalibrated accelerometer (in g, with
+/// gravity) stands in for Accelerometer.csv + Gravity.csv.
+#[test]
+fn an_ios_export_without_gravity_uses_the_uncalibrated_accelerometer() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = street(&t.path().join("s"), 26);
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    tool(
+        "make_sensorlogger.py",
+        &[s(&orig), s(&a), "ios", "--standardised", "no"],
+    );
+    tool(
+        "make_sensorlogger.py",
+        &[
+            s(&orig),
+            s(&b),
+            "ios",
+            "--standardised",
+            "no",
+            "--no-gravity",
+            "--raw-accelerometer",
+        ],
+    );
+    assert!(!b.join("Gravity.csv").exists());
+    let (oa, ob) = (t.path().join("oa"), t.path().join("ob"));
+    assert!(import("sensorlogger", &a, &oa, "outdoor", &[])
+        .status
+        .success());
+    let o = import("sensorlogger", &b, &ob, "outdoor", &["--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(
+        r["sources"][2]["file"], "AccelerometerUncalibrated.csv",
+        "{r}"
+    );
+    let rows = |p: &Path| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(p.join("sensors.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect()
+    };
+    let (ra, rb) = (rows(&oa), rows(&ob));
+    assert_eq!(ra.len(), rb.len());
+    for (x, y) in ra.iter().zip(&rb) {
+        for (p, q) in x.iter().zip(y) {
+            assert!((p - q).abs() <= 2e-5 * q.abs().max(1.0), "{x:?} vs {y:?}");
+        }
+    }
+}
+
 /// A real iOS export holding only the uncalibrated streams, with no Metadata.csv
 /// (tests/data/sensorlogger-ios-uncalibrated, MIT; see its SOURCE.txt).
 #[test]

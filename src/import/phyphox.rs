@@ -450,10 +450,11 @@ fn required(export: &mut Export, name: &str) -> Result<Vec<u8>> {
             .iter()
             .filter(|n| n.ends_with(".csv") && !n.starts_with("meta/"))
             .collect();
-        let problem = if others.is_empty() {
+        let known = ["Accelerometer.csv", "Gyroscope.csv", "Magnetometer.csv", "Location.csv"];
+        let problem = if others.iter().all(|n| known.contains(&n.as_str())) {
             format!("missing; a phyphox export needs Accelerometer.csv and Gyroscope.csv (found {names:?})")
         } else {
-            format!("missing, and the export holds {others:?} instead: this looks like a custom phyphox experiment; aigd reads the CSV export of phyphox's sensor experiments, with Accelerometer.csv (acceleration with g), Gyroscope.csv and optionally Magnetometer.csv, headers with units")
+            format!("missing, and the export holds {others:?} instead: this looks like a custom phyphox experiment (or a single-sensor one, which writes \"Raw Data.csv\"); aigd reads the CSV export of phyphox's sensor experiments, with Accelerometer.csv (acceleration with g), Gyroscope.csv and optionally Magnetometer.csv, headers with units")
         };
         Error::input(
             Location::file(&export.location(name)),

@@ -468,15 +468,16 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
     // gravity) + Gravity, else AccelerometerUncalibrated (with gravity; g on iOS).
     let (acc_parts, acc_names): (Vec<Table>, Vec<&str>) = match (total_t, user_t, raw_t) {
         (Some(t), _, _) => (vec![t], vec!["TotalAcceleration.csv"]),
-        (None, Some(user), _) => {
-            let grav = need(
-                read_table(export, "Gravity.csv", &xyz)?,
+        (None, Some(user), raw) => match (read_table(export, "Gravity.csv", &xyz)?, raw) {
+            (Some(grav), _) => (vec![user, grav], vec!["Accelerometer.csv", "Gravity.csv"]),
+            // Gravity off: the uncalibrated accelerometer still holds it.
+            (None, Some(raw)) => (vec![raw], vec!["AccelerometerUncalibrated.csv"]),
+            (None, None) => return Err(missing(
                 export,
                 "Gravity.csv",
-                "Accelerometer.csv holds acceleration without gravity, so Gravity.csv is required",
-            )?;
-            (vec![user, grav], vec!["Accelerometer.csv", "Gravity.csv"])
-        }
+                "Accelerometer.csv holds acceleration without gravity, so Gravity.csv (or AccelerometerUncalibrated.csv) is required",
+            )),
+        },
         (None, None, Some(raw)) => (vec![raw], vec!["AccelerometerUncalibrated.csv"]),
         (None, None, None) => {
             return Err(missing(

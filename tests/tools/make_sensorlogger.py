@@ -26,6 +26,9 @@ usage: make_sensorlogger.py SESSION_DIR OUT_DIR PLATFORM [options]
   --gyro-upsample N   write N gyroscope rows per source row, linearly interpolated (a 500 Hz
                       gyroscope beside 100 Hz sensors, as on a Samsung phone)
   --repeat-location   repeat the first Location.csv row, and add one row back in time
+  --no-gravity        write no Gravity.csv (the gravity sensor left off)
+  --raw-accelerometer also write AccelerometerUncalibrated.csv: acceleration with gravity in g,
+                      with the platform's signs, as iOS writes it without standardisation
 """
 import argparse
 import csv
@@ -80,6 +83,8 @@ def main(argv):
     ap.add_argument("--legacy", action="store_true")
     ap.add_argument("--gyro-upsample", type=int, default=1, dest="gyro_up")
     ap.add_argument("--repeat-location", action="store_true")
+    ap.add_argument("--no-gravity", dest="gravity", action="store_false")
+    ap.add_argument("--raw-accelerometer", action="store_true")
     a = ap.parse_args(argv)
     src, out, platform, standardised, metadata = a.src, a.out, a.platform, a.standardised, a.metadata
     mag_every, camera, early_ms, orientation = a.mag_every, a.camera, a.early_ms, a.orientation
@@ -114,7 +119,10 @@ def main(argv):
     zyx = lambda v: [v[2], v[1], v[0]]
     if not only_total:
         write("Accelerometer.csv", ["z", "y", "x"], [zyx([s * x for x in u]) for u in user])
-        write("Gravity.csv", ["z", "y", "x"], [zyx([s * x for x in g]) for g in grav])
+        if a.gravity:
+            write("Gravity.csv", ["z", "y", "x"], [zyx([s * x for x in g]) for g in grav])
+    if a.raw_accelerometer:
+        write("AccelerometerUncalibrated.csv", ["z", "y", "x"], [zyx([s * x / 9.80665 for x in v]) for v in acc])
     if platform == "android" or only_total:
         write("TotalAcceleration.csv", ["z", "y", "x"], [zyx([s * x for x in a]) for a in acc])
     gyr = [[float(r[k]) for k in ("gx", "gy", "gz")] for r in rows]
