@@ -748,3 +748,34 @@ fn a_real_ios_export_with_only_uncalibrated_streams_imports_with_signs() {
     assert_eq!(m["status"], "unusable");
     assert!(m["median_ut"].as_f64().unwrap() > 500.0, "{m}");
 }
+
+/// A Location.csv without the columns aigd needs costs the GPS, not the recording.
+#[test]
+fn an_unreadable_location_csv_costs_only_the_gps() {
+    let t = tempfile::tempdir().unwrap();
+    let src = root().join("fixtures/sessions/synth-13");
+    let (p, l) = (t.path().join("p"), t.path().join("l"));
+    tool("make_phyphox.py", &[s(&src), s(&p)]);
+    tool("make_sensorlogger.py", &[s(&src), s(&l), "android"]);
+    // Keep only the first three columns of each Location.csv (time and position, no accuracy).
+    for f in [p.join("Location.csv"), l.join("Location.csv")] {
+        let text = std::fs::read_to_string(&f).unwrap();
+        let cut: String = text
+            .lines()
+            .map(|r| r.split(',').take(3).collect::<Vec<_>>().join(",") + "\n")
+            .collect();
+        std::fs::write(&f, cut).unwrap();
+    }
+    for (app, e) in [("phyphox", &p), ("sensorlogger", &l)] {
+        let out = t.path().join(format!("{app}-out"));
+        let o = import(app, e, &out, "outdoor", &[]);
+        assert!(o.status.success(), "{app}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("GPS is not imported (the recording is)"),
+            "{app}: {}",
+            stderr(&o)
+        );
+        assert!(!out.join("gps.csv").exists());
+        label_summary(&out, &t.path().join(format!("{app}-labels")), &[]);
+    }
+}

@@ -522,6 +522,7 @@ pub fn import(export: &mut Export, start_flag: Option<f64>) -> Result<Imported> 
         None => Gps::default(),
         Some(b) => location_to_gps(&b, &export.location("Location.csv"), &clock)?,
     };
+    warnings.extend(gps.warning.clone());
     Ok(Imported {
         sensors,
         start_time: clock.start_time(),
@@ -544,6 +545,7 @@ struct Gps {
     fixes: usize,
     dropped: usize,
     disordered: usize,
+    warning: Option<String>,
 }
 
 /// Location.csv → canonical gps.csv (time, lat, lon, accuracy_m, altitude_m). Fixes without
@@ -565,14 +567,15 @@ fn location_to_gps(bytes: &[u8], path: &Path, clock: &Timeline) -> Result<Gps> {
         find("Height"),
     );
     let (Some(tc), Some(la), Some(lo), Some(ac)) = (cols.0, cols.1, cols.2, cols.3) else {
-        return Err(Error::input(
-            Location::line(path, 1),
-            format!(
-                "expected Time, Latitude, Longitude and Horizontal Accuracy columns, found {:?}",
+        // GPS is optional: a Location.csv we cannot read costs the GPS, not the recording.
+        return Ok(Gps {
+            warning: Some(format!(
+                "{}: expected Time, Latitude, Longitude and Horizontal Accuracy columns, found {:?}: GPS is not imported (the recording is)",
+                path.display(),
                 headers.iter().collect::<Vec<_>>()
-            ),
-            "",
-        ));
+            )),
+            ..Gps::default()
+        });
     };
     let mut out = String::from("time,lat,lon,accuracy_m,altitude_m\n");
     let mut g = Gps::default();

@@ -625,6 +625,18 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
     }
     // GPS.
     let (mut gps_csv, mut gps_fixes, mut gps_dropped) = (None, 0, 0);
+    let loc = loc.filter(|l| {
+        let missing: Vec<&str> = ["latitude", "longitude", "horizontalAccuracy"]
+            .into_iter()
+            .filter(|c| !l.cols.contains_key(*c))
+            .collect();
+        if !missing.is_empty() {
+            warnings.push(format!(
+                "Location.csv has no {missing:?} column: GPS is not imported (the recording is)"
+            ));
+        }
+        missing.is_empty()
+    });
     if let Some(l) = &loc {
         let lp = export.location("Location.csv");
         let (la, lo_, acc_m) = (
