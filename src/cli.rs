@@ -307,6 +307,12 @@ pub enum MountArg {
     Chest,
     /// Held flat, screen up, top edge ahead (forward +y).
     Flat,
+    /// Held in front, screen tilted 40° toward the face, small swing.
+    Hand,
+    /// Upright in a trouser pocket, swinging ±30° with the thigh at the stride rate.
+    Pocket,
+    /// Upright in a hand swinging ±55° at the side.
+    Swing,
 }
 
 #[derive(Debug, Args)]

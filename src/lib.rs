@@ -10,6 +10,7 @@ pub mod ingest;
 pub mod intent;
 pub mod labels;
 pub mod pipeline;
+pub mod quality;
 pub mod review;
 pub mod sensors;
 pub mod session;

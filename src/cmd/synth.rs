@@ -15,6 +15,9 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
             mount: match a.mount {
                 MountArg::Chest => Mount::Chest,
                 MountArg::Flat => Mount::Flat,
+                MountArg::Hand => Mount::Hand,
+                MountArg::Pocket => Mount::Pocket,
+                MountArg::Swing => Mount::Swing,
             },
             tilt_deg: a.tilt_deg,
             sway_deg: a.sway_deg,

@@ -1,7 +1,8 @@
 //! Synthetic sessions with a known body-heading trajectory, for tests, demos and users' CI.
 //!
 //! A walker follows straight stretches joined by turns of ±30/45/90/180°. The phone rides on the
-//! chest (portrait, camera ahead) or is held flat, at a fixed tilt, and sees gait sway, bounce,
+//! chest (portrait, camera ahead), is held flat or tilted toward the face, or sits in a trouser
+//! pocket or a swinging hand (`Mount`), at a fixed tilt, and sees gait sway, bounce,
 //! sensor noise and gyro bias, a hard-iron offset, and optional indoor magnetic disturbances.
 //! The expected labels come from the body heading alone.
 
@@ -22,6 +23,27 @@ pub enum Mount {
     Chest,
     /// Held flat in front, screen up: forward is +y.
     Flat,
+    /// Held in front, screen tilted 40° (plus `tilt_deg`) toward the face, with a ±3° swing at
+    /// the stride rate.
+    Hand,
+    /// Upright in a front trouser pocket, screen against the thigh, swinging ±30° about the
+    /// body's right axis at the stride rate (half the step rate) as the thigh does.
+    Pocket,
+    /// Upright in a hand that swings at the side, ±55° about the body's right axis at the stride
+    /// rate.
+    Swing,
+}
+
+impl Mount {
+    /// Amplitude of the attitude swing about the body's right axis at the stride rate, degrees.
+    pub fn swing_deg(self) -> f64 {
+        match self {
+            Mount::Chest | Mount::Flat => 0.0,
+            Mount::Hand => 3.0,
+            Mount::Pocket => 30.0,
+            Mount::Swing => 55.0,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -214,7 +236,12 @@ pub fn generate(p: &SynthParams) -> Synthetic {
         let yaw = Rotation3::from_axis_angle(&Vector3::z_axis(), -(hb + sway).to_radians());
         let wobble = Rotation3::from_axis_angle(&Vector3::x_axis(), wob)
             * Rotation3::from_axis_angle(&Vector3::y_axis(), 0.5 * wob);
-        yaw * wobble * mount
+        if p.mount.swing_deg() == 0.0 {
+            return yaw * wobble * mount;
+        }
+        // The limb's swing at the stride rate, about the body's right axis.
+        let a = p.mount.swing_deg().to_radians() * (2.0 * PI * p.step_hz / 2.0 * t).sin();
+        yaw * wobble * Rotation3::from_axis_angle(&Vector3::x_axis(), a) * mount
     };
 
     let n = (p.duration_s * p.rate_hz).floor() as usize + 1;
@@ -274,8 +301,12 @@ pub fn mount_rotation(m: Mount, tilt_deg: f64) -> Rotation3<f64> {
     let tilt = Rotation3::from_axis_angle(&Vector3::x_axis(), tilt_deg.to_radians());
     let base = match m {
         // Device x = right, y = up, z = backward.
-        Mount::Chest => Rotation3::from_axis_angle(&Vector3::x_axis(), PI / 2.0),
+        Mount::Chest | Mount::Pocket | Mount::Swing => {
+            Rotation3::from_axis_angle(&Vector3::x_axis(), PI / 2.0)
+        }
         Mount::Flat => Rotation3::identity(),
+        // Screen up, the top edge raised 40° toward the face.
+        Mount::Hand => Rotation3::from_axis_angle(&Vector3::x_axis(), 40f64.to_radians()),
     };
     tilt * base
 }

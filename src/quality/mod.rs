@@ -1,0 +1,5 @@
+//! Curation: how far a recording meets the paper's assumptions (issue 12). So far the
+//! placement classifier (`placement.rs`); the verdict, `aigd qa` and the split's exclusions are
+//! still to come.
+
+pub mod placement;
