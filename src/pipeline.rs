@@ -122,6 +122,14 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         .as_ref()
         .map(|v| v.start_time)
         .unwrap_or(t_first);
+    if method == HeadingMethod::Gyro {
+        // A relative heading: 0 at the first frame time of each gap-free stretch.
+        for tr in &mut tracks {
+            let k = ((tr.start() - start) * o.labels.fps).ceil().max(0.0);
+            let zero = tr.at(start + k / o.labels.fps);
+            tr.psi.iter_mut().for_each(|p| *p -= zero);
+        }
+    }
     let mut labelled = label_grid(&tracks, start, t_last, &o.labels);
     if labelled.frames.is_empty() {
         let why = if start > t_last {

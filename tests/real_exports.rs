@@ -309,6 +309,9 @@ fn a_sensor_logger_export_without_magnetometer_labels_with_the_gyro() {
     );
     let (sum, rows) = label(&out, &t.path().join("l"), &[]);
     assert_eq!(sum["heading_source"], "gyro");
+    // A relative heading: 0 at the first frame.
+    let h0 = rows[0].heading_deg;
+    assert!(!(1e-6..360.0 - 1e-6).contains(&h0), "{h0}");
     let pct = agreement(&rows, &orig.join("truth.csv"));
     println!("Sensor Logger without magnetometer: {pct:.1}% of clear frames right (gyro)");
     assert!(pct >= 95.0, "{pct}");

@@ -3,8 +3,8 @@
 //! direction is integrated and low-passed below gait sway, exactly as the fused estimator does
 //! before the compass anchors it.
 //!
-//! Its zero is the heading at the first sample of each gap-free segment, not north, so
-//! `heading_deg` is relative; turn labels use only heading changes over 0.5 s, over which the
+//! Its zero is not north: the labeller sets it to the heading at the first frame time of each
+//! gap-free segment, so `heading_deg` is relative; turn labels use only heading changes over 0.5 s, over which the
 //! drift from an uncorrected gyro bias is a fraction of a degree (0.3° at 0.01 rad/s).
 
 use super::{FusedParams, HeadingTrack};
