@@ -274,6 +274,10 @@ pub struct ReviewArgs {
     /// Replace an existing review directory.
     #[arg(long)]
     pub force: bool,
+    /// Seconds from a turn's start that a relabel row covers, shown on the page: give the
+    /// --window you will pass to aigd relabel (the paper's 2 s).
+    #[arg(long, default_value_t = 2.0, value_parser = positive)]
+    pub window: f64,
 }
 
 #[derive(Debug, Args)]

@@ -1,6 +1,6 @@
 use crate::cli::ReviewArgs;
 use aigd::labels::turns::turn_events;
-use aigd::review::{index_html, sheet};
+use aigd::review::{index_html, page_turn, sheet};
 use aigd::write::parquet::{read_frame_pngs, read_labels};
 use anyhow::{bail, Context};
 use std::collections::HashMap;
@@ -51,10 +51,10 @@ pub fn run(a: &ReviewArgs) -> anyhow::Result<()> {
                 let mut bytes = Vec::new();
                 img.write_to(&mut Cursor::new(&mut bytes), image::ImageFormat::Png)?;
                 std::fs::write(tmp.join(format!("{}.png", e.turn_id)), bytes)?;
+                all.push(page_turn(e, &frames, fps, a.window));
             }
-            all.extend(events);
         }
-        std::fs::write(tmp.join("index.html"), index_html(&all))?;
+        std::fs::write(tmp.join("index.html"), index_html(&all, a.window))?;
         if a.out_dir.exists() {
             std::fs::remove_dir_all(&a.out_dir)?;
         }

@@ -1,19 +1,22 @@
 //! Review sheets for annotators (docs/relabel.md): one PNG per turn event, with the frames from
 //! 2 s before its onset to its end, each captioned with its time and automatic label, and the
-//! heading plotted underneath; and an offline index.html that lists them with a copy-ready
-//! relabel row each.
+//! heading plotted underneath; and (`page`) the offline index.html where annotators toggle the
+//! walkable directions and download the relabel file.
 
 pub mod font;
+pub mod page;
+
+pub use page::{index_html, page_turn, PageTurn};
 
 use crate::angle::unwrap;
 use crate::labels::turns::{LabelledFrame, TurnEvent};
-use crate::labels::Turn;
 use font::draw_text;
 use image::{GrayImage, Luma};
 use std::collections::HashMap;
 
-const TILE: u32 = 128;
-const CAPTION: u32 = 14;
+/// Side of a frame on a sheet, and the caption strip under it, pixels.
+pub(crate) const TILE: u32 = 128;
+pub(crate) const CAPTION: u32 = 14;
 const PLOT: u32 = 96;
 const COLS: usize = 8;
 
@@ -43,6 +46,65 @@ fn line(img: &mut GrayImage, (x0, y0): (i64, i64), (x1, y1): (i64, i64), v: u8) 
     }
 }
 
+/// Where one frame sits on a sheet, and its caption.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tile {
+    pub frame_index: u32,
+    /// Unix s.
+    pub t: f64,
+    /// Top left corner of the 128×128 picture, in sheet pixels.
+    pub x: u32,
+    pub y: u32,
+    /// A frame of the 2 s before the onset.
+    pub lead_in: bool,
+    /// Time from the onset and the automatic label, e.g. `+0.5s L`.
+    pub caption: String,
+}
+
+/// The geometry of one sheet: its size and a tile per frame shown.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layout {
+    pub width: u32,
+    pub height: u32,
+    pub tiles: Vec<Tile>,
+    /// Rows of tiles; the heading plot starts at `rows * (TILE + CAPTION)`.
+    pub rows: u32,
+}
+
+/// The frames a sheet shows: a contiguous part of `frames`, which are in frame order.
+fn shown<'a>(event: &TurnEvent, frames: &'a [LabelledFrame], fps: f64) -> &'a [LabelledFrame] {
+    let lead = (LEAD_S * fps).round() as u32;
+    let a = frames.partition_point(|f| f.frame_index + lead < event.first_frame);
+    let b = frames.partition_point(|f| f.frame_index <= event.last_frame);
+    &frames[a..b.max(a)]
+}
+
+/// Lays out a sheet: the frames from `LEAD_S` before the event's onset to its last frame, eight
+/// to a row. The page uses the same geometry to enlarge single frames.
+pub fn layout(event: &TurnEvent, frames: &[LabelledFrame], fps: f64) -> Layout {
+    let shown = shown(event, frames, fps);
+    let cols = shown.len().clamp(1, COLS) as u32;
+    let rows = shown.len().div_ceil(COLS).max(1) as u32;
+    let tiles = shown
+        .iter()
+        .enumerate()
+        .map(|(i, f)| Tile {
+            frame_index: f.frame_index,
+            t: f.t,
+            x: (i as u32 % cols) * TILE,
+            y: (i as u32 / cols) * (TILE + CAPTION),
+            lead_in: f.frame_index < event.first_frame,
+            caption: format!("{:+.1}s {}", f.t - event.t_start, f.turn.letter()),
+        })
+        .collect();
+    Layout {
+        width: cols * TILE,
+        height: rows * (TILE + CAPTION) + PLOT,
+        tiles,
+        rows,
+    }
+}
+
 /// Draws one sheet. `frames` are the session's labelled frames in order; `pictures` its decoded
 /// 128×128 frames by index (missing ones are drawn grey).
 pub fn sheet(
@@ -51,21 +113,12 @@ pub fn sheet(
     pictures: &HashMap<u32, GrayImage>,
     fps: f64,
 ) -> GrayImage {
-    let lead = (LEAD_S * fps).round() as u32;
-    let shown: Vec<&LabelledFrame> = frames
-        .iter()
-        .filter(|f| f.frame_index + lead >= event.first_frame && f.frame_index <= event.last_frame)
-        .collect();
-    let cols = shown.len().clamp(1, COLS) as u32;
-    let rows = shown.len().div_ceil(COLS).max(1) as u32;
-    let (w, h) = (cols * TILE, rows * (TILE + CAPTION) + PLOT);
-    let mut img = GrayImage::from_pixel(w, h, Luma([24]));
-    for (i, f) in shown.iter().enumerate() {
-        let (x, y) = (
-            (i as u32 % cols) * TILE,
-            (i as u32 / cols) * (TILE + CAPTION),
-        );
-        match pictures.get(&f.frame_index) {
+    let lay = layout(event, frames, fps);
+    let (w, rows) = (lay.width, lay.rows);
+    let mut img = GrayImage::from_pixel(w, lay.height, Luma([24]));
+    for t in &lay.tiles {
+        let (x, y) = (t.x, t.y);
+        match pictures.get(&t.frame_index) {
             Some(p) => image::imageops::overlay(&mut img, p, x as i64, y as i64),
             None => {
                 for yy in y..y + TILE {
@@ -75,22 +128,13 @@ pub fn sheet(
                 }
             }
         }
-        let label = match f.turn {
-            Turn::Left => "L",
-            Turn::Right => "R",
-            Turn::Front => "F",
-        };
-        let text = format!("{:+.1}s {label}", f.t - event.t_start);
         // Frames of the event itself are captioned bright, the lead-in dim.
-        let v = if f.frame_index >= event.first_frame {
-            255
-        } else {
-            150
-        };
-        draw_text(&mut img, x + 4, y + TILE + 3, &text, v, 1);
+        let v = if t.lead_in { 150 } else { 255 };
+        draw_text(&mut img, x + 4, y + TILE + 3, &t.caption, v, 1);
     }
     // Heading under the frames, autoscaled, with the onset marked.
     let top = rows * (TILE + CAPTION);
+    let shown = shown(event, frames, fps);
     let psi = unwrap(&shown.iter().map(|f| f.heading_deg).collect::<Vec<_>>());
     if psi.len() >= 2 {
         let (lo, hi) = psi
@@ -129,41 +173,4 @@ pub fn sheet(
         draw_text(&mut img, 4, top + 4, &format!("{:.0}", span), 150, 1);
     }
     img
-}
-
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
-/// The review page: every turn, its sheet and a relabel row to copy into the relabel file.
-pub fn index_html(events: &[TurnEvent]) -> String {
-    let mut s = String::from(
-        "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>aigd turn review</title>\n\
-<style>body{font-family:sans-serif;margin:1em;background:#fafafa}section{margin:1.5em 0;padding:.5em;background:#fff;border:1px solid #ccc}\
-img{max-width:100%;image-rendering:pixelated}code{background:#eee;padding:.2em .4em;user-select:all}</style></head><body>\n\
-<h1>Turn review</h1>\n<p>Each sheet shows the frames from 2 s before a turn to its end (time from onset, automatic label) and the heading below. \
-Copy a row into the relabel file and edit <code>labels</code> to every walkable direction, e.g. <code>LEFT|RIGHT</code>. Header:</p>\n\
-<p><code>session_id,turn_id,t_start,t_end,labels,annotator,note</code></p>\n",
-    );
-    for e in events {
-        let id = esc(&e.turn_id);
-        s.push_str(&format!(
-            "<section id=\"{id}\"><h2>{id}</h2><p>{} {:.0}°, {:.1} s, frames {}–{}</p>\n<img src=\"{id}.png\" alt=\"frames and heading of {id}\">\n<p>Relabel row: <code>{},{id},,,{},,</code></p></section>\n",
-            e.direction,
-            e.angle_deg,
-            e.t_end - e.t_start,
-            e.first_frame,
-            e.last_frame,
-            esc(&e.session_id),
-            e.direction
-        ));
-    }
-    if events.is_empty() {
-        s.push_str("<p>No turn events.</p>\n");
-    }
-    s.push_str("</body></html>\n");
-    s
 }
