@@ -28,6 +28,9 @@ pub enum Command {
     Ingest(IngestArgs),
     /// List turn events (runs of LEFT or RIGHT frames), the annotators' worklist.
     Turns(TurnsArgs),
+    /// Report each ingested session's curation verdict (good, review, reject) and its reasons,
+    /// from the qa.json that aigd ingest writes.
+    Qa(QaArgs),
     /// Write review sheets (PNG per turn, frames and heading) and an offline index.html.
     Review(ReviewArgs),
     /// Apply an annotators' relabel file (multi-label turns) to labels.parquet in work dirs.
@@ -245,6 +248,16 @@ pub struct IngestArgs {
     pub crop: bool,
     #[command(flatten)]
     pub params: LabelParamArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct QaArgs {
+    /// Work directories from aigd ingest (or session work dirs holding one qa.json).
+    #[arg(required = true)]
+    pub work_dirs: Vec<PathBuf>,
+    /// Print one JSON object, {"sessions": [...]}, instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

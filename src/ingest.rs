@@ -17,6 +17,8 @@ pub const LABELS_FILE: &str = "labels.parquet";
 pub const FRAMES_FILE: &str = "frames.parquet";
 /// Records the tool, parameters and counts; also how reruns know what made a work dir.
 pub const INGEST_FILE: &str = "ingest.json";
+/// The curation verdict and its figures (schemas/qa.schema.json, docs/quality.md).
+pub const QA_FILE: &str = "qa.json";
 
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct IngestOptions {
@@ -90,7 +92,11 @@ fn up_to_date(
         return Err("it was made with other parameters or another aigd version".into());
     }
     let mut inputs = vec![dir.join("session.json"), dir.join("sensors.csv")];
-    let mut outputs = vec![out.join(LABELS_FILE), out.join(INGEST_FILE)];
+    let mut outputs = vec![
+        out.join(LABELS_FILE),
+        out.join(INGEST_FILE),
+        out.join(QA_FILE),
+    ];
     if let Some(v) = &meta.video {
         inputs.push(dir.join(&v.path));
         outputs.push(out.join(FRAMES_FILE));
@@ -155,6 +161,14 @@ pub fn ingest_session(
     let started = Instant::now();
     let session = read_session(dir, o.checks)?;
     let (labelled, label_report) = label_session(&session, &o.label)?;
+    let qa = crate::quality::assess(
+        &session,
+        &labelled.frames,
+        labelled.dropped,
+        &label_report,
+        &o.label,
+        &crate::quality::QaLimits::default(),
+    );
     for w in label_report
         .warnings
         .iter()
@@ -218,6 +232,12 @@ pub fn ingest_session(
             &label_meta.to_string(),
         )?;
         write_record(&tmp, &meta, &params, &report, &label_report, video.as_ref())?;
+        let mut v = serde_json::to_value(&qa).expect("qa serialises");
+        v["tool"] = json!(crate::TOOL);
+        let mut text = serde_json::to_string_pretty(&v).expect("qa serialises");
+        text.push('\n');
+        let p = tmp.join(QA_FILE);
+        std::fs::write(&p, text).map_err(|e| Error::io(&p, e))?;
         replace_dir(&tmp, &out)
     })();
     if result.is_err() {

@@ -14,6 +14,7 @@ fn main() -> ExitCode {
         cli::Command::Label(a) => cmd::label::run(a, cli.verbose).map(|_| true),
         cli::Command::Ingest(a) => cmd::ingest::run(a),
         cli::Command::Turns(a) => cmd::turns::run(a).map(|_| true),
+        cli::Command::Qa(a) => cmd::qa::run(a).map(|_| true),
         cli::Command::Relabel(a) => cmd::relabel::run(a).map(|_| true),
         cli::Command::Review(a) => cmd::review::run(a).map(|_| true),
         cli::Command::Synth(a) => cmd::synth::run(a).map(|_| true),

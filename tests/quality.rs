@@ -100,3 +100,121 @@ fn a_street_walks_heading_follows_its_gps_course_and_another_walks_does_not() {
     println!("street walk with another walk's GPS: {f:?}");
     assert!(f.is_none_or(|f| f.rmse_deg > 30.0), "{f:?}");
 }
+
+/// A synthetic session under `dir` named `id`.
+fn named(dir: &Path, seed: u64, id: &str, extra: &[&str]) -> std::path::PathBuf {
+    let s = synth(dir, seed, extra);
+    let to = dir.join(id);
+    std::fs::rename(&s, &to).unwrap();
+    let meta = std::fs::read_to_string(to.join("session.json"))
+        .unwrap()
+        .replace(&format!("\"synth-{seed}\""), &format!("\"{id}\""));
+    std::fs::write(to.join("session.json"), meta).unwrap();
+    to
+}
+
+#[test]
+fn ingest_writes_a_verdict_per_session_and_aigd_qa_reports_them() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path().join("s");
+    let walk = ["--duration", "90", "--rate", "50"];
+    let mount = |m: &'static str| [&walk[..], &["--mount", m][..]].concat();
+    let mut sessions = vec![
+        named(&d, 80, "chest", &mount("chest")),
+        named(&d, 81, "hand", &mount("hand")),
+        named(&d, 82, "pocket", &mount("pocket")),
+        named(&d, 83, "swing", &mount("swing")),
+    ];
+    let street = [
+        "--duration",
+        "400",
+        "--rate",
+        "50",
+        "--environment",
+        "outdoor",
+    ];
+    let own = named(&d, 84, "street", &street);
+    let other = named(&d, 85, "other-street", &street);
+    // The street walk's sensors with the other walk's GPS.
+    let wrong = d.join("wrong-gps");
+    std::fs::create_dir(&wrong).unwrap();
+    for f in ["sensors.csv", "directions.json", "session.json"] {
+        std::fs::copy(own.join(f), wrong.join(f)).unwrap();
+    }
+    std::fs::copy(other.join("gps.csv"), wrong.join("gps.csv")).unwrap();
+    let meta = std::fs::read_to_string(wrong.join("session.json"))
+        .unwrap()
+        .replace("\"street\"", "\"wrong-gps\"");
+    std::fs::write(wrong.join("session.json"), meta).unwrap();
+    sessions.extend([own, wrong]);
+    for f in std::fs::read_dir(root().join("fixtures/sessions")).unwrap() {
+        sessions.push(f.unwrap().path());
+    }
+    let work = t.path().join("work");
+    let mut a: Vec<&str> = vec!["ingest"];
+    a.extend(sessions.iter().map(|p| p.to_str().unwrap()));
+    a.extend(["-o", work.to_str().unwrap()]);
+    ok(&a);
+    let r: serde_json::Value =
+        serde_json::from_str(&ok(&["qa", work.to_str().unwrap(), "--json"])).unwrap();
+    let all = r["sessions"].as_array().unwrap();
+    assert_eq!(all.len(), sessions.len());
+    let by_id = |id: &str| {
+        all.iter()
+            .find(|s| s["session_id"] == id)
+            .unwrap_or_else(|| panic!("{id} missing"))
+            .clone()
+    };
+    for s in all {
+        let id = s["session_id"].as_str().unwrap();
+        let v = reader(
+            "validate_json.py",
+            &[
+                &root().join("schemas/qa.schema.json"),
+                &work.join(id).join("qa.json"),
+            ],
+        );
+        assert!(v.status.success(), "{id}: {}", stderr(&v));
+        println!(
+            "{id}: {} {} ({}) gps {:?} {}",
+            s["verdict"],
+            s["placement"]["placement"],
+            s["placement"]["swing_deg"],
+            s["gps_course_rmse_deg"],
+            s["reasons"]
+        );
+    }
+    for (id, verdict, placement) in [
+        ("chest", "good", "chest"),
+        ("hand", "good", "hand"),
+        ("pocket", "review", "pocket"),
+        ("swing", "review", "swing"),
+        ("street", "good", "chest"),
+        ("wrong-gps", "reject", "chest"),
+    ] {
+        let s = by_id(id);
+        assert_eq!(
+            (s["verdict"].as_str(), s["placement"]["placement"].as_str()),
+            (Some(verdict), Some(placement)),
+            "{s}"
+        );
+    }
+    assert!(by_id("wrong-gps")["reasons"][0]
+        .as_str()
+        .unwrap()
+        .contains("GPS course"));
+    assert!(by_id("street")["gps_course_rmse_deg"].as_f64().unwrap() < 25.0);
+    // The bundled fixtures stay good.
+    for k in 11..=15 {
+        assert_eq!(by_id(&format!("synth-{k}"))["verdict"], "good");
+    }
+    // The table: a header and a row per session.
+    let table = ok(&["qa", work.to_str().unwrap()]);
+    assert_eq!(table.lines().count(), sessions.len() + 1, "{table}");
+    assert!(
+        table
+            .lines()
+            .any(|l| l.starts_with("wrong-gps") && l.contains("reject")),
+        "{table}"
+    );
+}

@@ -3,6 +3,7 @@
 pub mod import;
 pub mod ingest;
 pub mod label;
+pub mod qa;
 pub mod relabel;
 pub mod review;
 pub mod split;

@@ -5,8 +5,9 @@
 //! back to the gyro heading, never to refuse a recording. The field is judged by:
 //!
 //! - its strength: Earth's field is 25–65 µT everywhere, so a median |B| outside
-//!   [`MagLimits::min_ut`]–[`MagLimits::max_ut`] (after removing a fitted hard-iron offset) is a
-//!   miscalibrated or mis-scaled sensor;
+//!   [`MagLimits::min_ut`]–[`MagLimits::max_ut`], both as recorded and after removing a fitted
+//!   hard-iron offset, is a miscalibrated or mis-scaled sensor (the fit sees only the offset's
+//!   horizontal part, so neither figure alone is the true strength of an uncalibrated sensor);
 //! - the stability of its dip (the angle of the field below the horizontal): Earth's dip is fixed
 //!   at a place, so a dip that wanders by tens of degrees over 1 s bins of straight walking is a
 //!   field that does not come from Earth (or axes that do not match the accelerometer's);
@@ -143,7 +144,10 @@ pub fn assess(s: &Sensors, latitude: Option<f64>, lim: &MagLimits) -> MagHealth 
     let vertical = median(bins.iter().filter_map(|b| b.down_ut).collect());
 
     let mut reasons = Vec::new();
-    if !(lim.min_ut..=lim.max_ut).contains(&median_corrected_ut) {
+    // The hard-iron fit sees only the offset's horizontal part (turns are about the vertical),
+    // so the corrected magnitude still carries the vertical part: either figure in range will do.
+    let in_range = |b: f64| (lim.min_ut..=lim.max_ut).contains(&b);
+    if !in_range(median_corrected_ut) && !in_range(median_ut) {
         let hint = if median_corrected_ut < 2.0 {
             " (this looks like gauss or a normalised field: µT are expected)"
         } else if median_corrected_ut > 1000.0 {
