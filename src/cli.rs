@@ -134,6 +134,10 @@ pub struct SplitArgs {
     pub group: GroupArg,
     /// Keep the first 10 frames of each session, repeating the first frame as context, instead
     /// of dropping them.
+    /// Leave out sessions whose curation verdict (qa.json, written by aigd ingest) is this or
+    /// worse: reject (the default), review (review and reject), or none (keep every session).
+    #[arg(long = "exclude-verdict", value_enum, default_value = "reject")]
+    pub exclude_verdict: ExcludeArg,
     #[arg(long)]
     pub pad: bool,
     /// Sessions prepared at once (default: the number of cores).
@@ -145,6 +149,13 @@ pub struct SplitArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ExcludeArg {
+    None,
+    Reject,
+    Review,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]

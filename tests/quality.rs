@@ -122,7 +122,12 @@ fn ingest_writes_a_verdict_per_session_and_aigd_qa_reports_them() {
     let mut sessions = vec![
         named(&d, 80, "chest", &mount("chest")),
         named(&d, 81, "hand", &mount("hand")),
-        named(&d, 82, "pocket", &mount("pocket")),
+        named(
+            &d,
+            82,
+            "pocket",
+            &[&mount("pocket")[..], &["--video"]].concat(),
+        ),
         named(&d, 83, "swing", &mount("swing")),
     ];
     let street = [
@@ -133,18 +138,30 @@ fn ingest_writes_a_verdict_per_session_and_aigd_qa_reports_them() {
         "--environment",
         "outdoor",
     ];
-    let own = named(&d, 84, "street", &street);
+    let own = named(
+        &d,
+        84,
+        "street",
+        &[&street[..], &["--video", "--scene", "street"]].concat(),
+    );
     let other = named(&d, 85, "other-street", &street);
-    // The street walk's sensors with the other walk's GPS.
+    // The street walk's sensors and video with the other walk's GPS.
     let wrong = d.join("wrong-gps");
     std::fs::create_dir(&wrong).unwrap();
-    for f in ["sensors.csv", "directions.json", "session.json"] {
+    for f in ["sensors.csv", "directions.json", "session.json", "clip.mp4"] {
         std::fs::copy(own.join(f), wrong.join(f)).unwrap();
     }
     std::fs::copy(other.join("gps.csv"), wrong.join("gps.csv")).unwrap();
     let meta = std::fs::read_to_string(wrong.join("session.json"))
         .unwrap()
-        .replace("\"street\"", "\"wrong-gps\"");
+        .replace(
+            "\"session_id\": \"street\"",
+            "\"session_id\": \"wrong-gps\"",
+        )
+        .replace(
+            "\"scene\": \"street\"",
+            "\"scene\": \"street, GPS of another walk\"",
+        );
     std::fs::write(wrong.join("session.json"), meta).unwrap();
     sessions.extend([own, wrong]);
     for f in std::fs::read_dir(root().join("fixtures/sessions")).unwrap() {
@@ -217,4 +234,89 @@ fn ingest_writes_a_verdict_per_session_and_aigd_qa_reports_them() {
             .any(|l| l.starts_with("wrong-gps") && l.contains("reject")),
         "{table}"
     );
+
+    // The dataset respects the verdicts: a rejected session is left out by default and listed.
+    let ids = |m: &serde_json::Value, k: &str| -> Vec<String> {
+        m[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["session_id"].as_str().unwrap().to_string())
+            .collect()
+    };
+    let ds = t.path().join("ds");
+    let m = split(&work, &ds, &[]);
+    assert_eq!(m["params"]["exclude_verdict"], "reject");
+    assert_eq!(ids(&m, "excluded"), ["wrong-gps"]);
+    assert!(m["excluded"][0]["reasons"][0]
+        .as_str()
+        .unwrap()
+        .contains("GPS course"));
+    assert!(ids(&m, "sessions").contains(&"pocket".to_string()));
+    assert!(!ids(&m, "sessions").contains(&"wrong-gps".to_string()));
+    let card = std::fs::read_to_string(ds.join("README.md")).unwrap();
+    assert!(card.contains("| wrong-gps | reject |"), "{card}");
+    let st: serde_json::Value =
+        serde_json::from_str(&ok(&["stats", ds.to_str().unwrap(), "--json"])).unwrap();
+    assert_eq!(st["verdicts"]["excluded"], 1, "{st}");
+    assert_eq!(st["verdicts"]["review"], 1, "{st}");
+    // --exclude-verdict review also leaves out the pocket walk; none keeps everything.
+    let m = split(
+        &work,
+        &t.path().join("ds-review"),
+        &["--exclude-verdict", "review"],
+    );
+    // (swing has no video, but its verdict is listed all the same.)
+    assert_eq!(ids(&m, "excluded"), ["pocket", "swing", "wrong-gps"]);
+    let m = split(
+        &work,
+        &t.path().join("ds-none"),
+        &["--exclude-verdict", "none"],
+    );
+    assert!(m["excluded"].as_array().unwrap().is_empty());
+    assert!(ids(&m, "sessions").contains(&"wrong-gps".to_string()));
+    // validate catches a manifest whose exclusions disagree with its rule.
+    let mp = ds.join("manifest.json");
+    let text = std::fs::read_to_string(&mp).unwrap();
+    let bad = text.replacen("\"verdict\": \"reject\"", "\"verdict\": \"good\"", 1);
+    assert_ne!(bad, text);
+    std::fs::write(&mp, bad).unwrap();
+    let o = run(&["validate", ds.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let said = format!("{}{}", stdout(&o), stderr(&o));
+    assert!(
+        said.contains("wrong-gps is excluded with verdict good, below exclude_verdict reject"),
+        "{said}"
+    );
+    // A work dir without qa.json is refused unless --exclude-verdict none.
+    std::fs::remove_file(work.join("chest").join("qa.json")).unwrap();
+    let o = run(&[
+        "split",
+        work.to_str().unwrap(),
+        "-o",
+        t.path().join("ds2").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("qa.json: missing") && e.contains("--exclude-verdict none"),
+        "{e}"
+    );
+}
+
+/// The manifest of `aigd split WORK -o OUT EXTRA…`, asserted to succeed and validate.
+fn split(work: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut a = vec!["split", work.to_str().unwrap(), "-o", out.to_str().unwrap()];
+    a.extend_from_slice(extra);
+    let o = run(&a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    ok(&["validate", out.to_str().unwrap()]);
+    let v = reader(
+        "validate_json.py",
+        &[
+            &root().join("schemas/manifest.schema.json"),
+            &out.join("manifest.json"),
+        ],
+    );
+    assert!(v.status.success(), "{}", stderr(&v));
+    serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap()
 }

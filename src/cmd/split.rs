@@ -1,6 +1,7 @@
-use crate::cli::{GroupArg, SplitArgs};
+use crate::cli::{ExcludeArg, GroupArg, SplitArgs};
 use aigd::dataset::build::{split_dataset, SplitOptions};
 use aigd::dataset::Grouping;
+use aigd::quality::Verdict;
 
 pub fn run(a: &SplitArgs) -> anyhow::Result<()> {
     let dirs: Vec<_> = super::turns::label_files(&a.work_dirs)?
@@ -22,6 +23,11 @@ pub fn run(a: &SplitArgs) -> anyhow::Result<()> {
         force: a.force,
         jobs,
         assign: a.assign.clone(),
+        exclude_verdict: match a.exclude_verdict {
+            ExcludeArg::None => None,
+            ExcludeArg::Reject => Some(Verdict::Reject),
+            ExcludeArg::Review => Some(Verdict::Review),
+        },
     };
     let m = split_dataset(&dirs, &a.out_dir, &o)?;
     for (env, r) in &m.ratios {
@@ -37,7 +43,7 @@ pub fn run(a: &SplitArgs) -> anyhow::Result<()> {
     if a.json {
         let summary = serde_json::json!({
             "dataset": a.out_dir, "splits": m.splits, "ratios": m.ratios,
-            "dropped": m.dropped, "files": m.files.len(),
+            "dropped": m.dropped, "excluded": m.excluded, "files": m.files.len(),
         });
         return super::emit(&summary.to_string());
     }
@@ -91,5 +97,17 @@ pub fn run(a: &SplitArgs) -> anyhow::Result<()> {
             )
         }
     ));
+    if !m.excluded.is_empty() {
+        let ids: Vec<String> = m
+            .excluded
+            .iter()
+            .map(|e| format!("{} ({})", e.session_id, e.verdict))
+            .collect();
+        lines.push(format!(
+            "excluded by verdict: {} sessions: {}",
+            m.excluded.len(),
+            ids.join(", ")
+        ));
+    }
     super::emit(&lines.join("\n"))
 }

@@ -26,6 +26,8 @@ pub struct SplitOptions {
     pub jobs: usize,
     /// CSV of `scene,split` (or `session_id,split` with `group: session`) pins.
     pub assign: Option<PathBuf>,
+    /// Leave out sessions whose qa.json verdict is this or worse; `None` keeps every session.
+    pub exclude_verdict: Option<crate::quality::Verdict>,
 }
 
 /// What the first pass learns of a session.
@@ -39,6 +41,7 @@ struct Scanned {
     has_frames: bool,
     examples: u64,
     dropped: u64,
+    qa: Option<(crate::quality::Verdict, Vec<String>)>,
 }
 
 fn labels_path(dir: &Path) -> PathBuf {
@@ -57,7 +60,41 @@ fn scan(dir: &Path, pad: bool) -> Result<Scanned> {
         has_frames: dir.join(crate::ingest::FRAMES_FILE).is_file(),
         examples: ex.len() as u64,
         dropped: dropped as u64,
+        qa: crate::quality::read_verdict(dir)?,
     })
+}
+
+/// Splits off the sessions whose verdict is `exclude` or worse. With an exclusion, a session
+/// without qa.json is refused: split never skips the check silently.
+fn exclude_by_verdict(
+    scanned: Vec<Scanned>,
+    exclude: Option<crate::quality::Verdict>,
+) -> Result<(Vec<Scanned>, Vec<ExcludedSession>)> {
+    let Some(worst) = exclude else {
+        return Ok((scanned, Vec::new()));
+    };
+    let mut kept = Vec::new();
+    let mut out = Vec::new();
+    for s in scanned {
+        let Some((v, reasons)) = &s.qa else {
+            return Err(Error::input(
+                Location::file(&s.dir.join(crate::ingest::QA_FILE)),
+                "missing, so the session's curation verdict is unknown".to_string(),
+                "rebuild the work dir with aigd ingest --force (which writes qa.json), or pass --exclude-verdict none",
+            ));
+        };
+        if *v >= worst {
+            out.push(ExcludedSession {
+                session_id: s.session_id.clone(),
+                verdict: *v,
+                reasons: reasons.clone(),
+            });
+        } else {
+            kept.push(s);
+        }
+    }
+    out.sort_by(|a, b| a.session_id.cmp(&b.session_id));
+    Ok((kept, out))
 }
 
 /// Runs `f` over `items`, `jobs` at a time, keeping the input order.
@@ -285,6 +322,7 @@ fn prepare(
             scene: s.scene.clone(),
             environment: s.environment.clone(),
             split,
+            verdict: sc.qa.as_ref().map(|q| q.0),
             frames: frames.height() as u64,
             examples: ex.len() as u64,
             relabeled,
@@ -343,6 +381,7 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<M
             ));
         }
     }
+    let (scanned, excluded) = exclude_by_verdict(scanned, o.exclude_verdict)?;
     let (mut sessions, without): (Vec<Scanned>, Vec<Scanned>) =
         scanned.into_iter().partition(|s| s.has_frames);
     sessions.sort_by(|a, b| a.session_id.cmp(&b.session_id));
@@ -351,11 +390,30 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<M
     for id in &without {
         eprintln!("warning: {id}: no frames.parquet (no video); left out of the dataset");
     }
+    for e in &excluded {
+        eprintln!(
+            "warning: {}: verdict {} ({}); left out of the dataset",
+            e.session_id,
+            e.verdict,
+            e.reasons.join("; ")
+        );
+    }
     if sessions.is_empty() {
+        let (problem, fix) = if excluded.is_empty() {
+            (
+                "no session with frames: every input lacks frames.parquet",
+                "ingest sessions that have video",
+            )
+        } else {
+            (
+                "no session left: the others lack frames.parquet or were excluded by their verdict",
+                "see aigd qa, or pass --exclude-verdict none",
+            )
+        };
         return Err(Error::input(
             Location::file(dirs.first().map(|p| p.as_path()).unwrap_or(Path::new("."))),
-            "no session with frames: every input lacks frames.parquet".to_string(),
-            "ingest sessions that have video",
+            problem.to_string(),
+            fix,
         ));
     }
     check_params(&sessions)?;
@@ -439,6 +497,7 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<M
             .and_then(|p| p.file_name())
             .map(|n| n.to_string_lossy().into_owned()),
         pins: pins.len(),
+        exclude_verdict: o.exclude_verdict,
     };
 
     let name = out
@@ -497,6 +556,7 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<M
                 no_context: sessions.iter().map(|s| s.dropped).sum(),
                 sessions_without_video: without.clone(),
             },
+            excluded: excluded.clone(),
             files: Vec::new(),
         };
         let card = super::card::dataset_card(&m);

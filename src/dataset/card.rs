@@ -142,5 +142,25 @@ pub fn dataset_card(m: &Manifest) -> String {
             sc.examples
         );
     }
+    let rule = match p.exclude_verdict {
+        Some(crate::quality::Verdict::Review) => {
+            "Sessions whose curation verdict (`aigd qa`) is review or reject were left out."
+        }
+        Some(_) => "Sessions whose curation verdict (`aigd qa`) is reject were left out.",
+        None => "No session was left out by its curation verdict (`--exclude-verdict none`).",
+    };
+    let _ = writeln!(s, "\n## Curation\n\n{rule}");
+    if !m.excluded.is_empty() {
+        s.push_str("\n| session | verdict | reasons |\n|---|---|---|\n");
+        for e in &m.excluded {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} |",
+                e.session_id,
+                e.verdict,
+                e.reasons.join("; ").replace('|', "\\|")
+            );
+        }
+    }
     s
 }

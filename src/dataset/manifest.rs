@@ -2,6 +2,7 @@
 
 use super::{ClassCounts, Grouping, Split};
 use crate::error::{Error, Result};
+use crate::quality::Verdict;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
@@ -20,8 +21,19 @@ pub struct Manifest {
     pub ratios: BTreeMap<String, RatioReport>,
     pub splits: BTreeMap<Split, SplitSummary>,
     pub dropped: Dropped,
+    /// Sessions left out by their curation verdict (`params.exclude_verdict`), sorted by id.
+    #[serde(default)]
+    pub excluded: Vec<ExcludedSession>,
     /// Every file of the dataset but manifest.json, sorted by path.
     pub files: Vec<FileEntry>,
+}
+
+/// A session left out of the dataset by its verdict, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExcludedSession {
+    pub session_id: String,
+    pub verdict: Verdict,
+    pub reasons: Vec<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -40,6 +52,9 @@ pub struct Params {
     pub assign: Option<String>,
     /// Number of pins read from it.
     pub pins: usize,
+    /// The lowest verdict left out (`review` leaves out review and reject), or none.
+    #[serde(default)]
+    pub exclude_verdict: Option<Verdict>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -58,6 +73,9 @@ pub struct SessionEntry {
     pub scene: String,
     pub environment: String,
     pub split: Split,
+    /// Its curation verdict from qa.json, when it had one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verdict: Option<Verdict>,
     /// Frames of the session in its split's frames.parquet.
     pub frames: u64,
     pub examples: u64,

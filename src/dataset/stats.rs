@@ -27,6 +27,9 @@ pub struct Row {
 pub struct Stats {
     pub rows: Vec<Row>,
     pub total: Row,
+    /// Sessions per curation verdict: those in the dataset (`good`, `review`, `reject`, or
+    /// `unknown` without qa.json) and those the split left out (`excluded`).
+    pub verdicts: std::collections::BTreeMap<String, u64>,
 }
 
 /// Turn events in one session's examples, given (frame_index, is_turn) in frame order.
@@ -139,7 +142,17 @@ pub fn stats(root: &Path) -> Result<Stats> {
             rows.push(row);
         }
     }
-    Ok(Stats { rows, total })
+    let mut verdicts = std::collections::BTreeMap::new();
+    for s in &m.sessions {
+        let v = s.verdict.map_or("unknown".to_string(), |v| v.to_string());
+        *verdicts.entry(v).or_insert(0) += 1;
+    }
+    verdicts.insert("excluded".to_string(), m.excluded.len() as u64);
+    Ok(Stats {
+        rows,
+        total,
+        verdicts,
+    })
 }
 
 /// The distribution as a table for people.
@@ -176,6 +189,8 @@ pub fn table(s: &Stats) -> String {
             r.hours
         );
     }
+    let v: Vec<String> = s.verdicts.iter().map(|(k, n)| format!("{k} {n}")).collect();
+    let _ = writeln!(out, "sessions by curation verdict: {}", v.join(", "));
     out
 }
 

@@ -112,6 +112,58 @@ fn png_size(b: &[u8]) -> Option<(u32, u32)> {
     Some((be(&b[16..20]), be(&b[20..24])))
 }
 
+/// The manifest's curation exclusions agree with its sessions and its `exclude_verdict`: no
+/// session is both excluded and in a split, every excluded one is at or past the threshold, and
+/// every kept one with a verdict is below it.
+fn check_exclusions(m: &Manifest, sink: &mut Sink) {
+    let kept: HashMap<&str, &manifest::SessionEntry> = m
+        .sessions
+        .iter()
+        .map(|s| (s.session_id.as_str(), s))
+        .collect();
+    for e in &m.excluded {
+        if let Some(s) = kept.get(e.session_id.as_str()) {
+            sink.file(
+                MANIFEST_FILE,
+                format!(
+                    "session {} is excluded (verdict {}) but also in split {}",
+                    e.session_id, e.verdict, s.split
+                ),
+            );
+        }
+        match m.params.exclude_verdict {
+            None => sink.file(
+                MANIFEST_FILE,
+                format!(
+                    "session {} is excluded although exclude_verdict is null",
+                    e.session_id
+                ),
+            ),
+            Some(w) if e.verdict < w => sink.file(
+                MANIFEST_FILE,
+                format!(
+                    "session {} is excluded with verdict {}, below exclude_verdict {w}",
+                    e.session_id, e.verdict
+                ),
+            ),
+            Some(_) => {}
+        }
+    }
+    if let Some(w) = m.params.exclude_verdict {
+        for s in &m.sessions {
+            if let Some(v) = s.verdict.filter(|v| *v >= w) {
+                sink.file(
+                    MANIFEST_FILE,
+                    format!(
+                        "session {} has verdict {v} but is in split {}, although exclude_verdict is {w}",
+                        s.session_id, s.split
+                    ),
+                );
+            }
+        }
+    }
+}
+
 pub fn validate(root: &Path) -> crate::Result<Report> {
     if !root.is_dir() {
         return Err(crate::Error::input(
@@ -172,6 +224,8 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
             );
         }
     }
+
+    check_exclusions(&m, &mut sink);
 
     let session_split: HashMap<&str, Split> = m
         .sessions

@@ -21,7 +21,7 @@ use serde::Serialize;
 use std::fmt;
 
 /// The verdict on a session.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Verdict {
     Good,
@@ -37,6 +37,32 @@ impl fmt::Display for Verdict {
             Verdict::Reject => "reject",
         })
     }
+}
+
+/// The verdict and reasons of a session work dir's qa.json, when it has one.
+pub fn read_verdict(
+    work_dir: &std::path::Path,
+) -> crate::error::Result<Option<(Verdict, Vec<String>)>> {
+    let path = work_dir.join(crate::ingest::QA_FILE);
+    let bytes = match std::fs::read(&path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(crate::error::Error::io(&path, e)),
+    };
+    #[derive(serde::Deserialize)]
+    struct Qa {
+        verdict: Verdict,
+        #[serde(default)]
+        reasons: Vec<String>,
+    }
+    let q: Qa = serde_json::from_slice(&bytes).map_err(|e| {
+        crate::error::Error::input(
+            crate::error::Location::at(&path, e.line() as u64, e.column() as u64),
+            format!("not a qa.json: {e}"),
+            "rebuild the work dir with aigd ingest --force",
+        )
+    })?;
+    Ok(Some((q.verdict, q.reasons)))
 }
 
 /// Thresholds of the verdict. Defaults are documented, with their reasons, in docs/quality.md.
