@@ -161,14 +161,6 @@ pub fn ingest_session(
     let started = Instant::now();
     let session = read_session(dir, o.checks)?;
     let (labelled, label_report) = label_session(&session, &o.label)?;
-    let qa = crate::quality::assess(
-        &session,
-        &labelled.frames,
-        labelled.dropped,
-        &label_report,
-        &o.label,
-        &crate::quality::QaLimits::default(),
-    );
     for w in label_report
         .warnings
         .iter()
@@ -219,6 +211,17 @@ pub fn ingest_session(
             }
         };
         report.frames = kept.len();
+        let qa = crate::quality::assess(
+            &session,
+            &labelled.frames,
+            labelled.dropped,
+            &label_report,
+            &o.label,
+            meta.video
+                .as_ref()
+                .map(|_| (kept.len(), labelled.frames.len())),
+            &crate::quality::QaLimits::default(),
+        );
         let label_meta = json!({ "tool": crate::TOOL, "session_id": id, "scene": meta.scene, "environment": meta.environment, "params": params, "report": label_report });
         let source = label_report.heading_source.to_string();
         let mut df = labels_frame(&id, &source, &kept).map_err(|e| Error::Write {

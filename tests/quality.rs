@@ -163,7 +163,19 @@ fn ingest_writes_a_verdict_per_session_and_aigd_qa_reports_them() {
             "\"scene\": \"street, GPS of another walk\"",
         );
     std::fs::write(wrong.join("session.json"), meta).unwrap();
-    sessions.extend([own, wrong]);
+    // The street walk whose video was given a start 300 s early: a quarter of the walk has video.
+    let late = d.join("late-video");
+    std::fs::create_dir(&late).unwrap();
+    for f in ["sensors.csv", "gps.csv", "directions.json", "clip.mp4"] {
+        std::fs::copy(own.join(f), late.join(f)).unwrap();
+    }
+    let mut m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(own.join("session.json")).unwrap()).unwrap();
+    m["session_id"] = "late-video".into();
+    m["scene"] = "street, early video".into();
+    m["video"]["start_time"] = (m["video"]["start_time"].as_f64().unwrap() - 300.0).into();
+    std::fs::write(late.join("session.json"), m.to_string()).unwrap();
+    sessions.extend([own, wrong, late]);
     for f in std::fs::read_dir(root().join("fixtures/sessions")).unwrap() {
         sessions.push(f.unwrap().path());
     }
@@ -208,6 +220,7 @@ fn ingest_writes_a_verdict_per_session_and_aigd_qa_reports_them() {
         ("swing", "review", "swing"),
         ("street", "good", "chest"),
         ("wrong-gps", "reject", "chest"),
+        ("late-video", "review", "chest"),
     ] {
         let s = by_id(id);
         assert_eq!(
@@ -221,6 +234,17 @@ fn ingest_writes_a_verdict_per_session_and_aigd_qa_reports_them() {
         .unwrap()
         .contains("GPS course"));
     assert!(by_id("street")["gps_course_rmse_deg"].as_f64().unwrap() < 25.0);
+    assert!(by_id("street")["video_coverage"].as_f64().unwrap() > 0.95);
+    assert!(by_id("chest")["video_coverage"].is_null());
+    let late = by_id("late-video");
+    assert!(late["video_coverage"].as_f64().unwrap() < 0.3, "{late}");
+    assert!(
+        late["reasons"][0]
+            .as_str()
+            .unwrap()
+            .contains("have a video frame"),
+        "{late}"
+    );
     // The bundled fixtures stay good.
     for k in 11..=15 {
         assert_eq!(by_id(&format!("synth-{k}"))["verdict"], "good");
@@ -258,7 +282,7 @@ fn ingest_writes_a_verdict_per_session_and_aigd_qa_reports_them() {
     let st: serde_json::Value =
         serde_json::from_str(&ok(&["stats", ds.to_str().unwrap(), "--json"])).unwrap();
     assert_eq!(st["verdicts"]["excluded"], 1, "{st}");
-    assert_eq!(st["verdicts"]["review"], 1, "{st}");
+    assert_eq!(st["verdicts"]["review"], 2, "{st}");
     // --exclude-verdict review also leaves out the pocket walk; none keeps everything.
     let m = split(
         &work,
@@ -266,7 +290,10 @@ fn ingest_writes_a_verdict_per_session_and_aigd_qa_reports_them() {
         &["--exclude-verdict", "review"],
     );
     // (swing has no video, but its verdict is listed all the same.)
-    assert_eq!(ids(&m, "excluded"), ["pocket", "swing", "wrong-gps"]);
+    assert_eq!(
+        ids(&m, "excluded"),
+        ["late-video", "pocket", "swing", "wrong-gps"]
+    );
     let m = split(
         &work,
         &t.path().join("ds-none"),

@@ -80,6 +80,8 @@ pub struct QaLimits {
     pub turn_share_reject: f64,
     /// A share of one-frame turn runs above this needs a look (flicker).
     pub one_frame_review: f64,
+    /// With video, a share of labelled frames with a video frame below this needs a look.
+    pub video_coverage_review: f64,
 }
 
 impl Default for QaLimits {
@@ -92,6 +94,7 @@ impl Default for QaLimits {
             turn_share_review: 0.4,
             turn_share_reject: 0.6,
             one_frame_review: 0.5,
+            video_coverage_review: 0.5,
         }
     }
 }
@@ -123,17 +126,21 @@ pub struct QaReport {
     pub turn_runs_per_min: f64,
     pub labels: LabelFigures,
     pub time: TimeFigures,
+    /// With video: the share of labelled frames that have a video frame.
+    pub video_coverage: Option<f64>,
     /// The video–sensor offset estimate, once it is measured (issue 13); null until then.
     pub video_offset_s: Option<f64>,
 }
 
 /// Assesses a labelled session.
+/// `video` is (labelled frames with a video frame, labelled frames) for a session with video.
 pub fn assess(
     s: &Session,
     frames: &[Frame],
     dropped: usize,
     rep: &LabelReport,
     o: &LabelOptions,
+    video: Option<(usize, usize)>,
     lim: &QaLimits,
 ) -> QaReport {
     let placement = placement::classify(&s.sensors, &lim.placement);
@@ -204,6 +211,22 @@ pub fn assess(
             ),
         ));
     }
+    let video_coverage = video.map(|(with, all)| {
+        if all == 0 {
+            0.0
+        } else {
+            with as f64 / all as f64
+        }
+    });
+    if let Some(c) = video_coverage.filter(|c| *c < lim.video_coverage_review) {
+        reasons.push((
+            Verdict::Review,
+            format!(
+                "only {:.0}% of the labelled frames have a video frame: check video.start_time",
+                100.0 * c
+            ),
+        ));
+    }
     let verdict = reasons
         .iter()
         .map(|(v, _)| *v)
@@ -225,6 +248,7 @@ pub fn assess(
             gaps: rep.gaps,
             dropped_outside_coverage: dropped,
         },
+        video_coverage,
         video_offset_s: None,
     }
 }
