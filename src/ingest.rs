@@ -102,14 +102,19 @@ fn up_to_date(
         outputs.push(out.join(FRAMES_FILE));
     }
     let newest_in = inputs.iter().filter_map(|p| mtime(p)).max();
-    let oldest_out = outputs
+    let missing: Vec<String> = outputs
         .iter()
-        .map(|p| mtime(p))
-        .collect::<Option<Vec<_>>>()
-        .and_then(|v| v.into_iter().min());
+        .filter(|p| mtime(p).is_none())
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    if !missing.is_empty() {
+        // A work dir from an older aigd lacks qa.json, for one.
+        return Err(format!("{} missing", missing.join(", ")));
+    }
+    let oldest_out = outputs.iter().filter_map(|p| mtime(p)).min();
     match (newest_in, oldest_out) {
         (Some(i), Some(o)) if o >= i => Ok(record),
-        (_, None) => Err("some outputs are missing".into()),
+        (_, None) => Err("its outputs are missing".into()),
         _ => Err("its inputs changed after it was made".into()),
     }
 }

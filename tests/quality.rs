@@ -64,30 +64,16 @@ fn course_fit(dir: &Path, method: HeadingMethod) -> Option<CourseFit> {
 #[test]
 fn a_street_walks_heading_follows_its_gps_course_and_another_walks_does_not() {
     let t = tempfile::tempdir().unwrap();
-    let a = synth(
-        &t.path().join("a"),
-        61,
-        &[
-            "--duration",
-            "400",
-            "--rate",
-            "50",
-            "--environment",
-            "outdoor",
-        ],
-    );
-    let b = synth(
-        &t.path().join("b"),
-        62,
-        &[
-            "--duration",
-            "400",
-            "--rate",
-            "50",
-            "--environment",
-            "outdoor",
-        ],
-    );
+    let street = [
+        "--duration",
+        "400",
+        "--rate",
+        "50",
+        "--environment",
+        "outdoor",
+    ];
+    let a = synth(&t.path().join("a"), 61, &street);
+    let b = synth(&t.path().join("b"), 62, &street);
     for m in [HeadingMethod::Fused, HeadingMethod::Gyro] {
         let f = course_fit(&a, m).expect("enough straight windows");
         println!("street walk, {m}: {f:?}");
@@ -327,6 +313,19 @@ fn ingest_writes_a_verdict_per_session_and_aigd_qa_reports_them() {
     assert!(
         e.contains("qa.json: missing") && e.contains("--exclude-verdict none"),
         "{e}"
+    );
+    // …and a rerun of ingest names what is missing.
+    let o = run(&[
+        "ingest",
+        sessions[0].to_str().unwrap(),
+        "-o",
+        work.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("out of date: qa.json missing"),
+        "{}",
+        stderr(&o)
     );
 }
 

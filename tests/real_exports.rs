@@ -549,7 +549,11 @@ fn an_upside_down_phone_labels_like_an_upright_one() {
     let o = import("phyphox", &down, &b, "indoor", &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (_, ra) = label(&a, &t.path().join("la"), &[]);
-    let (sb, rb) = label(&down_session(&b), &t.path().join("lb"), &[]);
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(b.join("session.json")).unwrap()).unwrap();
+    assert_eq!(meta["import"]["app"], "phyphox");
+    assert_eq!(meta["import"]["axes"], "android");
+    let (sb, rb) = label(&b, &t.path().join("lb"), &[]);
     assert_eq!(sb["report"]["forward_axis"], "-z");
     assert_eq!(letters(&ra), letters(&rb));
     assert!(letters(&ra).contains('L') && letters(&ra).contains('R'));
@@ -561,15 +565,6 @@ fn an_upside_down_phone_labels_like_an_upright_one() {
     let o = run(&["label", s(&bare), "-o", s(&t.path().join("lc"))]);
     let e = refused(&o, &t.path().join("lc"));
     assert!(e.contains("the up axis is -y"), "{e}");
-}
-
-/// The session as imported (a seam for checks on the session directory).
-fn down_session(p: &Path) -> PathBuf {
-    let meta: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(p.join("session.json")).unwrap()).unwrap();
-    assert_eq!(meta["import"]["app"], "phyphox");
-    assert_eq!(meta["import"]["axes"], "android");
-    p.to_path_buf()
 }
 
 #[test]

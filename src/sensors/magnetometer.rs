@@ -244,11 +244,11 @@ fn bins_1s(s: &Sensors, mag: &[Vector3<f64>], offset: &Vector3<f64>) -> Vec<Bin>
     out
 }
 
-fn median(v: Vec<f64>) -> f64 {
+fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }
-    percentile(&v, 0.5)
+    super::filter::median_in_place(&mut v)
 }
 
 /// The `q` quantile of `v` by linear interpolation between order statistics.
