@@ -259,6 +259,8 @@ pub struct IngestArgs {
     pub crop: bool,
     #[command(flatten)]
     pub params: LabelParamArgs,
+    #[command(flatten)]
+    pub qa: QaLimitArgs,
 }
 
 #[derive(Debug, Args)]
@@ -269,6 +271,80 @@ pub struct QaArgs {
     /// Print one JSON object, {"sessions": [...]}, instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Session directories whose figures to measure again from their sensors (with the
+    /// parameters in the work dir's ingest.json); the others are re-judged from their qa.json.
+    #[arg(long, num_args = 1..)]
+    pub sessions: Vec<PathBuf>,
+    /// Also write an offline HTML report, with one plot per session, into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub html: Option<PathBuf>,
+    /// Replace an existing --html directory, and qa.json files whose verdict changes.
+    #[arg(long)]
+    pub force: bool,
+    #[command(flatten)]
+    pub qa: QaLimitArgs,
+}
+
+/// The curation verdict's thresholds (docs/quality.md gives the measurements behind each).
+#[derive(Debug, Args, Clone)]
+#[command(next_help_heading = "Curation thresholds")]
+pub struct QaLimitArgs {
+    /// Gyro-band attitude swing up to which a phone counts as carried steady (chest or hand),
+    /// degrees.
+    #[arg(long, default_value_t = 10.0)]
+    pub qa_steady_swing_deg: f64,
+    /// Swing up to which an upright phone counts as in a pocket; above, swinging in the hand.
+    #[arg(long, default_value_t = 42.0)]
+    pub qa_pocket_swing_deg: f64,
+    /// Gravity within this of the screen normal is a phone held in front, degrees.
+    #[arg(long, default_value_t = 60.0)]
+    pub qa_screen_up_deg: f64,
+    /// Heading vs GPS course RMS above which a session needs review, degrees.
+    #[arg(long, default_value_t = 30.0)]
+    pub qa_course_review_deg: f64,
+    /// Heading vs GPS course RMS above which a session is rejected, degrees.
+    #[arg(long, default_value_t = 50.0)]
+    pub qa_course_reject_deg: f64,
+    /// Share of turn frames above which a session needs review (the paper's corpus: 0.2).
+    #[arg(long, default_value_t = 0.4)]
+    pub qa_turn_share_review: f64,
+    /// Share of turn frames above which a session is rejected.
+    #[arg(long, default_value_t = 0.6)]
+    pub qa_turn_share_reject: f64,
+    /// Share of one-frame turn runs above which a session needs review.
+    #[arg(long, default_value_t = 0.5)]
+    pub qa_one_frame_review: f64,
+    /// Share of labelled frames with a video frame below which a session needs review.
+    #[arg(long, default_value_t = 0.5)]
+    pub qa_video_coverage_review: f64,
+    /// RMS disagreement, on straight stretches, between the heading used and an estimator on
+    /// another sensor above which a session needs review, degrees.
+    #[arg(long, default_value_t = 25.0)]
+    pub qa_agreement_review_deg: f64,
+    /// Gyro bias about gravity above which a session whose heading uses the gyro needs review,
+    /// deg/s.
+    #[arg(long, default_value_t = 2.0)]
+    pub qa_gyro_bias_review: f64,
+}
+
+impl QaLimitArgs {
+    pub fn limits(&self) -> aigd::quality::QaLimits {
+        aigd::quality::QaLimits {
+            placement: aigd::quality::placement::PlacementLimits {
+                screen_up_deg: self.qa_screen_up_deg,
+                steady_deg: self.qa_steady_swing_deg,
+                pocket_max_deg: self.qa_pocket_swing_deg,
+            },
+            course_review_deg: self.qa_course_review_deg,
+            course_reject_deg: self.qa_course_reject_deg,
+            turn_share_review: self.qa_turn_share_review,
+            turn_share_reject: self.qa_turn_share_reject,
+            one_frame_review: self.qa_one_frame_review,
+            video_coverage_review: self.qa_video_coverage_review,
+            agreement_review_deg: self.qa_agreement_review_deg,
+            gyro_bias_review_deg_s: self.qa_gyro_bias_review,
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -493,5 +569,20 @@ fn rate(s: &str) -> Result<f64, String> {
         Ok(v)
     } else {
         Err(format!("{v} Hz is outside 5 to 200 Hz"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[test]
+    fn the_qa_flags_default_to_the_librarys_limits() {
+        let cli = Cli::try_parse_from(["aigd", "qa", "work"]).unwrap();
+        let Command::Qa(a) = cli.command else {
+            panic!("not qa")
+        };
+        assert_eq!(a.qa.limits(), aigd::quality::QaLimits::default());
     }
 }

@@ -25,13 +25,17 @@ pub struct IngestOptions {
     pub label: LabelOptions,
     pub checks: SensorChecks,
     pub video: SampleOptions,
+    /// The curation verdict's thresholds; recorded in qa.json, not in `params` (they change no
+    /// label or frame).
+    pub qa: crate::quality::QaLimits,
 }
 
 /// What happened to one session.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct IngestReport {
     pub session_id: String,
-    /// "done" or "skipped" (outputs up to date).
+    /// "done", "skipped" (outputs up to date) or "rejudged" (up to date, but qa.json was judged
+    /// again by other `--qa-*` thresholds).
     pub status: &'static str,
     pub out_dir: PathBuf,
     /// Rows written to labels.parquet (and to frames.parquet when there is video).
@@ -47,26 +51,156 @@ pub struct IngestReport {
     pub video_seconds: f64,
 }
 
-/// The parameters recorded in ingest.json and compared on reruns.
+/// The parameters recorded in ingest.json and compared on reruns: everything that changes a
+/// label or a frame byte, and nothing per-session or resolved (the heading actually used) and
+/// nothing that changes only the verdict (the `--qa-*` thresholds, recorded in qa.json).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Params {
+    pub horizon_s: f64,
+    pub window_s: f64,
+    pub threshold_deg: f64,
+    pub fps: f64,
+    pub heading: crate::heading::HeadingMethod,
+    pub smooth_hz: f64,
+    pub gravity_hz: f64,
+    pub mag_median_s: usize,
+    pub mag_mean_s: usize,
+    pub gps_max_accuracy_m: f64,
+    pub gps_max_speed_mps: f64,
+    pub gps_max_gap_s: f64,
+    pub allow_inverted: bool,
+    pub image_size: u32,
+    pub fit: crate::video::Fit,
+    pub max_frame_offset_s: f64,
+}
+
+impl Params {
+    pub fn of(o: &IngestOptions) -> Params {
+        Params {
+            horizon_s: o.label.labels.horizon_s,
+            window_s: o.label.labels.window_s,
+            threshold_deg: o.label.labels.threshold_deg,
+            fps: o.label.labels.fps,
+            heading: o.label.method,
+            smooth_hz: o.label.fused.smooth_hz,
+            gravity_hz: o.label.fused.gravity_hz,
+            mag_median_s: o.label.fused.mag_median_s,
+            mag_mean_s: o.label.fused.mag_mean_s,
+            gps_max_accuracy_m: o.label.gps.max_accuracy_m,
+            gps_max_speed_mps: o.label.gps.max_speed_mps,
+            gps_max_gap_s: o.label.gps.max_gap_s,
+            allow_inverted: o.checks.allow_inverted,
+            image_size: o.video.size,
+            fit: o.video.fit,
+            max_frame_offset_s: o.video.max_offset_s,
+        }
+    }
+
+    /// The options these parameters stand for (the rest at their defaults, which no flag
+    /// changes), judged by `qa`.
+    pub fn options(&self, qa: crate::quality::QaLimits) -> IngestOptions {
+        let d = IngestOptions::default();
+        IngestOptions {
+            label: LabelOptions {
+                labels: crate::labels::LabelParams {
+                    horizon_s: self.horizon_s,
+                    window_s: self.window_s,
+                    threshold_deg: self.threshold_deg,
+                    fps: self.fps,
+                },
+                method: self.heading,
+                fused: crate::heading::FusedParams {
+                    smooth_hz: self.smooth_hz,
+                    gravity_hz: self.gravity_hz,
+                    mag_median_s: self.mag_median_s,
+                    mag_mean_s: self.mag_mean_s,
+                },
+                gps: crate::intent::gps::GpsCleaning {
+                    max_accuracy_m: self.gps_max_accuracy_m,
+                    max_speed_mps: self.gps_max_speed_mps,
+                    max_gap_s: self.gps_max_gap_s,
+                    ..d.label.gps
+                },
+                mag: d.label.mag,
+            },
+            checks: SensorChecks {
+                allow_inverted: self.allow_inverted,
+            },
+            video: SampleOptions {
+                fps: self.fps,
+                size: self.image_size,
+                fit: self.fit,
+                max_offset_s: self.max_frame_offset_s,
+            },
+            qa,
+        }
+    }
+}
+
+/// The parameters as recorded in ingest.json.
 pub fn params_json(o: &IngestOptions) -> Value {
-    json!({
-        "horizon_s": o.label.labels.horizon_s,
-        "window_s": o.label.labels.window_s,
-        "threshold_deg": o.label.labels.threshold_deg,
-        "fps": o.label.labels.fps,
-        "heading": o.label.method.to_string(),
-        "smooth_hz": o.label.fused.smooth_hz,
-        "gravity_hz": o.label.fused.gravity_hz,
-        "mag_median_s": o.label.fused.mag_median_s,
-        "mag_mean_s": o.label.fused.mag_mean_s,
-        "gps_max_accuracy_m": o.label.gps.max_accuracy_m,
-        "gps_max_speed_mps": o.label.gps.max_speed_mps,
-        "gps_max_gap_s": o.label.gps.max_gap_s,
-        "allow_inverted": o.checks.allow_inverted,
-        "image_size": o.video.size,
-        "fit": o.video.fit,
-        "max_frame_offset_s": o.video.max_offset_s,
-    })
+    serde_json::to_value(Params::of(o)).expect("params serialise")
+}
+
+/// Measures and judges the curation figures of the up-to-date work dir `out` again, from the
+/// session in `dir` and the parameters in its ingest.json: what `aigd ingest` wrote to qa.json,
+/// with other thresholds `lim`.
+pub fn reassess(
+    dir: &Path,
+    out: &Path,
+    lim: &crate::quality::QaLimits,
+) -> Result<crate::quality::QaReport> {
+    let path = out.join(INGEST_FILE);
+    let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+    #[derive(serde::Deserialize)]
+    struct Record {
+        session_id: String,
+        params: Params,
+        frames: usize,
+        dropped_no_video: usize,
+    }
+    let rec: Record = serde_json::from_slice(&bytes).map_err(|e| {
+        Error::input(
+            Location::at(&path, e.line() as u64, e.column() as u64),
+            format!("not an ingest.json of this aigd version: {e}"),
+            "rebuild the work dir with aigd ingest --force",
+        )
+    })?;
+    let meta = read_meta(dir)?;
+    if meta.session_id != rec.session_id {
+        return Err(Error::input(
+            Location::file(&dir.join("session.json")),
+            format!(
+                "session_id {:?} is not the work dir's {:?}",
+                meta.session_id, rec.session_id
+            ),
+            "give the session directory that this work dir was ingested from",
+        ));
+    }
+    if let Err(why) = up_to_date(dir, &meta, out, &params_json(&rec.params.options(*lim))) {
+        return Err(Error::input(
+            Location::file(out),
+            format!("work dir is out of date: {why}"),
+            "rerun aigd ingest first",
+        ));
+    }
+    let o = rec.params.options(*lim);
+    let session = read_session(dir, o.checks)?;
+    let (labelled, label_report) = label_session(&session, &o.label)?;
+    let video = meta
+        .video
+        .as_ref()
+        .map(|_| (rec.frames, rec.frames + rec.dropped_no_video));
+    Ok(crate::quality::assess(
+        &session,
+        &labelled.frames,
+        labelled.dropped,
+        &label_report,
+        &o.label,
+        video,
+        lim,
+    ))
 }
 
 fn mtime(p: &Path) -> Option<SystemTime> {
@@ -119,6 +253,20 @@ fn up_to_date(
     }
 }
 
+/// Re-judges the qa.json of an up-to-date work dir when it was judged by other thresholds (they
+/// change no label or frame, so nothing else is rebuilt). Whether it was rewritten.
+fn rejudge(out: &Path, lim: &crate::quality::QaLimits) -> Result<bool> {
+    let Some(mut qa) = crate::quality::read_report(out)? else {
+        return Ok(false);
+    };
+    if qa.limits == *lim {
+        return Ok(false);
+    }
+    crate::quality::judge(&mut qa, lim);
+    crate::quality::write_report(out, &qa)?;
+    Ok(true)
+}
+
 /// Ingests one session into `work/<session_id>/`.
 pub fn ingest_session(
     dir: &Path,
@@ -147,6 +295,9 @@ pub fn ingest_session(
             Ok(rec) => {
                 let n = |k: &str| rec[k].as_u64().unwrap_or(0) as usize;
                 report.status = "skipped";
+                if rejudge(&out, &o.qa)? {
+                    report.status = "rejudged";
+                }
                 report.frames = n("frames");
                 report.dropped_outside_coverage = n("dropped_outside_coverage");
                 report.dropped_no_video = n("dropped_no_video");
@@ -225,7 +376,7 @@ pub fn ingest_session(
             meta.video
                 .as_ref()
                 .map(|_| (kept.len(), labelled.frames.len())),
-            &crate::quality::QaLimits::default(),
+            &o.qa,
         );
         let label_meta = json!({ "tool": crate::TOOL, "session_id": id, "scene": meta.scene, "environment": meta.environment, "params": params, "report": label_report });
         let source = label_report.heading_source.to_string();
@@ -240,12 +391,8 @@ pub fn ingest_session(
             &label_meta.to_string(),
         )?;
         write_record(&tmp, &meta, &params, &report, &label_report, video.as_ref())?;
-        let mut v = serde_json::to_value(&qa).expect("qa serialises");
-        v["tool"] = json!(crate::TOOL);
-        let mut text = serde_json::to_string_pretty(&v).expect("qa serialises");
-        text.push('\n');
         let p = tmp.join(QA_FILE);
-        std::fs::write(&p, text).map_err(|e| Error::io(&p, e))?;
+        std::fs::write(&p, crate::quality::to_json(&qa)).map_err(|e| Error::io(&p, e))?;
         replace_dir(&tmp, &out)
     })();
     if result.is_err() {

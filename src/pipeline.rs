@@ -88,34 +88,7 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         ));
     }
     let segs = segments(&sn.t, MAX_GAP_S);
-    let fs = working_rate(&sn.t);
-    let mut tracks: Vec<HeadingTrack> = Vec::with_capacity(segs.len());
-    let mut hard_iron_applied = 0;
-    for seg in &segs {
-        if seg.len() < 2 {
-            continue;
-        }
-        let track = match method {
-            HeadingMethod::Gyro => gyro::estimate(&resample(sn, seg.clone(), fs), &o.fused),
-            HeadingMethod::Compass => compass::estimate(sn, seg.clone(), &fwd),
-            HeadingMethod::Os => crate::heading::os::estimate(
-                s.orientation.as_deref().unwrap_or_default(),
-                sn.t[seg.start],
-                sn.t[seg.end - 1],
-                &fwd,
-            )
-            .smoothed(fs, o.fused.smooth_hz),
-            HeadingMethod::Fused | HeadingMethod::Auto => {
-                let u = resample(sn, seg.clone(), fs);
-                let (track, rep) = fused::estimate(&u, &fwd, &o.fused);
-                hard_iron_applied += rep.hard_iron.applied as usize;
-                track
-            }
-        };
-        if track.t.len() >= 2 {
-            tracks.push(track);
-        }
-    }
+    let (mut tracks, hard_iron_applied) = heading_tracks(s, method, &fwd, &segs, o);
     let start = s
         .meta
         .video
@@ -173,7 +146,7 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         duplicate_rows: sn.duplicate_rows,
         segments: segs.len(),
         gaps: segs.len() - 1,
-        working_rate_hz: fs,
+        working_rate_hz: working_rate(&sn.t),
         native_rate_hz,
         heading_source: method,
         magnetometer: mag,
@@ -183,6 +156,48 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         intent,
     };
     Ok((labelled, report))
+}
+
+/// The heading tracks of `method` (a concrete estimator, not `Auto`) over the gap-free segments
+/// `segs` of the session's sensors, forward axis `fwd`; also the number of segments whose
+/// hard-iron offset was removed (fused only). `--heading os` needs `s.orientation`.
+pub fn heading_tracks(
+    s: &Session,
+    method: HeadingMethod,
+    fwd: &Vector3<f64>,
+    segs: &[std::ops::Range<usize>],
+    o: &LabelOptions,
+) -> (Vec<HeadingTrack>, usize) {
+    let sn = &s.sensors;
+    let fs = working_rate(&sn.t);
+    let mut tracks: Vec<HeadingTrack> = Vec::with_capacity(segs.len());
+    let mut hard_iron_applied = 0;
+    for seg in segs {
+        if seg.len() < 2 {
+            continue;
+        }
+        let track = match method {
+            HeadingMethod::Gyro => gyro::estimate(&resample(sn, seg.clone(), fs), &o.fused),
+            HeadingMethod::Compass => compass::estimate(sn, seg.clone(), fwd),
+            HeadingMethod::Os => crate::heading::os::estimate(
+                s.orientation.as_deref().unwrap_or_default(),
+                sn.t[seg.start],
+                sn.t[seg.end - 1],
+                fwd,
+            )
+            .smoothed(fs, o.fused.smooth_hz),
+            HeadingMethod::Fused | HeadingMethod::Auto => {
+                let u = resample(sn, seg.clone(), fs);
+                let (track, rep) = fused::estimate(&u, fwd, &o.fused);
+                hard_iron_applied += rep.hard_iron.applied as usize;
+                track
+            }
+        };
+        if track.t.len() >= 2 {
+            tracks.push(track);
+        }
+    }
+    (tracks, hard_iron_applied)
 }
 
 /// The median sampling rate, refused when a window of W seconds holds fewer than

@@ -15,6 +15,7 @@ pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
             fit: if a.crop { Fit::Crop } else { Fit::Squash },
             ..SampleOptions::default()
         },
+        qa: a.qa.limits(),
     };
     let jobs = a.jobs.map(usize::from).unwrap_or_else(|| {
         std::thread::available_parallelism()

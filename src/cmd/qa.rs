@@ -1,54 +1,119 @@
 use crate::cli::QaArgs;
-use aigd::ingest::QA_FILE;
+use aigd::ingest::{reassess, QA_FILE};
+use aigd::quality::{judge, read_report, to_json, write_report, QaReport};
+use aigd::write::parquet::read_qa_series;
 use anyhow::Context;
-use serde_json::{json, Value};
+use serde_json::json;
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
 pub fn run(a: &QaArgs) -> anyhow::Result<()> {
-    let mut sessions = Vec::new();
+    let lim = a.qa.limits();
+    let mut sessions = sessions_by_id(&a.sessions)?;
+    let mut judged: Vec<(PathBuf, QaReport)> = Vec::new();
     for labels in super::turns::label_files(&a.work_dirs)? {
-        let dir = labels.parent().unwrap_or(std::path::Path::new("."));
-        let path = dir.join(QA_FILE);
-        let text = std::fs::read(&path).with_context(|| {
-            format!(
-                "{}: missing or unreadable; it is written by aigd ingest from this version on: rerun aigd ingest --force",
-                path.display()
-            )
-        })?;
-        let v: Value = serde_json::from_slice(&text)
-            .with_context(|| format!("{}: not valid JSON", path.display()))?;
-        sessions.push(v);
+        let dir = labels.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let id = dir.file_name().unwrap_or_default().to_string_lossy();
+        let r = match sessions.remove(id.as_ref()) {
+            Some(s) => reassess(&s, &dir, &lim)?,
+            None => {
+                let mut r = read_report(&dir)?.with_context(|| {
+                    format!(
+                        "{}: missing; aigd ingest writes it: rerun aigd ingest, or give the session with --sessions",
+                        dir.join(QA_FILE).display()
+                    )
+                })?;
+                judge(&mut r, &lim);
+                r
+            }
+        };
+        judged.push((dir, r));
     }
+    if let Some((id, dir)) = sessions.into_iter().next() {
+        anyhow::bail!(
+            "--sessions {}: no work dir for session_id {id:?} under the work dirs given",
+            dir.display()
+        );
+    }
+    save(&judged, a.force)?;
+    if let Some(html) = &a.html {
+        let mut pages = Vec::with_capacity(judged.len());
+        for (dir, r) in &judged {
+            pages.push((r.clone(), read_qa_series(&dir.join("labels.parquet"))?));
+        }
+        aigd::write::qa_html::write(html, &pages, a.force)?;
+        eprintln!("qa: wrote {}", html.join("index.html").display());
+    }
+    let reports: Vec<&QaReport> = judged.iter().map(|(_, r)| r).collect();
     if a.json {
-        return super::emit(&json!({ "sessions": sessions }).to_string());
+        return super::emit(&json!({ "sessions": reports }).to_string());
     }
+    super::emit(table(&reports).trim_end())
+}
+
+/// Session directories by their session_id.
+fn sessions_by_id(dirs: &[PathBuf]) -> anyhow::Result<BTreeMap<String, PathBuf>> {
+    let mut out = BTreeMap::new();
+    for d in dirs {
+        let id = aigd::session::read_meta(d)?.session_id;
+        if let Some(other) = out.insert(id.clone(), d.clone()) {
+            anyhow::bail!(
+                "--sessions {} and {}: both are session_id {id:?}",
+                other.display(),
+                d.display()
+            );
+        }
+    }
+    Ok(out)
+}
+
+/// Writes each qa.json that is missing; one that differs from this judgement (other thresholds,
+/// or figures measured again) is replaced only with `force`.
+fn save(judged: &[(PathBuf, QaReport)], force: bool) -> anyhow::Result<()> {
+    let mut differ = Vec::new();
+    for (dir, r) in judged {
+        match std::fs::read(dir.join(QA_FILE)) {
+            Ok(old) if old == to_json(r).as_bytes() => {}
+            Ok(_) if !force => differ.push(r.session_id.as_str()),
+            _ => write_report(dir, r)?,
+        }
+    }
+    if !differ.is_empty() {
+        eprintln!(
+            "qa: {} qa.json differ from this judgement and were left as they are ({}); pass --force to write them",
+            differ.len(),
+            differ.join(", ")
+        );
+    }
+    Ok(())
+}
+
+fn table(reports: &[&QaReport]) -> String {
     let mut out = String::from(
         "session_id            verdict  placement  magnetometer  heading  gps_course_rmse  turn_runs/min  reasons\n",
     );
-    for s in &sessions {
-        let rmse = s["gps_course_rmse_deg"]
-            .as_f64()
-            .map_or("-".to_string(), |r| format!("{r:.1}°"));
-        let reasons: Vec<&str> = s["reasons"]
-            .as_array()
-            .map(|r| r.iter().filter_map(Value::as_str).collect())
-            .unwrap_or_default();
+    for r in reports {
+        let rmse = r
+            .gps_course_rmse_deg
+            .map_or("-".to_string(), |v| format!("{v:.1}°"));
+        let reasons = if r.reasons.is_empty() {
+            "-".to_string()
+        } else {
+            r.reasons.join("; ")
+        };
         let _ = writeln!(
             out,
             "{:<21} {:<8} {:<10} {:<13} {:<8} {:>15} {:>14}  {}",
-            s["session_id"].as_str().unwrap_or("?"),
-            s["verdict"].as_str().unwrap_or("?"),
-            s["placement"]["placement"].as_str().unwrap_or("?"),
-            s["magnetometer"]["status"].as_str().unwrap_or("?"),
-            s["heading_source"].as_str().unwrap_or("?"),
+            r.session_id,
+            r.verdict.to_string(),
+            r.placement.placement.to_string(),
+            r.magnetometer.status.to_string(),
+            r.heading_source.to_string(),
             rmse,
-            format!("{:.1}", s["turn_runs_per_min"].as_f64().unwrap_or(f64::NAN)),
-            if reasons.is_empty() {
-                "-".to_string()
-            } else {
-                reasons.join("; ")
-            }
+            format!("{:.1}", r.turn_runs_per_min),
+            reasons
         );
     }
-    super::emit(out.trim_end())
+    out
 }

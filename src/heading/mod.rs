@@ -75,6 +75,13 @@ impl serde::Serialize for HeadingMethod {
     }
 }
 
+impl<'de> serde::Deserialize<'de> for HeadingMethod {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
 /// Tuning of the fused estimator. Defaults are documented in docs/labels.md.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FusedParams {

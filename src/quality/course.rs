@@ -36,7 +36,7 @@ impl Default for CourseParams {
 }
 
 /// The fit of heading to course.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct CourseFit {
     /// RMS of heading − course − offset (− drift · t) over the windows, degrees.
     pub rmse_deg: f64,
@@ -47,6 +47,45 @@ pub struct CourseFit {
     pub drift_deg_per_s: Option<f64>,
     /// Straight windows walked faster than the minimum speed.
     pub windows: usize,
+    /// From the first window's middle to the last's, s.
+    pub span_s: f64,
+}
+
+/// One straight window walked fast enough: its middle, the mean heading over it and the GPS
+/// course between its end fixes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CourseWindow {
+    pub t: f64,
+    pub heading_deg: f64,
+    pub course_deg: f64,
+}
+
+/// The straight windows of `frames` (`(t, heading_deg)`, time order) along `fixes`: consecutive
+/// pairs of fixes at least `baseline_s` apart, not overlapping, so that their errors are
+/// independent.
+pub fn windows(frames: &[(f64, f64)], fixes: &[Fix], p: &CourseParams) -> Vec<CourseWindow> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < fixes.len() {
+        let Some(j) = (i + 1..fixes.len()).find(|&j| fixes[j].t - fixes[i].t >= p.baseline_s)
+        else {
+            break;
+        };
+        let (a, b) = (&fixes[i], &fixes[j]);
+        let (pa, pb) = (Point::new(a.lon, a.lat), Point::new(b.lon, b.lat));
+        let speed = Haversine.distance(pa, pb) / (b.t - a.t);
+        if speed >= p.min_speed_mps {
+            if let Some(h) = straight_heading(frames, a.t, b.t, p.max_turn_deg) {
+                out.push(CourseWindow {
+                    t: 0.5 * (a.t + b.t),
+                    heading_deg: h,
+                    course_deg: Haversine.bearing(pa, pb),
+                });
+            }
+        }
+        i = j;
+    }
+    out
 }
 
 /// Fits the frames' heading (`(t, heading_deg)` in time order, 2 fps) to the course of `fixes`
@@ -59,25 +98,12 @@ pub fn fit(
     p: &CourseParams,
     drift: bool,
 ) -> Option<CourseFit> {
-    let mut diffs = Vec::new();
-    let mut times = Vec::new();
-    let mut i = 0;
-    while i < fixes.len() {
-        let Some(j) = (i + 1..fixes.len()).find(|&j| fixes[j].t - fixes[i].t >= p.baseline_s)
-        else {
-            break;
-        };
-        let (a, b) = (&fixes[i], &fixes[j]);
-        let (pa, pb) = (Point::new(a.lon, a.lat), Point::new(b.lon, b.lat));
-        let speed = Haversine.distance(pa, pb) / (b.t - a.t);
-        if speed >= p.min_speed_mps {
-            if let Some(h) = straight_heading(frames, a.t, b.t, p.max_turn_deg) {
-                diffs.push(wrap180(h - Haversine.bearing(pa, pb)));
-                times.push(0.5 * (a.t + b.t));
-            }
-        }
-        i = j; // windows do not overlap, so their errors are independent
-    }
+    let w = windows(frames, fixes, p);
+    let diffs: Vec<f64> = w
+        .iter()
+        .map(|w| wrap180(w.heading_deg - w.course_deg))
+        .collect();
+    let times: Vec<f64> = w.iter().map(|w| w.t).collect();
     if diffs.len() < p.min_windows.max(1) {
         return None;
     }
@@ -94,6 +120,7 @@ pub fn fit(
             offset_deg: offset,
             drift_deg_per_s: None,
             windows: diffs.len(),
+            span_s: times[times.len() - 1] - times[0],
         });
     }
     // Unwrap the differences in time order, then fit offset + drift by least squares.
@@ -122,6 +149,7 @@ pub fn fit(
         offset_deg: wrap180(offset + um),
         drift_deg_per_s: Some(slope),
         windows: diffs.len(),
+        span_s: times[times.len() - 1] - times[0],
     })
 }
 
@@ -150,7 +178,7 @@ fn straight_heading(frames: &[(f64, f64)], a: f64, b: f64, max_turn_deg: f64) ->
 }
 
 /// Circular mean of angles in degrees, in (−180, 180].
-fn circular_mean(v: &[f64]) -> f64 {
+pub fn circular_mean(v: &[f64]) -> f64 {
     let (s, c) = v.iter().fold((0.0, 0.0), |(s, c), d: &f64| {
         (s + d.to_radians().sin(), c + d.to_radians().cos())
     });

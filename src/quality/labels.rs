@@ -5,7 +5,7 @@
 use crate::labels::{turn_runs, Frame, Turn};
 use serde::Serialize;
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct LabelFigures {
     pub frames: usize,
     /// Turn runs (maximal runs of LEFT or of RIGHT frames) per minute of labelled frames.

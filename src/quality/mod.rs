@@ -4,24 +4,31 @@
 //! figures (`labels.rs`) and the time coverage. `aigd ingest` writes them to each work dir's
 //! qa.json (schemas/qa.schema.json); docs/quality.md gives the thresholds and their reasons.
 
+pub mod agreement;
+pub mod bias;
 pub mod course;
 pub mod labels;
 pub mod placement;
+pub mod report;
 
+use crate::error::{Error, Location, Result};
 use crate::heading::HeadingMethod;
 use crate::intent::gps::clean;
 use crate::labels::Frame;
 use crate::pipeline::{LabelOptions, LabelReport};
 use crate::sensors::magnetometer::MagHealth;
 use crate::session::Session;
+use agreement::{Agreement, AgreementParams};
+use bias::{BiasParams, GyroBias};
 use course::{CourseFit, CourseParams};
 use labels::LabelFigures;
 use placement::{Placement, PlacementLimits, PlacementReport};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt;
+use std::path::Path;
 
 /// The verdict on a session.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Verdict {
     Good,
@@ -39,37 +46,51 @@ impl fmt::Display for Verdict {
     }
 }
 
-/// The verdict and reasons of a session work dir's qa.json, when it has one.
-pub fn read_verdict(
-    work_dir: &std::path::Path,
-) -> crate::error::Result<Option<(Verdict, Vec<String>)>> {
+/// The qa.json of a session work dir, when it has one.
+pub fn read_report(work_dir: &Path) -> Result<Option<QaReport>> {
     let path = work_dir.join(crate::ingest::QA_FILE);
     let bytes = match std::fs::read(&path) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(crate::error::Error::io(&path, e)),
+        Err(e) => return Err(Error::io(&path, e)),
     };
-    #[derive(serde::Deserialize)]
-    struct Qa {
-        verdict: Verdict,
-        #[serde(default)]
-        reasons: Vec<String>,
-    }
-    let q: Qa = serde_json::from_slice(&bytes).map_err(|e| {
-        crate::error::Error::input(
-            crate::error::Location::at(&path, e.line() as u64, e.column() as u64),
-            format!("not a qa.json: {e}"),
+    serde_json::from_slice(&bytes).map(Some).map_err(|e| {
+        Error::input(
+            Location::at(&path, e.line() as u64, e.column() as u64),
+            format!("not a qa.json of this aigd version: {e}"),
             "rebuild the work dir with aigd ingest --force",
         )
-    })?;
-    Ok(Some((q.verdict, q.reasons)))
+    })
 }
 
-/// Thresholds of the verdict. Defaults are documented, with their reasons, in docs/quality.md.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The verdict and reasons of a session work dir's qa.json, when it has one.
+pub fn read_verdict(work_dir: &Path) -> Result<Option<(Verdict, Vec<String>)>> {
+    Ok(read_report(work_dir)?.map(|r| (r.verdict, r.reasons)))
+}
+
+/// qa.json's text: the report and the tool that made it, pretty-printed, newline-terminated.
+pub fn to_json(r: &QaReport) -> String {
+    let mut v = serde_json::to_value(r).expect("qa serialises");
+    v["tool"] = serde_json::json!(crate::TOOL);
+    let mut text = serde_json::to_string_pretty(&v).expect("qa serialises");
+    text.push('\n');
+    text
+}
+
+/// Writes `r` to `work_dir`'s qa.json atomically, replacing the old one.
+pub fn write_report(work_dir: &Path, r: &QaReport) -> Result<()> {
+    let path = work_dir.join(crate::ingest::QA_FILE);
+    crate::write::atomic::write_atomic(&path, true, |w| {
+        std::io::Write::write_all(w, to_json(r).as_bytes()).map_err(|e| Error::io(&path, e))
+    })
+}
+
+/// Thresholds of the verdict: `aigd ingest` and `aigd qa` take each as a `--qa-*` flag. They
+/// are recorded in qa.json, and `aigd qa` re-judges stored figures with other ones. Defaults
+/// are documented, with the measurements behind them, in docs/quality.md.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct QaLimits {
     pub placement: PlacementLimits,
-    pub course: CourseParams,
     /// GPS-course RMS above this needs a look, degrees.
     pub course_review_deg: f64,
     /// GPS-course RMS above this rejects: the GPS or the heading belongs to another walk.
@@ -82,25 +103,32 @@ pub struct QaLimits {
     pub one_frame_review: f64,
     /// With video, a share of labelled frames with a video frame below this needs a look.
     pub video_coverage_review: f64,
+    /// The heading used disagreeing with an estimator on another sensor (the phone's own
+    /// orientation against the magnetometer) by more than this RMS on straight stretches needs
+    /// a look, degrees.
+    pub agreement_review_deg: f64,
+    /// A gyro bias above this (absolute, deg/s) needs a look when the heading uses the gyro.
+    pub gyro_bias_review_deg_s: f64,
 }
 
 impl Default for QaLimits {
     fn default() -> Self {
         QaLimits {
             placement: PlacementLimits::default(),
-            course: CourseParams::default(),
             course_review_deg: 30.0,
             course_reject_deg: 50.0,
             turn_share_review: 0.4,
             turn_share_reject: 0.6,
             one_frame_review: 0.5,
             video_coverage_review: 0.5,
+            agreement_review_deg: 25.0,
+            gyro_bias_review_deg_s: 2.0,
         }
     }
 }
 
 /// Sensor time coverage.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TimeFigures {
     pub segments: usize,
     /// Gaps longer than 1 s.
@@ -110,7 +138,7 @@ pub struct TimeFigures {
 }
 
 /// What qa.json holds for one session.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct QaReport {
     pub session_id: String,
     pub verdict: Verdict,
@@ -123,6 +151,10 @@ pub struct QaReport {
     /// enough straight stretches.
     pub gps_course_rmse_deg: Option<f64>,
     pub gps_course: Option<CourseFit>,
+    /// The absolute heading estimators against each other on straight stretches.
+    pub heading_agreement: Vec<Agreement>,
+    /// The gyro bias about gravity; null without the evidence for one.
+    pub gyro_bias: Option<GyroBias>,
     pub turn_runs_per_min: f64,
     pub labels: LabelFigures,
     pub time: TimeFigures,
@@ -130,9 +162,11 @@ pub struct QaReport {
     pub video_coverage: Option<f64>,
     /// The video–sensor offset estimate, once it is measured (issue 13); null until then.
     pub video_offset_s: Option<f64>,
+    /// The thresholds the verdict was judged by.
+    pub limits: QaLimits,
 }
 
-/// Assesses a labelled session.
+/// Assesses a labelled session: measures its figures, then judges them by `lim`.
 /// `video` is (labelled frames with a video frame, labelled frames) for a session with video.
 pub fn assess(
     s: &Session,
@@ -148,28 +182,109 @@ pub fn assess(
         let fixes = clean(fixes, &o.gps).fixes;
         let f: Vec<(f64, f64)> = frames.iter().map(|f| (f.t, f.heading_deg)).collect();
         let drift = rep.heading_source == HeadingMethod::Gyro;
-        course::fit(&f, &fixes, &lim.course, drift)
+        course::fit(&f, &fixes, &CourseParams::default(), drift)
     });
+    let fwd = rep
+        .forward_axis
+        .parse::<crate::session::Axis>()
+        .map(|a| a.vector())
+        .ok();
+    let methods = agreement::estimators(s, rep.magnetometer.status);
+    let heading_agreement = fwd.map_or_else(Vec::new, |fwd| {
+        agreement::measure(s, frames, &fwd, &methods, o, &AgreementParams::default())
+    });
+    let gyro_bias = gyro_bias(s, fwd, rep, o, course.as_ref());
     let figures = labels::figures(frames, o.labels.fps);
+    let video_coverage = video.map(|(with, all)| {
+        if all == 0 {
+            0.0
+        } else {
+            with as f64 / all as f64
+        }
+    });
+    let mut r = QaReport {
+        session_id: s.meta.session_id.clone(),
+        verdict: Verdict::Good,
+        reasons: Vec::new(),
+        placement,
+        magnetometer: rep.magnetometer.clone(),
+        heading_source: rep.heading_source,
+        gps_course_rmse_deg: course.map(|c| c.rmse_deg),
+        gps_course: course,
+        heading_agreement,
+        gyro_bias,
+        turn_runs_per_min: figures.turn_runs_per_min,
+        labels: figures,
+        time: TimeFigures {
+            segments: rep.segments,
+            gaps: rep.gaps,
+            dropped_outside_coverage: dropped,
+        },
+        video_coverage,
+        video_offset_s: None,
+        limits: *lim,
+    };
+    judge(&mut r, lim);
+    r
+}
+
+/// The gyro bias from the most direct evidence the session has: still stretches, else the
+/// compass, else (gyro-only outdoors) the drift against the GPS course.
+fn gyro_bias(
+    s: &Session,
+    fwd: Option<nalgebra::Vector3<f64>>,
+    rep: &LabelReport,
+    o: &LabelOptions,
+    course: Option<&CourseFit>,
+) -> Option<GyroBias> {
+    let p = BiasParams::default();
+    if let Some(b) = bias::stationary(&s.sensors, &o.fused, &p) {
+        return Some(b);
+    }
+    if let (true, Some(fwd)) = (rep.magnetometer.usable(), fwd) {
+        if let Some(b) = bias::against_compass(&s.sensors, &fwd, &o.fused, &p) {
+            return Some(b);
+        }
+    }
+    let c = course?;
+    Some(GyroBias {
+        deg_per_s: c.drift_deg_per_s?,
+        method: bias::BiasMethod::GpsCourse,
+        evidence_s: c.span_s,
+    })
+}
+
+/// Sets the verdict, the reasons and the placement class of `r` from its figures by `lim`.
+/// Pure: `aigd qa` re-judges stored reports with other limits.
+pub fn judge(r: &mut QaReport, lim: &QaLimits) {
+    let p = &mut r.placement;
+    p.placement = placement::class_of(
+        p.up_from_screen_normal_deg,
+        p.swing_deg.unwrap_or(f64::NAN),
+        &lim.placement,
+    );
+    let swing = p
+        .swing_deg
+        .map_or("unmeasured".into(), |s| format!("{s:.0}°"));
     let mut reasons: Vec<(Verdict, String)> = Vec::new();
-    match placement.placement {
+    match p.placement {
         Placement::Pocket | Placement::Swing => reasons.push((
             Verdict::Review,
             format!(
-                "placement {}: the attitude swings {:.0}° at the stride rate, so the camera does not face the walking direction",
-                placement.placement, placement.swing_deg
+                "placement {}: the attitude swings {swing} at the stride rate, so the camera does not face the walking direction",
+                p.placement
             ),
         )),
         Placement::Unknown => reasons.push((
             Verdict::Review,
             format!(
-                "placement unknown: gravity {:.0}° from the screen normal with a {:.0}° swing",
-                placement.up_from_screen_normal_deg, placement.swing_deg
+                "placement unknown: gravity {:.0}° from the screen normal with a swing {swing}",
+                p.up_from_screen_normal_deg
             ),
         )),
         Placement::Chest | Placement::Hand => {}
     }
-    if let Some(c) = &course {
+    if let Some(c) = &r.gps_course {
         let v = if c.rmse_deg > lim.course_reject_deg {
             Some(Verdict::Reject)
         } else if c.rmse_deg > lim.course_review_deg {
@@ -187,7 +302,38 @@ pub fn assess(
             ));
         }
     }
-    let share = figures.turn_frame_share;
+    let used = r.heading_source;
+    for a in &r.heading_agreement {
+        // Only estimators on different sensors check each other: fused and compass share the
+        // magnetometer, so their agreement is reported but not judged.
+        let involves_used = a.a == used || a.b == used;
+        let independent = (a.a == HeadingMethod::Os) != (a.b == HeadingMethod::Os);
+        if involves_used && independent && a.rmse_deg > lim.agreement_review_deg {
+            reasons.push((
+                Verdict::Review,
+                format!(
+                    "the {} and {} headings differ by {:.0}° RMS over {} straight frames (offset {:.0}° removed)",
+                    a.a, a.b, a.rmse_deg, a.frames, a.offset_deg
+                ),
+            ));
+        }
+    }
+    let gyro_used = matches!(used, HeadingMethod::Gyro | HeadingMethod::Fused);
+    if let (true, Some(b)) = (gyro_used, &r.gyro_bias) {
+        if b.deg_per_s.abs() > lim.gyro_bias_review_deg_s {
+            reasons.push((
+                Verdict::Review,
+                format!(
+                    "the gyro drifts {:.2}°/s about gravity ({} estimate over {:.0} s): each 0.5 s heading change is off by {:.1}°",
+                    b.deg_per_s,
+                    b.method,
+                    b.evidence_s,
+                    0.5 * b.deg_per_s.abs()
+                ),
+            ));
+        }
+    }
+    let share = r.labels.turn_frame_share;
     if share > lim.turn_share_review {
         let v = if share > lim.turn_share_reject {
             Verdict::Reject
@@ -202,23 +348,16 @@ pub fn assess(
             ),
         ));
     }
-    if figures.one_frame_run_share > lim.one_frame_review {
+    if r.labels.one_frame_run_share > lim.one_frame_review {
         reasons.push((
             Verdict::Review,
             format!(
                 "{:.0}% of turn runs are one frame long: the heading flickers",
-                100.0 * figures.one_frame_run_share
+                100.0 * r.labels.one_frame_run_share
             ),
         ));
     }
-    let video_coverage = video.map(|(with, all)| {
-        if all == 0 {
-            0.0
-        } else {
-            with as f64 / all as f64
-        }
-    });
-    if let Some(c) = video_coverage.filter(|c| *c < lim.video_coverage_review) {
+    if let Some(c) = r.video_coverage.filter(|c| *c < lim.video_coverage_review) {
         reasons.push((
             Verdict::Review,
             format!(
@@ -227,28 +366,11 @@ pub fn assess(
             ),
         ));
     }
-    let verdict = reasons
+    r.verdict = reasons
         .iter()
         .map(|(v, _)| *v)
         .max()
         .unwrap_or(Verdict::Good);
-    QaReport {
-        session_id: s.meta.session_id.clone(),
-        verdict,
-        reasons: reasons.into_iter().map(|(_, r)| r).collect(),
-        placement,
-        magnetometer: rep.magnetometer.clone(),
-        heading_source: rep.heading_source,
-        gps_course_rmse_deg: course.map(|c| c.rmse_deg),
-        gps_course: course,
-        turn_runs_per_min: figures.turn_runs_per_min,
-        labels: figures,
-        time: TimeFigures {
-            segments: rep.segments,
-            gaps: rep.gaps,
-            dropped_outside_coverage: dropped,
-        },
-        video_coverage,
-        video_offset_s: None,
-    }
+    r.reasons = reasons.into_iter().map(|(_, s)| s).collect();
+    r.limits = *lim;
 }

@@ -26,7 +26,7 @@ use serde::Serialize;
 use std::fmt;
 
 /// How the phone was carried.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Placement {
     /// Upright or slightly tilted, forward axis horizontal, small swing: the paper's setting.
@@ -54,7 +54,7 @@ impl fmt::Display for Placement {
 }
 
 /// Thresholds of the classes, degrees. Defaults are documented in docs/quality.md.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct PlacementLimits {
     /// Gravity within this of the screen normal (device ±z) is a phone held in front.
     pub screen_up_deg: f64,
@@ -75,15 +75,16 @@ impl Default for PlacementLimits {
 }
 
 /// The class and the evidence behind it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct PlacementReport {
     pub placement: Placement,
     /// Mean gravity direction in the phone frame (unit vector, Android convention: up).
     pub up_device: [f64; 3],
     /// Angle between gravity and the screen normal (device ±z), degrees.
     pub up_from_screen_normal_deg: f64,
-    /// 95th percentile of the gait-band attitude swing, degrees.
-    pub swing_deg: f64,
+    /// 95th percentile of the gait-band attitude swing, degrees; null when no gap-free stretch
+    /// is long enough (8 s) to see a stride.
+    pub swing_deg: Option<f64>,
 }
 
 /// Classifies the placement of a recording.
@@ -92,7 +93,20 @@ pub fn classify(s: &Sensors, lim: &PlacementLimits) -> PlacementReport {
     let up = mean.try_normalize(1e-9).unwrap_or_else(Vector3::z);
     let from_z = up.z.abs().clamp(0.0, 1.0).acos().to_degrees();
     let swing_deg = swing(s);
-    let placement = if !swing_deg.is_finite() {
+    let placement = class_of(from_z, swing_deg, lim);
+    PlacementReport {
+        placement,
+        up_device: [up.x, up.y, up.z],
+        up_from_screen_normal_deg: from_z,
+        swing_deg: swing_deg.is_finite().then_some(swing_deg),
+    }
+}
+
+/// The class of a phone whose gravity is `from_z` degrees from the screen normal and whose
+/// gait-band attitude swings `swing_deg` (NaN: not measured). Pure, so that `aigd qa` can
+/// re-judge stored figures with other limits.
+pub fn class_of(from_z: f64, swing_deg: f64, lim: &PlacementLimits) -> Placement {
+    if !swing_deg.is_finite() {
         Placement::Unknown
     } else if swing_deg <= lim.steady_deg {
         if from_z <= lim.screen_up_deg {
@@ -107,12 +121,6 @@ pub fn classify(s: &Sensors, lim: &PlacementLimits) -> PlacementReport {
         Placement::Pocket
     } else {
         Placement::Swing
-    };
-    PlacementReport {
-        placement,
-        up_device: [up.x, up.y, up.z],
-        up_from_screen_normal_deg: from_z,
-        swing_deg,
     }
 }
 

@@ -23,7 +23,7 @@ use serde::Serialize;
 use std::fmt;
 
 /// The verdict.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum MagStatus {
     /// Usable: the fused heading may use it.
@@ -79,7 +79,7 @@ impl Default for MagLimits {
 }
 
 /// The figures behind the verdict, for reports (ingest.json, `aigd qa`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct MagHealth {
     pub status: MagStatus,
     /// Median |B| as recorded, µT.

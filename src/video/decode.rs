@@ -10,7 +10,7 @@ use serde::Serialize;
 use std::path::Path;
 
 /// How a frame is fitted into the square.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Fit {
     /// Scale the whole frame to the square, changing its aspect: keeps the whole field of view,

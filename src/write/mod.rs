@@ -2,4 +2,5 @@
 
 pub mod atomic;
 pub mod parquet;
+pub mod qa_html;
 pub mod session;

@@ -365,3 +365,39 @@ pub fn read_frame_pngs(path: &Path) -> Result<Vec<(u32, Vec<u8>)>> {
         .filter_map(|i| Some((fi.get(i)?, bytes.get(i)?.to_vec())))
         .collect())
 }
+
+/// Reads what the `aigd qa --html` plot of a session needs from its labels.parquet: per frame,
+/// the time, heading, automatic label and GPS position.
+pub fn read_qa_series(path: &Path) -> Result<crate::quality::report::Series> {
+    let (_, frames, _) = read_labels(path)?;
+    let bad = |m: String| {
+        Error::input(
+            crate::error::Location::file(path),
+            m,
+            "rebuild it with aigd ingest",
+        )
+    };
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let df = ParquetReader::new(file)
+        .with_columns(Some(vec!["gps_lat".into(), "gps_lon".into()]))
+        .finish()
+        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
+    let col = |n: &str| -> Result<Series> {
+        Ok(df
+            .column(n)
+            .map_err(|_| bad(format!("no column {n:?}")))?
+            .as_materialized_series()
+            .clone())
+    };
+    let (lat, lon) = (col("gps_lat")?, col("gps_lon")?);
+    let typed = |e: PolarsError| bad(format!("unexpected column type: {e}"));
+    let (lat, lon) = (lat.f64().map_err(typed)?, lon.f64().map_err(typed)?);
+    Ok(crate::quality::report::Series {
+        t: frames.iter().map(|f| f.t).collect(),
+        heading_deg: frames.iter().map(|f| f.heading_deg).collect(),
+        turn: frames.iter().map(|f| f.turn).collect(),
+        position: (0..df.height())
+            .map(|i| lat.get(i).zip(lon.get(i)))
+            .collect(),
+    })
+}

@@ -125,6 +125,7 @@ pub fn read_labels(path: &Path) -> (Vec<LabelRow>, serde_json::Value) {
 #[derive(Debug, Clone)]
 pub struct TruthRow {
     pub frame_index: u32,
+    pub heading_deg: f64,
     pub delta_deg: f64,
     pub label: char,
 }
@@ -142,6 +143,7 @@ pub fn read_truth(path: &Path) -> Vec<TruthRow> {
             let f: Vec<&str> = l.split(',').collect();
             TruthRow {
                 frame_index: f[0].parse().unwrap(),
+                heading_deg: f[2].parse().unwrap(),
                 delta_deg: f[3].parse().unwrap(),
                 label: f[4].chars().next().unwrap(),
             }

@@ -15,6 +15,9 @@ usage: make_sensorlogger.py SESSION_DIR OUT_DIR PLATFORM [options]
   --orientation       write Orientation.csv: the device-to-world (east, north, up) quaternion
                       from 1 s averages of gravity and the magnetometer (TRIAD), as an OS
                       fusion would give on a calm walk, and yaw (radians, the platform's sense)
+  --orientation-yaw-error DEG
+                      with --orientation: turn its heading by DEG·sin(2π·t / 40 s), as an OS
+                      fusion misled by a disturbed field would
   --timed-metadata MS with --camera: add the timed-metadata track (add_timed_metadata.py) and
                       name the file MS milliseconds before the video's real start, as the app
                       names it at the session start
@@ -76,6 +79,7 @@ def main(argv):
     ap.add_argument("--mag-every", type=int, default=1)
     ap.add_argument("--camera", action="store_true")
     ap.add_argument("--orientation", action="store_true")
+    ap.add_argument("--orientation-yaw-error", type=float, default=0.0, dest="yaw_error")
     ap.add_argument("--timed-metadata", type=int, dest="early_ms")
     ap.add_argument("--no-magnetometer", dest="with_mag", action="store_false")
     ap.add_argument("--only-total", action="store_true")
@@ -167,6 +171,9 @@ def main(argv):
             up = unit(grav[j])
             east = unit(cross(m, up))
             north = cross(up, east)
+            e = math.radians(a.yaw_error) * math.sin(2 * math.pi * (t[j] - t[0]) / 40.0)
+            east, north = ([math.cos(e) * x - math.sin(e) * y for x, y in zip(east, north)],
+                           [math.sin(e) * x + math.cos(e) * y for x, y in zip(east, north)])
             quats.append(quat_from_rows(east, north, up))
             # Yaw of the device's y axis: clockwise from north on Android, counter-clockwise on iOS.
             h = math.atan2(east[1], north[1])
