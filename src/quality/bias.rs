@@ -121,15 +121,13 @@ pub fn against_compass(
             continue;
         }
         let u = resample(s, seg, fs);
-        let Some(mag) = u.mag.as_ref() else {
-            return None;
-        };
+        let mag = u.mag.as_ref()?;
         let g = gyro::integrate(&u, fused);
         let mean_up = g.up.iter().sum::<Vector3<f64>>() / g.up.len() as f64;
         let offset = fit_hard_iron(mag, &mean_up).offset;
         let (mut ts, mut d) = (Vec::new(), Vec::new());
-        for i in 0..u.len() {
-            let h = world_frame(&g.up[i], &(mag[i] - offset)).and_then(|r| heading_deg(&r, fwd));
+        for (i, m) in mag.iter().enumerate() {
+            let h = world_frame(&g.up[i], &(m - offset)).and_then(|r| heading_deg(&r, fwd));
             if let Some(h) = h {
                 ts.push(g.t[i]);
                 // Gyro minus compass: the gyro's drift, plus compass noise.
