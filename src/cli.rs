@@ -31,6 +31,9 @@ pub enum Command {
     /// Report each ingested session's curation verdict (good, review, reject) and its reasons,
     /// from the qa.json that aigd ingest writes.
     Qa(QaArgs),
+    /// Estimate each session's video–sensor offset from the data (image pan against gyro yaw
+    /// rate); --apply corrects video.start_time in session.json.
+    Sync(SyncArgs),
     /// Write review sheets (PNG per turn, frames and heading) and an offline index.html.
     Review(ReviewArgs),
     /// Apply an annotators' relabel file (multi-label turns) to labels.parquet in work dirs.
@@ -257,10 +260,37 @@ pub struct IngestArgs {
     /// Centre-crop frames to a square instead of squashing the whole view into it.
     #[arg(long)]
     pub crop: bool,
+    /// A known correction added to video.start_time, seconds (one session at a time; recorded
+    /// in ingest.json). `aigd sync` measures one; `aigd sync --apply` writes it into session.json
+    /// instead.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub video_start_correction: Option<f64>,
     #[command(flatten)]
     pub params: LabelParamArgs,
     #[command(flatten)]
     pub qa: QaLimitArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct SyncArgs {
+    /// Session directories with video.
+    #[arg(required = true)]
+    pub sessions: Vec<PathBuf>,
+    /// Print one JSON object, {"sessions": [...]}, instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the corrected video.start_time into session.json, keeping the old value and the
+    /// estimate under video.sync. Sessions without an estimate, or already within a quarter
+    /// frame, are left as they are.
+    #[arg(long)]
+    pub apply: bool,
+    /// Lags searched, ± seconds.
+    #[arg(long = "max-lag", default_value_t = 2.0, value_name = "S")]
+    pub max_lag_s: f64,
+    /// Nominal horizontal field of view of the upright video, degrees (the offset does not
+    /// depend on it; the reported field-of-view estimate is relative to it).
+    #[arg(long = "fov", default_value_t = 65.0, value_name = "DEG")]
+    pub fov_deg: f64,
 }
 
 #[derive(Debug, Args)]
@@ -317,6 +347,9 @@ pub struct QaLimitArgs {
     /// Share of labelled frames with a video frame below which a session needs review.
     #[arg(long, default_value_t = 0.5)]
     pub qa_video_coverage_review: f64,
+    /// Measured video–sensor offset above which a session needs review, seconds.
+    #[arg(long, default_value_t = 0.25)]
+    pub qa_video_offset_review: f64,
     /// RMS disagreement, on straight stretches, between the heading used and an estimator on
     /// another sensor above which a session needs review, degrees.
     #[arg(long, default_value_t = 25.0)]
@@ -341,6 +374,7 @@ impl QaLimitArgs {
             turn_share_reject: self.qa_turn_share_reject,
             one_frame_review: self.qa_one_frame_review,
             video_coverage_review: self.qa_video_coverage_review,
+            video_offset_review_s: self.qa_video_offset_review,
             agreement_review_deg: self.qa_agreement_review_deg,
             gyro_bias_review_deg_s: self.qa_gyro_bias_review,
         }
@@ -486,6 +520,13 @@ pub struct SynthArgs {
     /// Width and height of the test video.
     #[arg(long, default_value = "320x240", value_parser = frame_size)]
     pub video_size: (u32, u32),
+    /// Make the test video a panorama seen through the camera's heading (the picture pans as
+    /// the walker turns and sways), for the sync estimate, instead of the frame-number code.
+    #[arg(long, requires = "video")]
+    pub video_pan: bool,
+    /// Horizontal field of view of the panning video, degrees.
+    #[arg(long, default_value_t = 65.0, requires = "video_pan")]
+    pub video_fov: f64,
     /// Replace existing session directories.
     #[arg(long)]
     pub force: bool,

@@ -28,6 +28,11 @@ pub struct IngestOptions {
     /// The curation verdict's thresholds; recorded in qa.json, not in `params` (they change no
     /// label or frame).
     pub qa: crate::quality::QaLimits,
+    /// A known correction added to `video.start_time` (`--video-start-correction`, one session
+    /// at a time); recorded in ingest.json outside `params`.
+    pub video_start_correction_s: f64,
+    /// Tuning of the video–sensor offset estimate (recorded with it, outside `params`).
+    pub sync: crate::sync::SyncParams,
 }
 
 /// What happened to one session.
@@ -132,8 +137,10 @@ impl Params {
                 size: self.image_size,
                 fit: self.fit,
                 max_offset_s: self.max_frame_offset_s,
+                ..d.video
             },
             qa,
+            ..d
         }
     }
 }
@@ -159,6 +166,10 @@ pub fn reassess(
         params: Params,
         frames: usize,
         dropped_no_video: usize,
+        #[serde(default)]
+        video_start_correction_s: f64,
+        #[serde(default)]
+        sync: Option<crate::sync::SyncEstimate>,
     }
     let rec: Record = serde_json::from_slice(&bytes).map_err(|e| {
         Error::input(
@@ -178,7 +189,14 @@ pub fn reassess(
             "give the session directory that this work dir was ingested from",
         ));
     }
-    if let Err(why) = up_to_date(dir, &meta, out, &params_json(&rec.params.options(*lim))) {
+    let correction = rec.video_start_correction_s;
+    if let Err(why) = up_to_date(
+        dir,
+        &meta,
+        out,
+        &params_json(&rec.params.options(*lim)),
+        correction,
+    ) {
         return Err(Error::input(
             Location::file(out),
             format!("work dir is out of date: {why}"),
@@ -186,12 +204,14 @@ pub fn reassess(
         ));
     }
     let o = rec.params.options(*lim);
-    let session = read_session(dir, o.checks)?;
+    let mut session = read_session(dir, o.checks)?;
+    correct_start(&mut session.meta, correction);
     let (labelled, label_report) = label_session(&session, &o.label)?;
-    let video = meta
-        .video
-        .as_ref()
-        .map(|_| (rec.frames, rec.frames + rec.dropped_no_video));
+    let video = meta.video.as_ref().map(|_| crate::quality::VideoFigures {
+        with_frame: rec.frames,
+        labelled: rec.frames + rec.dropped_no_video,
+        sync: rec.sync.clone(),
+    });
     Ok(crate::quality::assess(
         &session,
         &labelled.frames,
@@ -214,6 +234,7 @@ fn up_to_date(
     meta: &SessionMeta,
     out: &Path,
     params: &Value,
+    correction: f64,
 ) -> std::result::Result<Value, String> {
     let record: Value = match std::fs::read(out.join(INGEST_FILE))
         .ok()
@@ -224,6 +245,12 @@ fn up_to_date(
     };
     if record["params"] != *params || record["tool"] != crate::TOOL {
         return Err("it was made with other parameters or another aigd version".into());
+    }
+    let made_with = record["video_start_correction_s"].as_f64().unwrap_or(0.0);
+    if made_with != correction {
+        return Err(format!(
+            "it was made with --video-start-correction {made_with}, not {correction}"
+        ));
     }
     let mut inputs = vec![dir.join("session.json"), dir.join("sensors.csv")];
     let mut outputs = vec![
@@ -267,6 +294,13 @@ fn rejudge(out: &Path, lim: &crate::quality::QaLimits) -> Result<bool> {
     Ok(true)
 }
 
+/// Adds a known correction to the video's start.
+fn correct_start(meta: &mut SessionMeta, correction: f64) {
+    if let Some(v) = meta.video.as_mut() {
+        v.start_time += correction;
+    }
+}
+
 /// Ingests one session into `work/<session_id>/`.
 pub fn ingest_session(
     dir: &Path,
@@ -274,7 +308,8 @@ pub fn ingest_session(
     o: &IngestOptions,
     force: bool,
 ) -> Result<IngestReport> {
-    let meta = read_meta(dir)?;
+    let mut meta = read_meta(dir)?;
+    correct_start(&mut meta, o.video_start_correction_s);
     let id = meta.session_id.clone();
     let out = work.join(&id);
     let params = params_json(o);
@@ -291,7 +326,7 @@ pub fn ingest_session(
         video_seconds: 0.0,
     };
     if out.exists() && !force {
-        match up_to_date(dir, &meta, &out, &params) {
+        match up_to_date(dir, &meta, &out, &params, o.video_start_correction_s) {
             Ok(rec) => {
                 let n = |k: &str| rec[k].as_u64().unwrap_or(0) as usize;
                 report.status = "skipped";
@@ -315,7 +350,8 @@ pub fn ingest_session(
     }
 
     let started = Instant::now();
-    let session = read_session(dir, o.checks)?;
+    let mut session = read_session(dir, o.checks)?;
+    correct_start(&mut session.meta, o.video_start_correction_s);
     let (labelled, label_report) = label_session(&session, &o.label)?;
     for w in label_report
         .warnings
@@ -367,15 +403,22 @@ pub fn ingest_session(
             }
         };
         report.frames = kept.len();
+        // The video–sensor offset, from the image motion of the same decoding pass.
+        let sync = video.as_ref().zip(meta.video.as_ref()).map(|(vr, v)| {
+            let rates = crate::sync::yaw_rates(&session.sensors, &o.label.fused);
+            crate::sync::estimate(&vr.motion, v.start_time, &rates, &o.sync)
+        });
         let qa = crate::quality::assess(
             &session,
             &labelled.frames,
             labelled.dropped,
             &label_report,
             &o.label,
-            meta.video
-                .as_ref()
-                .map(|_| (kept.len(), labelled.frames.len())),
+            meta.video.as_ref().map(|_| crate::quality::VideoFigures {
+                with_frame: kept.len(),
+                labelled: labelled.frames.len(),
+                sync: sync.clone(),
+            }),
             &o.qa,
         );
         let label_meta = json!({ "tool": crate::TOOL, "session_id": id, "scene": meta.scene, "environment": meta.environment, "params": params, "report": label_report });
@@ -390,7 +433,16 @@ pub fn ingest_session(
             &mut df,
             &label_meta.to_string(),
         )?;
-        write_record(&tmp, &meta, &params, &report, &label_report, video.as_ref())?;
+        write_record(
+            &tmp,
+            &meta,
+            &params,
+            &report,
+            &label_report,
+            video.as_ref(),
+            sync.as_ref(),
+            o.video_start_correction_s,
+        )?;
         let p = tmp.join(QA_FILE);
         std::fs::write(&p, crate::quality::to_json(&qa)).map_err(|e| Error::io(&p, e))?;
         replace_dir(&tmp, &out)
@@ -418,7 +470,11 @@ fn frames_for(
     let mut writer = FramesWriter::create(&frames_path, id, &meta)?;
     let fps = o.label.labels.fps;
     let mut got: Vec<u32> = Vec::new();
-    let vo = SampleOptions { fps, ..o.video };
+    let vo = SampleOptions {
+        fps,
+        measure_motion: true,
+        ..o.video
+    };
     let vr = sample_video(
         path,
         &vo,
@@ -449,6 +505,8 @@ fn write_record(
     r: &IngestReport,
     label: &LabelReport,
     video: Option<&VideoReport>,
+    sync: Option<&crate::sync::SyncEstimate>,
+    correction: f64,
 ) -> Result<()> {
     // No timings here: the same inputs must give the same bytes.
     let video = video.map(|v| {
@@ -474,6 +532,8 @@ fn write_record(
         "dropped_no_sensors": r.dropped_no_sensors,
         "label_report": label,
         "video": video,
+        "video_start_correction_s": correction,
+        "sync": sync,
     });
     let mut text = serde_json::to_string_pretty(&rec).expect("record serialises");
     text.push('\n');

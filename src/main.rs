@@ -15,6 +15,7 @@ fn main() -> ExitCode {
         cli::Command::Ingest(a) => cmd::ingest::run(a),
         cli::Command::Turns(a) => cmd::turns::run(a).map(|_| true),
         cli::Command::Qa(a) => cmd::qa::run(a).map(|_| true),
+        cli::Command::Sync(a) => cmd::sync::run(a),
         cli::Command::Relabel(a) => cmd::relabel::run(a).map(|_| true),
         cli::Command::Review(a) => cmd::review::run(a).map(|_| true),
         cli::Command::Synth(a) => cmd::synth::run(a).map(|_| true),

@@ -257,6 +257,7 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
         video = Some(VideoRef {
             path: "clip.mp4".into(),
             start_time: v.start_time,
+            sync: None,
         });
     }
     let meta = SessionMeta {

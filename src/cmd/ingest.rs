@@ -16,7 +16,15 @@ pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
             ..SampleOptions::default()
         },
         qa: a.qa.limits(),
+        video_start_correction_s: a.video_start_correction.unwrap_or(0.0),
+        ..IngestOptions::default()
     };
+    if a.video_start_correction.is_some() && a.sessions.len() != 1 {
+        anyhow::bail!(
+            "--video-start-correction is one session's correction: give exactly one session, not {}",
+            a.sessions.len()
+        );
+    }
     let jobs = a.jobs.map(usize::from).unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())

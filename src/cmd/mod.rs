@@ -8,6 +8,7 @@ pub mod relabel;
 pub mod review;
 pub mod split;
 pub mod stats;
+pub mod sync;
 pub mod synth;
 pub mod turns;
 pub mod validate;

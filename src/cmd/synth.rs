@@ -41,6 +41,7 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
             video: a.video.then(|| VideoRef {
                 path: "clip.mp4".into(),
                 start_time: p.start_time + a.video_offset,
+                sync: None,
             }),
             import: None,
             start_time_known: None,
@@ -112,7 +113,7 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
         if a.video {
             files.push(SessionFile {
                 name: "clip.mp4".into(),
-                bytes: test_video(a, &id)?,
+                bytes: test_video(a, &id, &s, &p)?,
             });
         }
         write_session_dir(&dir, a.force, &meta, &files)?;
@@ -142,13 +143,27 @@ pub fn run(a: &SynthArgs) -> anyhow::Result<()> {
 }
 
 /// Encodes the test-pattern video to a temporary file and returns its bytes.
-fn test_video(a: &SynthArgs, id: &str) -> anyhow::Result<Vec<u8>> {
+fn test_video(
+    a: &SynthArgs,
+    id: &str,
+    s: &aigd::synth::Synthetic,
+    p: &SynthParams,
+) -> anyhow::Result<Vec<u8>> {
+    let duration_s = (a.duration_s - a.video_offset.max(0.0)).max(1.0);
+    let frame_s = a.video_fps.1 as f64 / a.video_fps.0 as f64;
+    let pan = a.video_pan.then(|| aigd::synth::video::Pan {
+        heading_deg: (0..=(duration_s / frame_s).ceil() as usize)
+            .map(|n| s.camera_heading(p, a.video_offset + n as f64 * frame_s))
+            .collect(),
+        px_per_deg: a.video_size.0 as f64 / a.video_fov,
+    });
     let v = aigd::synth::video::TestVideo {
         width: a.video_size.0,
         height: a.video_size.1,
         rate: a.video_fps,
-        duration_s: (a.duration_s - a.video_offset.max(0.0)).max(1.0),
+        duration_s,
         drop_every: a.video_drop_every,
+        pan,
         ..Default::default()
     };
     std::fs::create_dir_all(&a.out_dir)?;

@@ -103,6 +103,9 @@ pub struct QaLimits {
     pub one_frame_review: f64,
     /// With video, a share of labelled frames with a video frame below this needs a look.
     pub video_coverage_review: f64,
+    /// A measured video–sensor offset larger than this needs a look (and `aigd sync --apply`),
+    /// s: a quarter of a second is half a frame at 2 fps.
+    pub video_offset_review_s: f64,
     /// The heading used disagreeing with an estimator on another sensor (the phone's own
     /// orientation against the magnetometer) by more than this RMS on straight stretches needs
     /// a look, degrees.
@@ -121,6 +124,7 @@ impl Default for QaLimits {
             turn_share_reject: 0.6,
             one_frame_review: 0.5,
             video_coverage_review: 0.5,
+            video_offset_review_s: 0.25,
             agreement_review_deg: 25.0,
             gyro_bias_review_deg_s: 2.0,
         }
@@ -160,21 +164,34 @@ pub struct QaReport {
     pub time: TimeFigures,
     /// With video: the share of labelled frames that have a video frame.
     pub video_coverage: Option<f64>,
-    /// The video–sensor offset estimate, once it is measured (issue 13); null until then.
+    /// The video–sensor offset estimate (`aigd sync`): the correction to add to
+    /// `video.start_time`, s; null without video or when the data cannot carry one.
     pub video_offset_s: Option<f64>,
+    /// The whole estimate, with its confidence and, when null, the reason; null without video.
+    pub video_sync: Option<crate::sync::SyncEstimate>,
     /// The thresholds the verdict was judged by.
     pub limits: QaLimits,
 }
 
+/// What the video pass found, for a session with video.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VideoFigures {
+    /// Labelled frames with a video frame.
+    pub with_frame: usize,
+    /// Labelled frames.
+    pub labelled: usize,
+    /// The video–sensor offset estimate of the same pass.
+    pub sync: Option<crate::sync::SyncEstimate>,
+}
+
 /// Assesses a labelled session: measures its figures, then judges them by `lim`.
-/// `video` is (labelled frames with a video frame, labelled frames) for a session with video.
 pub fn assess(
     s: &Session,
     frames: &[Frame],
     dropped: usize,
     rep: &LabelReport,
     o: &LabelOptions,
-    video: Option<(usize, usize)>,
+    video: Option<VideoFigures>,
     lim: &QaLimits,
 ) -> QaReport {
     let placement = placement::classify(&s.sensors, &lim.placement);
@@ -195,13 +212,14 @@ pub fn assess(
     });
     let gyro_bias = gyro_bias(s, fwd, rep, o, course.as_ref());
     let figures = labels::figures(frames, o.labels.fps);
-    let video_coverage = video.map(|(with, all)| {
-        if all == 0 {
+    let video_coverage = video.as_ref().map(|v| {
+        if v.labelled == 0 {
             0.0
         } else {
-            with as f64 / all as f64
+            v.with_frame as f64 / v.labelled as f64
         }
     });
+    let video_sync = video.and_then(|v| v.sync);
     let mut r = QaReport {
         session_id: s.meta.session_id.clone(),
         verdict: Verdict::Good,
@@ -221,7 +239,8 @@ pub fn assess(
             dropped_outside_coverage: dropped,
         },
         video_coverage,
-        video_offset_s: None,
+        video_offset_s: video_sync.as_ref().and_then(|e| e.offset_s),
+        video_sync,
         limits: *lim,
     };
     judge(&mut r, lim);
@@ -363,6 +382,22 @@ pub fn judge(r: &mut QaReport, lim: &QaLimits) {
             format!(
                 "only {:.0}% of the labelled frames have a video frame: check video.start_time",
                 100.0 * c
+            ),
+        ));
+    }
+    if let Some(x) = r
+        .video_offset_s
+        .filter(|x| x.abs() > lim.video_offset_review_s)
+    {
+        let c = r
+            .video_sync
+            .as_ref()
+            .and_then(|e| e.confidence)
+            .unwrap_or(0.0);
+        reasons.push((
+            Verdict::Review,
+            format!(
+                "the video is {x:+.2} s off the sensors (sync estimate, confidence {c:.2}): check it and run aigd sync --apply"
             ),
         ));
     }

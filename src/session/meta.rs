@@ -95,6 +95,24 @@ pub struct VideoRef {
     pub path: String,
     /// Unix seconds of the first frame (pts 0).
     pub start_time: f64,
+    /// Written by `aigd sync --apply`: the start before the correction and the estimate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sync: Option<VideoSync>,
+}
+
+/// What `aigd sync --apply` changed, kept beside the corrected `start_time`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VideoSync {
+    /// `start_time` before the correction, Unix seconds.
+    pub start_time_before: f64,
+    /// The correction added to it, s.
+    pub offset_s: f64,
+    pub confidence: f64,
+    pub turns_used: usize,
+    pub peak_correlation: f64,
+    /// The aigd that estimated it.
+    pub tool: String,
 }
 
 /// The app an importer read.

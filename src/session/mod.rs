@@ -8,7 +8,7 @@ pub(crate) use sensors_csv::csv_error;
 
 pub use meta::{
     is_safe_id, read_meta, App, Axes, AxesSource, Axis, Environment, ImportRecord, SessionMeta,
-    VideoRef, FORMAT, PLACEHOLDER_START,
+    VideoRef, VideoSync, FORMAT, PLACEHOLDER_START,
 };
 pub use sensors_csv::{
     read_sensors, read_sensors_with, SensorChecks, Sensors, MAG_COLUMNS, SENSOR_COLUMNS,

@@ -130,6 +130,8 @@ pub struct Truth {
 
 #[derive(Debug, Clone)]
 pub struct Synthetic {
+    /// The phase of the heading sway (gait), radians.
+    pub sway_phase: f64,
     pub turns: Vec<TurnEvent>,
     pub rows: Vec<Row>,
     pub truth: Vec<Truth>,
@@ -184,6 +186,15 @@ pub fn body_heading(turns: &[TurnEvent], h0: f64, t: f64) -> (f64, f64) {
         }
     }
     (h, rate)
+}
+
+impl Synthetic {
+    /// The heading the camera faces at `t` seconds from the first sample, degrees (unwrapped):
+    /// the body's heading plus the gait sway, as the sensors see it.
+    pub fn camera_heading(&self, p: &SynthParams, t: f64) -> f64 {
+        let (hb, _) = body_heading(&self.turns, p.heading0_deg, t);
+        hb + p.sway_deg * (2.0 * PI * p.step_hz / 2.0 * t + self.sway_phase).sin()
+    }
 }
 
 /// A magnetic disturbance: a horizontal world-frame field pulse with a smooth envelope.
@@ -293,7 +304,12 @@ pub fn generate(p: &SynthParams) -> Synthetic {
         &LabelParams::default(),
         rows.last().map(|r| r.t).unwrap_or(p.start_time),
     );
-    Synthetic { turns, rows, truth }
+    Synthetic {
+        sway_phase,
+        turns,
+        rows,
+        truth,
+    }
 }
 
 /// Device-to-body rotation of the mount; body axes are x right, y forward, z up.

@@ -21,6 +21,32 @@ pub struct TestVideo {
     /// Drop every n-th frame (n ≥ 2) to make the frame rate variable.
     pub drop_every: Option<u32>,
     pub bit_rate: usize,
+    /// Instead of the frame-number code, a panorama seen through the camera's heading.
+    pub pan: Option<Pan>,
+}
+
+/// A panning scene: frame n shows the panorama from `heading_deg[n]`, so that the picture moves
+/// left by `px_per_deg` pixels per degree the camera turns right.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pan {
+    pub heading_deg: Vec<f64>,
+    pub px_per_deg: f64,
+}
+
+/// The luma of the panorama at world column `u` (pixels) and row `y` of `h`: vertical bars of
+/// several incommensurate widths, brighter in the middle band, so that every shift is
+/// distinct.
+pub fn panorama(u: f64, y: u32, h: u32) -> u8 {
+    let tau = std::f64::consts::TAU;
+    let v = 40.0 * (u / 23.3 * tau).sin()
+        + 30.0 * (u / 57.1 * tau + 1.0).sin()
+        + 25.0 * (u / 131.7 * tau + 2.0).sin();
+    let band = if (h / 4..3 * h / 4).contains(&y) {
+        1.0
+    } else {
+        0.4
+    };
+    (128.0 + band * v).round().clamp(0.0, 255.0) as u8
 }
 
 impl Default for TestVideo {
@@ -32,6 +58,7 @@ impl Default for TestVideo {
             duration_s: 10.0,
             drop_every: None,
             bit_rate: 1_500_000,
+            pan: None,
         }
     }
 }
@@ -136,9 +163,16 @@ pub fn write_test_video(path: &Path, v: &TestVideo) -> Result<Vec<(u32, f64)>> {
         let (w, h) = (v.width, v.height);
         let stride = frame.stride(0);
         let y = frame.data_mut(0);
+        let view = v.pan.as_ref().map(|p| {
+            let h = p.heading_deg.get(n as usize).copied().unwrap_or(0.0);
+            (h * p.px_per_deg, p)
+        });
         for row in 0..h {
             for col in 0..w {
-                y[row as usize * stride + col as usize] = pattern(n, col, row, w, h);
+                y[row as usize * stride + col as usize] = match view {
+                    Some((u0, _)) => panorama(col as f64 + u0, row, h),
+                    None => pattern(n, col, row, w, h),
+                };
             }
         }
         for plane in 1..3 {

@@ -28,6 +28,9 @@ pub struct SampleOptions {
     pub fit: Fit,
     /// A grid time gets no frame when the nearest decoded frame is further away than this.
     pub max_offset_s: f64,
+    /// Also measure the image motion between successively decoded frames (for the sync
+    /// estimate, `crate::sync`) into `VideoReport::motion`. Changes no frame.
+    pub measure_motion: bool,
 }
 
 impl Default for SampleOptions {
@@ -37,6 +40,7 @@ impl Default for SampleOptions {
             size: 128,
             fit: Fit::Squash,
             max_offset_s: 0.1,
+            measure_motion: false,
         }
     }
 }
@@ -58,6 +62,9 @@ pub struct VideoReport {
     pub grid_without_frame: Vec<u32>,
     /// Grid indices that have a frame (wanted or not).
     pub grid_with_frame: Vec<u32>,
+    /// With `measure_motion`: the pan between successively decoded frames.
+    #[serde(skip)]
+    pub motion: Vec<super::motion::MotionSample>,
 }
 
 fn bad(path: &Path, problem: String, fix: &str) -> Error {
@@ -158,7 +165,11 @@ pub fn sample_video(
         last_pts_s: None,
         grid_without_frame: Vec::new(),
         grid_with_frame: Vec::new(),
+        motion: Vec::new(),
     };
+    let mut meter = o
+        .measure_motion
+        .then(|| super::motion::MotionMeter::new(orientation));
     let mut sampler = Sampler::new(o.fps, o.max_offset_s);
     let mut scaler = Scaler::new(o, orientation);
     let mut prev = ff::frame::Video::empty();
@@ -192,6 +203,11 @@ pub fn sample_video(
             let t = ts as f64 * tb_s;
             if prev_t.is_some_and(|p| t <= p) {
                 continue;
+            }
+            // Every decoded frame passes here once, in presentation order: per-frame observers
+            // (the motion meter) go here.
+            if let Some(m) = meter.as_mut() {
+                m.push(t, cur);
             }
             report.frames_decoded += 1;
             report.first_pts_s.get_or_insert(t);
@@ -236,6 +252,9 @@ pub fn sample_video(
         }
     }
     report.grid_without_frame = std::mem::take(&mut sampler.missing);
+    if let Some(m) = meter {
+        report.motion = m.samples;
+    }
 
     if report.frames_decoded == 0 {
         return Err(bad(

@@ -1,6 +1,7 @@
 //! Video: ffmpeg-next decoding and frame sampling onto the label grid.
 
 pub mod decode;
+pub mod motion;
 pub mod picture;
 pub mod sample;
 

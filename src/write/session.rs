@@ -114,3 +114,15 @@ where
     }
     s
 }
+
+/// Rewrites `dir`'s session.json from `meta`, atomically (the rest of the directory is left as
+/// it is).
+pub fn write_meta(dir: &Path, meta: &SessionMeta) -> Result<()> {
+    let mut json = serde_json::to_string_pretty(meta).expect("session metadata serialises");
+    json.push('\n');
+    let path = dir.join("session.json");
+    super::atomic::write_atomic(&path, true, |w| {
+        w.write_all(json.as_bytes())
+            .map_err(|e| Error::io(&path, e))
+    })
+}
