@@ -433,16 +433,12 @@ pub fn ingest_session(
             &mut df,
             &label_meta.to_string(),
         )?;
-        write_record(
-            &tmp,
-            &meta,
-            &params,
-            &report,
-            &label_report,
-            video.as_ref(),
-            sync.as_ref(),
-            o.video_start_correction_s,
-        )?;
+        let v = VideoRecord {
+            report: video.as_ref(),
+            sync: sync.as_ref(),
+            start_correction_s: o.video_start_correction_s,
+        };
+        write_record(&tmp, &meta, &params, &report, &label_report, v)?;
         let p = tmp.join(QA_FILE);
         std::fs::write(&p, crate::quality::to_json(&qa)).map_err(|e| Error::io(&p, e))?;
         replace_dir(&tmp, &out)
@@ -498,16 +494,22 @@ fn frames_for(
     Ok((kept, vr))
 }
 
+/// What ingest.json records of the video pass.
+struct VideoRecord<'a> {
+    report: Option<&'a VideoReport>,
+    sync: Option<&'a crate::sync::SyncEstimate>,
+    start_correction_s: f64,
+}
+
 fn write_record(
     tmp: &Path,
     meta: &SessionMeta,
     params: &Value,
     r: &IngestReport,
     label: &LabelReport,
-    video: Option<&VideoReport>,
-    sync: Option<&crate::sync::SyncEstimate>,
-    correction: f64,
+    v: VideoRecord,
 ) -> Result<()> {
+    let (video, sync, correction) = (v.report, v.sync, v.start_correction_s);
     // No timings here: the same inputs must give the same bytes.
     let video = video.map(|v| {
         json!({

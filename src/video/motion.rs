@@ -134,7 +134,7 @@ impl Plane<'_> {
 /// The upright picture's horizon-band profile, left to right.
 pub fn profile(p: &Plane, o: Orientation) -> Vec<f64> {
     // In the coded frame: does the upright horizontal run along x (0, 180) or y (90, 270)?
-    let along_x = o.clockwise % 180 == 0;
+    let along_x = o.clockwise.is_multiple_of(180);
     let (len, across) = if along_x {
         (p.width, p.height)
     } else {
@@ -232,7 +232,7 @@ mod tests {
         let (w, h) = (8usize, 4usize);
         let ramp = |o: Orientation| -> Vec<f64> {
             // Build the coded frame from the upright one: upright (x', y') has value 10·x'.
-            let (uw, uh) = if o.clockwise % 180 == 0 {
+            let (uw, uh) = if o.clockwise.is_multiple_of(180) {
                 (w, h)
             } else {
                 (h, w)
