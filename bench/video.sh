@@ -4,7 +4,8 @@
 # Generates a 1080p30 H.264 clip of 30 s at about 16 Mbit/s with per-frame noise (so it costs
 # like camera footage) and a 5 min clip made by repeating it, wraps each in a session, and
 # measures side by side in one run, interleaved, RUNS times each (default 5):
-#   aigd ingest; ffmpeg decode only (-f null); the ffmpeg 2 fps 128x128 grey pipeline.
+#   aigd ingest; aigd ingest --no-sync (without the sync estimate's image-motion measurement);
+#   ffmpeg decode only (-f null); the ffmpeg 2 fps 128x128 grey pipeline.
 # Prints wall-time medians, the ratios, and peak RSS (GNU time) of aigd for both clip lengths.
 set -euo pipefail
 bin=$(realpath "$1")
@@ -42,22 +43,25 @@ echo "clip: 1920x1080 30 fps H.264, 30 s, $((bitrate / 1000)) kbit/s; $(nproc) c
 
 t() { /usr/bin/time -f "%e %M" -o time.txt "$@" > /dev/null 2>> bench.log; cat time.txt; }
 : > bench.log
-declare -a A F P
+declare -a A N F P
 for i in $(seq "$runs"); do
   A+=("$(t "$bin" ingest s30 -o work --force | cut -d' ' -f1)")
+  N+=("$(t "$bin" ingest s30 -o work --force --no-sync | cut -d' ' -f1)")
   F+=("$(t ffmpeg -v error -i clip30.mp4 -f null - | cut -d' ' -f1)")
   P+=("$(t ffmpeg -v error -i clip30.mp4 -vf fps=2,scale=128:128:flags=area,format=gray -f rawvideo -y /dev/null | cut -d' ' -f1)")
 done
 rss30=$(t "$bin" ingest s30 -o work --force | cut -d' ' -f2)
 rss300=$(t "$bin" ingest s300 -o work300 --force | cut -d' ' -f2)
-python3 - "${A[*]}" "${F[*]}" "${P[*]}" "$rss30" "$rss300" <<'PY'
+python3 - "${A[*]}" "${F[*]}" "${P[*]}" "$rss30" "$rss300" "${N[*]}" <<'PY'
 import statistics, sys
 a, f, p = ([float(x) for x in s.split()] for s in sys.argv[1:4])
-ma, mf, mp = (statistics.median(v) for v in (a, f, p))
+n = [float(x) for x in sys.argv[6].split()]
+ma, mf, mp, mn = (statistics.median(v) for v in (a, f, p, n))
 print(f"runs: {len(a)} each, interleaved; wall seconds, median (min..max)")
-for name, v, m in (("aigd ingest", a, ma), ("ffmpeg decode only", f, mf), ("ffmpeg fps=2,scale,gray", p, mp)):
+for name, v, m in (("aigd ingest", a, ma), ("aigd ingest --no-sync", n, mn), ("ffmpeg decode only", f, mf), ("ffmpeg fps=2,scale,gray", p, mp)):
     print(f"  {name:<26} {m:6.2f}  ({min(v):.2f}..{max(v):.2f})")
 print(f"ratio aigd / decode-only:   {ma / mf:.3f}  (target <= 1.05)")
+print(f"sync estimate's cost, ingest / ingest --no-sync: {ma / mn:.3f}  (target: a few percent)")
 print(f"ratio aigd / ffmpeg pipeline: {ma / mp:.3f}")
 r30, r300 = int(sys.argv[4]) / 1024, int(sys.argv[5]) / 1024
 print(f"peak RSS aigd ingest: 30 s clip {r30:.0f} MB, 5 min clip {r300:.0f} MB  (target <= 150 MB, flat)")

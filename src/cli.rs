@@ -265,6 +265,10 @@ pub struct IngestArgs {
     /// instead.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub video_start_correction: Option<f64>,
+    /// Do not measure the video–sensor offset during the decode pass (saves its few percent
+    /// of decoding time; ingest.json and qa.json then hold no estimate).
+    #[arg(long)]
+    pub no_sync: bool,
     #[command(flatten)]
     pub params: LabelParamArgs,
     #[command(flatten)]

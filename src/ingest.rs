@@ -33,6 +33,8 @@ pub struct IngestOptions {
     pub video_start_correction_s: f64,
     /// Tuning of the video–sensor offset estimate (recorded with it, outside `params`).
     pub sync: crate::sync::SyncParams,
+    /// Do not measure the offset during the decode pass (`--no-sync`).
+    pub no_sync: bool,
 }
 
 /// What happened to one session.
@@ -404,10 +406,14 @@ pub fn ingest_session(
         };
         report.frames = kept.len();
         // The video–sensor offset, from the image motion of the same decoding pass.
-        let sync = video.as_ref().zip(meta.video.as_ref()).map(|(vr, v)| {
-            let rates = crate::sync::yaw_rates(&session.sensors, &o.label.fused);
-            crate::sync::estimate(&vr.motion, v.start_time, &rates, &o.sync)
-        });
+        let sync = video
+            .as_ref()
+            .zip(meta.video.as_ref())
+            .filter(|_| !o.no_sync)
+            .map(|(vr, v)| {
+                let rates = crate::sync::yaw_rates(&session.sensors, &o.label.fused);
+                crate::sync::estimate(&vr.motion, v.start_time, &rates, &o.sync)
+            });
         let qa = crate::quality::assess(
             &session,
             &labelled.frames,
@@ -468,7 +474,7 @@ fn frames_for(
     let mut got: Vec<u32> = Vec::new();
     let vo = SampleOptions {
         fps,
-        measure_motion: true,
+        measure_motion: !o.no_sync,
         ..o.video
     };
     let vr = sample_video(

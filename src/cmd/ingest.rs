@@ -17,6 +17,7 @@ pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
         },
         qa: a.qa.limits(),
         video_start_correction_s: a.video_start_correction.unwrap_or(0.0),
+        no_sync: a.no_sync,
         ..IngestOptions::default()
     };
     if a.video_start_correction.is_some() && a.sessions.len() != 1 {
