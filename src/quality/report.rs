@@ -199,6 +199,13 @@ pub fn page(rows: &[(QaReport, String)]) -> String {
         let bias = r.gyro_bias.map_or("unmeasured".into(), |b| {
             format!("{:.2}°/s ({})", b.deg_per_s, b.method)
         });
+        let sync = match &r.video_sync {
+            None => "no video".to_string(),
+            Some(e) => match e.offset_s {
+                Some(x) => format!("{x:+.3} s ({} turns)", e.turns_used),
+                None => format!("unmeasured ({})", esc(e.reason.as_deref().unwrap_or("-"))),
+            },
+        };
         let caption = if r.gps_course.is_some() {
             "heading (black, offset removed) against the GPS course (red); −180° to 180°"
         } else {
@@ -208,7 +215,7 @@ pub fn page(rows: &[(QaReport, String)]) -> String {
             "<tr class=\"session\" data-session=\"{id}\" data-verdict=\"{v}\"><td class=\"sid\">{id}</td>\
              <td class=\"verdict {v}\">{v}</td><td>{reasons}</td>\
              <td class=\"fig\">placement {pl} (swing {swing})<br>magnetometer {mag}<br>heading {hs}<br>\
-             GPS course RMS {rmse}<br>{agree}<br>gyro bias {bias}<br>\
+             GPS course RMS {rmse}<br>{agree}<br>gyro bias {bias}<br>video offset {sync}<br>\
              {tr:.1} turn runs/min, {ts:.0}% turn frames</td>\
              <td><figure><img src=\"{png}\" width=\"{w}\" height=\"{hh}\" alt=\"plot of {id}\">\
              <figcaption>{caption}</figcaption></figure></td></tr>\n",
@@ -219,6 +226,7 @@ pub fn page(rows: &[(QaReport, String)]) -> String {
             hs = r.heading_source,
             agree = agreement,
             bias = bias,
+            sync = sync,
             tr = r.turn_runs_per_min,
             ts = 100.0 * r.labels.turn_frame_share,
             png = esc(png),
