@@ -6,6 +6,7 @@ use crate::labels::Frame;
 use crate::pipeline::{label_session, LabelOptions, LabelReport};
 use crate::session::{read_meta, read_session, SensorChecks, SessionMeta};
 use crate::video::{picture::png, sample_video, SampleOptions, VideoReport};
+use crate::write::atomic::DirWriter;
 use crate::write::parquet::{labels_frame, write_parquet, FramesWriter};
 use serde::Serialize;
 use serde_json::{json, Value};
@@ -176,82 +177,74 @@ pub fn ingest_session(
     report.dropped_outside_coverage = labelled.dropped;
     report.label_seconds = started.elapsed().as_secs_f64();
 
-    let tmp = work.join(format!(".{id}.tmp-{}", std::process::id()));
-    let result = (|| -> Result<()> {
-        if tmp.exists() {
-            std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        }
-        std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        let (kept, video) = match &meta.video {
-            None => (labelled.frames.clone(), None),
-            Some(v) => {
-                let t0 = Instant::now();
-                let path = dir.join(&v.path);
-                let (kept, vr) =
-                    frames_for(&path, v.start_time, &labelled.frames, &tmp, &id, o, &params)?;
-                report.video_seconds = t0.elapsed().as_secs_f64();
-                let label_set: HashSet<u32> =
-                    labelled.frames.iter().map(|f| f.frame_index).collect();
-                report.dropped_no_video = labelled.frames.len() - kept.len();
-                report.dropped_no_sensors = vr
-                    .grid_with_frame
-                    .iter()
-                    .filter(|k| !label_set.contains(k))
-                    .count();
-                if kept.is_empty() {
-                    let (a, b) = (
-                        v.start_time + vr.first_pts_s.unwrap_or(0.0),
-                        v.start_time + vr.last_pts_s.unwrap_or(0.0),
-                    );
-                    let (c, d) = (session.sensors.t[0], *session.sensors.t.last().unwrap());
-                    return Err(Error::input(
-                        Location::file(&path),
-                        format!(
-                            "video timestamps do not fit the sensor times: the video covers {a:.3}..{b:.3} and the labels {c:.3}..{d:.3} (Unix s)"
-                        ),
-                        "check video.start_time in session.json",
-                    ));
-                }
-                (kept, Some(vr))
+    // An existing `out` was refused above unless `force`.
+    let dir_writer = DirWriter::create(&out, force)?;
+    let tmp = dir_writer.path().to_path_buf();
+    let (kept, video) = match &meta.video {
+        None => (labelled.frames.clone(), None),
+        Some(v) => {
+            let t0 = Instant::now();
+            let path = dir.join(&v.path);
+            let (kept, vr) =
+                frames_for(&path, v.start_time, &labelled.frames, &tmp, &id, o, &params)?;
+            report.video_seconds = t0.elapsed().as_secs_f64();
+            let label_set: HashSet<u32> = labelled.frames.iter().map(|f| f.frame_index).collect();
+            report.dropped_no_video = labelled.frames.len() - kept.len();
+            report.dropped_no_sensors = vr
+                .grid_with_frame
+                .iter()
+                .filter(|k| !label_set.contains(k))
+                .count();
+            if kept.is_empty() {
+                let (a, b) = (
+                    v.start_time + vr.first_pts_s.unwrap_or(0.0),
+                    v.start_time + vr.last_pts_s.unwrap_or(0.0),
+                );
+                let (c, d) = (session.sensors.t[0], *session.sensors.t.last().unwrap());
+                return Err(Error::input(
+                    Location::file(&path),
+                    format!(
+                        "video timestamps do not fit the sensor times: the video covers {a:.3}..{b:.3} and the labels {c:.3}..{d:.3} (Unix s)"
+                    ),
+                    "check video.start_time in session.json",
+                ));
             }
-        };
-        report.frames = kept.len();
-        let qa = crate::quality::assess(
-            &session,
-            &labelled.frames,
-            labelled.dropped,
-            &label_report,
-            &o.label,
-            meta.video
-                .as_ref()
-                .map(|_| (kept.len(), labelled.frames.len())),
-            &crate::quality::QaLimits::default(),
-        );
-        let label_meta = json!({ "tool": crate::TOOL, "session_id": id, "scene": meta.scene, "environment": meta.environment, "params": params, "report": label_report });
-        let source = label_report.heading_source.to_string();
-        let mut df = labels_frame(&id, &source, &kept).map_err(|e| Error::Write {
-            path: tmp.join(LABELS_FILE),
-            message: e.to_string(),
-        })?;
-        write_parquet(
-            &tmp.join(LABELS_FILE),
-            true,
-            &mut df,
-            &label_meta.to_string(),
-        )?;
-        write_record(&tmp, &meta, &params, &report, &label_report, video.as_ref())?;
-        let mut v = serde_json::to_value(&qa).expect("qa serialises");
-        v["tool"] = json!(crate::TOOL);
-        let mut text = serde_json::to_string_pretty(&v).expect("qa serialises");
-        text.push('\n');
-        let p = tmp.join(QA_FILE);
-        std::fs::write(&p, text).map_err(|e| Error::io(&p, e))?;
-        replace_dir(&tmp, &out)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(&tmp);
-    }
-    result.map(|_| report)
+            (kept, Some(vr))
+        }
+    };
+    report.frames = kept.len();
+    let qa = crate::quality::assess(
+        &session,
+        &labelled.frames,
+        labelled.dropped,
+        &label_report,
+        &o.label,
+        meta.video
+            .as_ref()
+            .map(|_| (kept.len(), labelled.frames.len())),
+        &crate::quality::QaLimits::default(),
+    );
+    let label_meta = json!({ "tool": crate::TOOL, "session_id": id, "scene": meta.scene, "environment": meta.environment, "params": params, "report": label_report });
+    let source = label_report.heading_source.to_string();
+    let mut df = labels_frame(&id, &source, &kept).map_err(|e| Error::Write {
+        path: tmp.join(LABELS_FILE),
+        message: e.to_string(),
+    })?;
+    write_parquet(
+        &tmp.join(LABELS_FILE),
+        true,
+        &mut df,
+        &label_meta.to_string(),
+    )?;
+    write_record(&tmp, &meta, &params, &report, &label_report, video.as_ref())?;
+    let mut v = serde_json::to_value(&qa).expect("qa serialises");
+    v["tool"] = json!(crate::TOOL);
+    let mut text = serde_json::to_string_pretty(&v).expect("qa serialises");
+    text.push('\n');
+    let p = tmp.join(QA_FILE);
+    std::fs::write(&p, text).map_err(|e| Error::io(&p, e))?;
+    dir_writer.commit()?;
+    Ok(report)
 }
 
 /// Decodes the video once, writing the frames of labelled grid indices to frames.parquet in
@@ -332,32 +325,4 @@ fn write_record(
     text.push('\n');
     let p = tmp.join(INGEST_FILE);
     std::fs::write(&p, text).map_err(|e| Error::io(&p, e))
-}
-
-/// Moves a finished temporary directory into place, replacing an older one.
-pub(crate) fn replace_dir(tmp: &Path, out: &Path) -> Result<()> {
-    for entry in std::fs::read_dir(tmp).map_err(|e| Error::io(tmp, e))? {
-        let p = entry.map_err(|e| Error::io(tmp, e))?.path();
-        std::fs::File::open(&p)
-            .and_then(|f| f.sync_all())
-            .map_err(|e| Error::io(&p, e))?;
-    }
-    swap_into_place(tmp, out)
-}
-
-/// Renames the finished directory `tmp` to `out`, replacing an older `out` (moved aside first,
-/// removed after).
-pub(crate) fn swap_into_place(tmp: &Path, out: &Path) -> Result<()> {
-    if out.exists() {
-        let old = out.with_file_name(format!(
-            ".{}.old-{}",
-            out.file_name().unwrap_or_default().to_string_lossy(),
-            std::process::id()
-        ));
-        std::fs::rename(out, &old).map_err(|e| Error::io(out, e))?;
-        std::fs::rename(tmp, out).map_err(|e| Error::io(out, e))?;
-        std::fs::remove_dir_all(&old).map_err(|e| Error::io(&old, e))
-    } else {
-        std::fs::rename(tmp, out).map_err(|e| Error::io(out, e))
-    }
 }

@@ -305,3 +305,48 @@ fn text_summary_is_one_line() {
         "{out}"
     );
 }
+
+/// A temporary directory as a run killed half-way leaves it beside its output: the part written,
+/// and the owner file its writer held locked.
+fn abandoned_temp_dir(parent: &Path, name: &str) -> std::path::PathBuf {
+    let d = parent.join(name);
+    std::fs::create_dir_all(d.join("out")).unwrap();
+    std::fs::write(d.join("out").join("sensors.csv"), b"time,ax\n1,").unwrap();
+    std::fs::write(d.join("owner"), "pid 4194303\nhost gone\n").unwrap();
+    d
+}
+
+#[test]
+fn a_killed_runs_temporary_dir_is_removed_by_the_next_run_unless_its_owner_lives() {
+    let dir = tempfile::tempdir().unwrap();
+    let stale = abandoned_temp_dir(dir.path(), ".synth-7.tmp-k1LLed.aigd");
+    let live = abandoned_temp_dir(dir.path(), ".synth-7.tmp-L1ving.aigd");
+    // The live writer: a shell that locks `owner` on descriptor 9 and becomes `sleep`.
+    let mut holder = std::process::Command::new("sh")
+        .args(["-c", "exec 9<\"$0\" && flock -x 9 && exec sleep 60"])
+        .arg(live.join("owner"))
+        .spawn()
+        .expect("sh and flock(1) from util-linux");
+    let probe = std::fs::File::open(live.join("owner")).unwrap();
+    while probe.try_lock().is_ok() {
+        probe.unlock().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let sd = synth(dir.path(), 7, &["--duration", "20"]);
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, [".synth-7.tmp-L1ving.aigd", "synth-7"]);
+    assert!(!stale.exists());
+    assert!(live.join("out").join("sensors.csv").is_file());
+    // The new session is whole: it reads and labels.
+    let v = label_json(&sd, &dir.path().join("out"), &[]);
+    assert!(v["frames"].as_u64().unwrap() > 0, "{v}");
+    // Once its owner is gone, the next run removes it too.
+    holder.kill().unwrap();
+    holder.wait().unwrap();
+    synth(dir.path(), 7, &["--duration", "20", "--force"]);
+    assert!(!live.exists());
+}

@@ -131,6 +131,49 @@ fn sheets_and_index_for_every_turn() {
 }
 
 #[test]
+fn review_io_errors_name_the_path() {
+    let (d, work, _review) = reviewed(702);
+    // The output's parent is a file: creating the directory fails.
+    let blocker = d.path().join("blocker");
+    std::fs::write(&blocker, b"").unwrap();
+    let o = run(&[
+        "review",
+        work.to_str().unwrap(),
+        "-o",
+        blocker.join("review").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains(&format!("{}: ", blocker.display())),
+        "{}",
+        stderr(&o)
+    );
+    // Writing a sheet fails: a 1 KiB file-size limit (SIGXFSZ ignored, so writes fail with
+    // EFBIG) stops the first PNG.
+    let out = d.path().join("small").join("review");
+    let o = std::process::Command::new("bash")
+        .args([
+            "-c",
+            "trap '' XFSZ; ulimit -f 1; exec \"$0\" \"$@\"",
+            env!("CARGO_BIN_EXE_aigd"),
+            "review",
+            work.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(".png: ") && err.contains("synth-702-f"),
+        "{err}"
+    );
+    // Nothing is left: no output, no temporary directory.
+    assert_eq!(std::fs::read_dir(out.parent().unwrap()).unwrap().count(), 0);
+}
+
+#[test]
 fn review_page_renders_in_headless_chromium() {
     let (d, _work, review) = reviewed(701);
     let shot = d.path().join("shot.png");

@@ -10,6 +10,7 @@ use super::manifest::*;
 use super::mcap_out::{write_session_mcap, GrayFrame, McapCounts};
 use super::*;
 use crate::error::{Error, Location, Result};
+use crate::write::atomic::DirWriter;
 use crate::write::parquet::{frames_schema, METADATA_KEY};
 use polars::prelude::*;
 use serde_json::{json, Value};
@@ -500,88 +501,69 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<M
         exclude_verdict: o.exclude_verdict,
     };
 
-    let name = out
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "dataset".into());
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
-    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| -> Result<Manifest> {
-        if tmp.exists() {
-            std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        }
-        let mut splits = BTreeMap::new();
-        let mut entries = Vec::new();
-        for split in Split::ALL {
-            let (summary, mut es) = write_split(
-                &tmp, split, &sessions, &split_of, &key, &params, o.pad, jobs,
-            )?;
-            splits.insert(split, summary);
-            entries.append(&mut es);
-        }
-        let mut scenes: BTreeMap<String, SceneEntry> = BTreeMap::new();
-        for e in &entries {
-            let s = scenes.entry(e.scene.clone()).or_insert_with(|| SceneEntry {
-                scene: e.scene.clone(),
-                environment: e.environment.clone(),
-                splits: Vec::new(),
-                sessions: Vec::new(),
-                examples: 0,
-                pinned: false,
-            });
-            if !s.splits.contains(&e.split) {
-                s.splits.push(e.split);
-                s.splits.sort();
-            }
-            s.sessions.push(e.session_id.clone());
-            s.examples += e.examples;
-            s.pinned |= pins.contains_key(match o.group {
-                Grouping::Scene => &e.scene,
-                Grouping::Session => &e.session_id,
-            });
-        }
-        let mut m = Manifest {
-            format: FORMAT.to_string(),
-            tool: crate::TOOL.to_string(),
-            params,
-            scenes: scenes.into_values().collect(),
-            sessions: entries,
-            ratios,
-            splits,
-            dropped: Dropped {
-                no_context: sessions.iter().map(|s| s.dropped).sum(),
-                sessions_without_video: without.clone(),
-            },
-            excluded: excluded.clone(),
-            files: Vec::new(),
-        };
-        let card = super::card::dataset_card(&m);
-        std::fs::write(tmp.join(CARD_FILE), card).map_err(|e| Error::io(&tmp, e))?;
-        for rel in list_files(&tmp)? {
-            let (sha256, bytes) = hash_file(&tmp.join(&rel))?;
-            m.files.push(FileEntry {
-                path: rel,
-                bytes,
-                sha256,
-            });
-        }
-        let mut text = serde_json::to_string_pretty(&m).expect("manifest serialises");
-        text.push('\n');
-        let mp = tmp.join(MANIFEST_FILE);
-        std::fs::write(&mp, text).map_err(|e| Error::io(&mp, e))?;
-        sync_tree(&tmp)?;
-        crate::write::atomic::check_new(out, o.force)?;
-        crate::ingest::swap_into_place(&tmp, out)?;
-        Ok(m)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(&tmp);
+    let dir_writer = DirWriter::create(out, o.force)?;
+    let tmp = dir_writer.path();
+    let mut splits = BTreeMap::new();
+    let mut entries = Vec::new();
+    for split in Split::ALL {
+        let (summary, mut es) =
+            write_split(tmp, split, &sessions, &split_of, &key, &params, o.pad, jobs)?;
+        splits.insert(split, summary);
+        entries.append(&mut es);
     }
-    result
+    let mut scenes: BTreeMap<String, SceneEntry> = BTreeMap::new();
+    for e in &entries {
+        let s = scenes.entry(e.scene.clone()).or_insert_with(|| SceneEntry {
+            scene: e.scene.clone(),
+            environment: e.environment.clone(),
+            splits: Vec::new(),
+            sessions: Vec::new(),
+            examples: 0,
+            pinned: false,
+        });
+        if !s.splits.contains(&e.split) {
+            s.splits.push(e.split);
+            s.splits.sort();
+        }
+        s.sessions.push(e.session_id.clone());
+        s.examples += e.examples;
+        s.pinned |= pins.contains_key(match o.group {
+            Grouping::Scene => &e.scene,
+            Grouping::Session => &e.session_id,
+        });
+    }
+    let mut m = Manifest {
+        format: FORMAT.to_string(),
+        tool: crate::TOOL.to_string(),
+        params,
+        scenes: scenes.into_values().collect(),
+        sessions: entries,
+        ratios,
+        splits,
+        dropped: Dropped {
+            no_context: sessions.iter().map(|s| s.dropped).sum(),
+            sessions_without_video: without.clone(),
+        },
+        excluded: excluded.clone(),
+        files: Vec::new(),
+    };
+    let card = super::card::dataset_card(&m);
+    let cp = tmp.join(CARD_FILE);
+    std::fs::write(&cp, card).map_err(|e| Error::io(&cp, e))?;
+    for rel in list_files(tmp)? {
+        let (sha256, bytes) = hash_file(&tmp.join(&rel))?;
+        m.files.push(FileEntry {
+            path: rel,
+            bytes,
+            sha256,
+        });
+    }
+    let mut text = serde_json::to_string_pretty(&m).expect("manifest serialises");
+    text.push('\n');
+    let mp = tmp.join(MANIFEST_FILE);
+    std::fs::write(&mp, text).map_err(|e| Error::io(&mp, e))?;
+    dir_writer.commit()?;
+    Ok(m)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -649,14 +631,4 @@ fn write_split(
     ew.finish().map_err(|e| werr(&ep, e))?;
     fw.finish().map_err(|e| werr(&fp, e))?;
     Ok((summary, entries))
-}
-
-fn sync_tree(root: &Path) -> Result<()> {
-    for rel in list_files(root)? {
-        let p = root.join(rel);
-        std::fs::File::open(&p)
-            .and_then(|f| f.sync_all())
-            .map_err(|e| Error::io(&p, e))?;
-    }
-    Ok(())
 }

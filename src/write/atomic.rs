@@ -1,13 +1,22 @@
-//! Outputs appear whole or not at all: write to a temporary file beside the target, sync, rename.
+//! Outputs appear whole or not at all. Files: written to a temporary file beside the target,
+//! synced, renamed. Directories ([`DirWriter`]): built in a temporary directory beside the
+//! target, every file and directory synced, renamed into place. Nothing is replaced without
+//! `force`.
+//!
+//! A run killed half-way leaves its temporary directory behind. The next run writing the same
+//! target removes it, but only when its owner is gone: each temporary directory holds an
+//! `owner` file that its writer keeps locked (`flock`) while it lives, and the lock dies with
+//! the process. Where locks are not supported, the pid and host written in the file decide.
 
 use crate::error::{Error, Result};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::time::{Duration, SystemTime};
 
 /// Fails with `Error::Exists` when `path` exists and `force` is off.
 pub fn check_new(path: &Path, force: bool) -> Result<()> {
-    if !force && path.exists() {
+    if !force && path.symlink_metadata().is_ok() {
         return Err(Error::Exists {
             path: path.to_path_buf(),
         });
@@ -15,12 +24,125 @@ pub fn check_new(path: &Path, force: bool) -> Result<()> {
     Ok(())
 }
 
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
+fn file_name(path: &Path) -> String {
+    path.file_name()
         .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+        .unwrap_or_default()
+}
+
+/// The directory that holds `path`, created when missing.
+fn parent_of(path: &Path) -> Result<PathBuf> {
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
+    Ok(parent.to_path_buf())
+}
+
+/// Syncs a directory, so that the names created or renamed in it are on disk.
+fn sync_dir(dir: &Path) -> Result<()> {
+    File::open(dir)
+        .and_then(|d| d.sync_all())
+        .map_err(|e| Error::io(dir, e))
+}
+
+/// A file written beside its target, synced, waiting to be renamed into place by
+/// [`commit_files`]. Dropped uncommitted, it is removed.
+#[derive(Debug)]
+pub struct StagedFile {
+    tmp: PathBuf,
+    dest: PathBuf,
+}
+
+impl StagedFile {
+    /// Where the file will go.
+    pub fn dest(&self) -> &Path {
+        &self.dest
+    }
+}
+
+impl Drop for StagedFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.tmp);
+    }
+}
+
+/// Writes what `path` will hold through `fill` into a temporary file beside it, and syncs it.
+/// `path` itself is not touched until [`commit_files`].
+pub fn stage_file<F>(path: &Path, fill: F) -> Result<StagedFile>
+where
+    F: FnOnce(&mut BufWriter<File>) -> Result<()>,
+{
+    parent_of(path)?;
+    let staged = StagedFile {
+        tmp: path.with_file_name(format!(".{}.tmp-{}", file_name(path), std::process::id())),
+        dest: path.to_path_buf(),
+    };
+    let tmp = &staged.tmp;
+    let file = File::create(tmp).map_err(|e| Error::io(tmp, e))?;
+    let mut w = BufWriter::new(file);
+    fill(&mut w)?;
+    w.flush().map_err(|e| Error::io(tmp, e))?;
+    let file = w.into_inner().map_err(|e| Error::io(tmp, e.into_error()))?;
+    file.sync_all().map_err(|e| Error::io(tmp, e))?;
+    Ok(staged)
+}
+
+/// Renames staged files into place together. With several files, each one replaced is kept
+/// (hard-linked) until all are in place, so that when a rename fails the earlier ones are put
+/// back and the targets never disagree with each other.
+pub fn commit_files(files: Vec<StagedFile>, force: bool) -> Result<()> {
+    // Re-check: another run may have created an output meanwhile.
+    for f in &files {
+        check_new(&f.dest, force)?;
+    }
+    let keep_old = files.len() > 1;
+    // (file, the copy of what it replaced) for each file in place.
+    let mut done: Vec<(&StagedFile, Option<PathBuf>)> = Vec::new();
+    let mut failed = None;
+    for f in &files {
+        let old = f.dest.with_file_name(format!(
+            ".{}.old-{}",
+            file_name(&f.dest),
+            std::process::id()
+        ));
+        let old = if keep_old && f.dest.is_file() {
+            let _ = std::fs::remove_file(&old);
+            if let Err(e) = std::fs::hard_link(&f.dest, &old) {
+                failed = Some(Error::io(&f.dest, e));
+                break;
+            }
+            Some(old)
+        } else {
+            None
+        };
+        if let Err(e) = std::fs::rename(&f.tmp, &f.dest) {
+            if let Some(old) = old {
+                let _ = std::fs::remove_file(old);
+            }
+            failed = Some(Error::io(&f.dest, e));
+            break;
+        }
+        done.push((f, old));
+    }
+    if let Some(e) = failed {
+        // Put back what was replaced, newest first; remove what was created.
+        for (f, old) in done.iter().rev() {
+            let _ = match old {
+                Some(old) => std::fs::rename(old, &f.dest),
+                None => std::fs::remove_file(&f.dest),
+            };
+        }
+        return Err(e);
+    }
+    for (f, old) in &done {
+        if let Some(old) = old {
+            let _ = std::fs::remove_file(old);
+        }
+        sync_dir(&parent_of(&f.dest)?)?;
+    }
+    Ok(())
 }
 
 /// Writes `path` through `fill`, atomically. On any error the temporary file is removed and the
@@ -30,32 +152,216 @@ where
     F: FnOnce(&mut BufWriter<File>) -> Result<()>,
 {
     check_new(path, force)?;
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    commit_files(vec![stage_file(path, fill)?], force)
+}
+
+/// The file in each temporary directory that its writer holds locked.
+const OWNER: &str = "owner";
+/// The directory inside the temporary one that becomes the target.
+const OUT: &str = "out";
+/// A temporary directory without an owner file (its writer died between creating it and the
+/// file, or it is being created right now) is left alone for this long.
+const UNOWNED_GRACE: Duration = Duration::from_secs(3600);
+
+/// A directory written whole or not at all. [`DirWriter::create`] makes a temporary directory
+/// beside `dest` (`.<name>.tmp-XXXXXX.aigd/`, holding `owner` and `out/`); fill [`DirWriter::path`];
+/// [`DirWriter::commit`] syncs it and renames it to `dest`. Dropped uncommitted, it is removed.
+#[derive(Debug)]
+pub struct DirWriter {
+    dest: PathBuf,
+    force: bool,
+    out: PathBuf,
+    staging: tempfile::TempDir,
+    // Declared last: the lock is released after the directory is removed.
+    _owner: File,
+}
+
+impl DirWriter {
+    /// Starts writing `dest`, which must not exist unless `force`. Removes the temporary
+    /// directories of earlier runs for `dest` whose owners are gone.
+    pub fn create(dest: &Path, force: bool) -> Result<DirWriter> {
+        check_new(dest, force)?;
+        let parent = parent_of(dest)?;
+        let prefix = temp_prefix(dest);
+        remove_stale(&parent, &prefix);
+        // The suffix keeps a new name from looking like the old `.<name>.tmp-<pid>`.
+        let staging = tempfile::Builder::new()
+            .prefix(&prefix)
+            .suffix(".aigd")
+            .tempdir_in(&parent)
+            .map_err(|e| Error::io(&parent.join(format!("{prefix}XXXXXX.aigd")), e))?;
+        let owner = take_ownership(staging.path())?;
+        let out = staging.path().join(OUT);
+        std::fs::create_dir(&out).map_err(|e| Error::io(&out, e))?;
+        Ok(DirWriter {
+            dest: dest.to_path_buf(),
+            force,
+            out,
+            staging,
+            _owner: owner,
+        })
     }
-    let tmp = temp_path(path);
-    let result = (|| {
-        let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        let mut w = BufWriter::new(file);
-        fill(&mut w)?;
-        w.flush().map_err(|e| Error::io(&tmp, e))?;
-        let file = w
-            .into_inner()
-            .map_err(|e| Error::io(&tmp, e.into_error()))?;
-        file.sync_all().map_err(|e| Error::io(&tmp, e))?;
-        // Re-check: another run may have created the output meanwhile.
-        check_new(path, force)?;
-        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+
+    /// The directory to fill; it becomes `dest` on commit.
+    pub fn path(&self) -> &Path {
+        &self.out
     }
-    result
+
+    /// Syncs every file and directory written, then renames the directory to `dest`. An older
+    /// `dest` (with `force`) is moved into the temporary directory first and removed with it,
+    /// so `dest` is at every moment the old directory, absent, or the new one.
+    pub fn commit(self) -> Result<()> {
+        sync_tree(&self.out)?;
+        check_new(&self.dest, self.force)?;
+        let old = self.staging.path().join("old");
+        let replacing = self.dest.symlink_metadata().is_ok();
+        if replacing {
+            std::fs::rename(&self.dest, &old).map_err(|e| Error::io(&self.dest, e))?;
+        }
+        if let Err(e) = std::fs::rename(&self.out, &self.dest) {
+            if replacing {
+                let _ = std::fs::rename(&old, &self.dest);
+            }
+            return Err(Error::io(&self.dest, e));
+        }
+        sync_dir(&parent_of(&self.dest)?)?;
+        // The output is in place; a temporary directory that cannot be removed now is stale
+        // once this process ends, and the next run removes it.
+        let _ = self.staging.close();
+        Ok(())
+    }
+}
+
+/// `.<name>.tmp-`: the start of every temporary directory name for `dest`.
+fn temp_prefix(dest: &Path) -> String {
+    format!(".{}.tmp-", file_name(dest))
+}
+
+/// Creates `dir/owner`, locked, holding this process's pid and host. The file is created under
+/// another name and renamed once locked, so that no one sees it unlocked.
+fn take_ownership(dir: &Path) -> Result<File> {
+    let new = dir.join(format!("{OWNER}.new"));
+    let path = dir.join(OWNER);
+    let mut f = File::create(&new).map_err(|e| Error::io(&new, e))?;
+    match f.lock() {
+        Ok(()) => {}
+        // Some file systems have no locks; the pid and host then decide.
+        Err(e) if e.kind() == std::io::ErrorKind::Unsupported => {}
+        Err(e) => return Err(Error::io(&new, e)),
+    }
+    writeln!(f, "pid {}\nhost {}", std::process::id(), host()).map_err(|e| Error::io(&new, e))?;
+    std::fs::rename(&new, &path).map_err(|e| Error::io(&path, e))?;
+    Ok(f)
+}
+
+fn host() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
+        .map(|h| h.trim().to_string())
+        .unwrap_or_default()
+}
+
+/// Whether the process that wrote `owner` text (`pid N`, `host H`) is gone. Only a process of
+/// this host can be known to be gone; on other systems than Linux, none is.
+fn owner_gone(text: &str) -> bool {
+    let field = |k: &str| {
+        text.lines()
+            .find_map(|l| l.strip_prefix(k).map(|v| v.trim().to_string()))
+    };
+    match (field("pid "), field("host ")) {
+        (Some(pid), Some(h)) if h == host() => !pid_alive(&pid),
+        _ => false,
+    }
+}
+
+fn pid_alive(pid: &str) -> bool {
+    if pid.is_empty() || !pid.bytes().all(|b| b.is_ascii_digit()) {
+        return true;
+    }
+    if cfg!(target_os = "linux") {
+        Path::new("/proc").join(pid).exists()
+    } else {
+        true
+    }
+}
+
+/// Removes the temporary directories in `parent` whose names start with `prefix` and whose
+/// owners are gone. Best effort: one that cannot be removed is left for a later run.
+/// Returns how many were removed.
+pub fn remove_stale(parent: &Path, prefix: &str) -> usize {
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(suffix) = name.strip_prefix(prefix) else {
+            continue;
+        };
+        if !e.file_type().is_ok_and(|t| t.is_dir()) {
+            continue;
+        }
+        let dir = e.path();
+        // Held until the directory is gone, so that two runs never both remove it.
+        let mut _lock = None;
+        let stale = match File::open(dir.join(OWNER)) {
+            Ok(f) => match f.try_lock() {
+                Ok(()) => {
+                    _lock = Some(f);
+                    true
+                }
+                Err(std::fs::TryLockError::WouldBlock) => false,
+                Err(std::fs::TryLockError::Error(_)) => {
+                    std::fs::read_to_string(dir.join(OWNER)).is_ok_and(|t| owner_gone(&t))
+                }
+            },
+            // `.<name>.tmp-<pid>`: the layout of aigd before owner files.
+            Err(_) if !suffix.is_empty() && suffix.bytes().all(|b| b.is_ascii_digit()) => {
+                !pid_alive(suffix)
+            }
+            Err(_) => e
+                .metadata()
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| SystemTime::now().duration_since(t).ok())
+                .is_some_and(|age| age > UNOWNED_GRACE),
+        };
+        if stale && std::fs::remove_dir_all(&dir).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
+
+/// Syncs every file and directory under `root`, and `root` itself.
+pub fn sync_tree(root: &Path) -> Result<()> {
+    for e in std::fs::read_dir(root).map_err(|e| Error::io(root, e))? {
+        let e = e.map_err(|e| Error::io(root, e))?;
+        let p = e.path();
+        let t = e.file_type().map_err(|e| Error::io(&p, e))?;
+        if t.is_dir() {
+            sync_tree(&p)?;
+        } else if t.is_file() {
+            File::open(&p)
+                .and_then(|f| f.sync_all())
+                .map_err(|e| Error::io(&p, e))?;
+        }
+    }
+    sync_dir(root)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
 
     #[test]
     fn failed_fill_leaves_nothing() {
@@ -87,5 +393,171 @@ mod tests {
         })
         .unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"new");
+    }
+
+    #[test]
+    fn files_committed_together_are_put_back_when_one_rename_fails() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.txt");
+        let b = dir.path().join("b");
+        std::fs::write(&a, b"old a").unwrap();
+        // A non-empty directory where b goes: its rename fails.
+        std::fs::create_dir(&b).unwrap();
+        std::fs::write(b.join("x"), b"").unwrap();
+        let put = |p: &Path, s: &'static [u8]| {
+            let p = p.to_path_buf();
+            stage_file(&p.clone(), move |w| {
+                w.write_all(s).map_err(|e| Error::io(&p, e))
+            })
+            .unwrap()
+        };
+        let staged = vec![put(&a, b"new a"), put(&b, b"new b")];
+        assert!(commit_files(staged, true).is_err());
+        assert_eq!(std::fs::read(&a).unwrap(), b"old a");
+        assert_eq!(names(dir.path()), ["a.txt", "b"]);
+        // Without the obstacle both land.
+        std::fs::remove_dir_all(&b).unwrap();
+        commit_files(vec![put(&a, b"new a"), put(&b, b"new b")], true).unwrap();
+        assert_eq!(std::fs::read(&a).unwrap(), b"new a");
+        assert_eq!(std::fs::read(&b).unwrap(), b"new b");
+        assert_eq!(names(dir.path()), ["a.txt", "b"]);
+    }
+
+    #[test]
+    fn a_directory_is_complete_or_absent() {
+        let root = tempfile::tempdir().unwrap();
+        let dest = root.path().join("sub").join("ds");
+        // Dropped before commit: nothing is left, not even the temporary directory.
+        {
+            let w = DirWriter::create(&dest, false).unwrap();
+            std::fs::write(w.path().join("half"), b"x").unwrap();
+        }
+        assert!(names(&root.path().join("sub")).is_empty());
+        let w = DirWriter::create(&dest, false).unwrap();
+        std::fs::create_dir(w.path().join("d")).unwrap();
+        std::fs::write(w.path().join("d").join("f"), b"one").unwrap();
+        w.commit().unwrap();
+        assert_eq!(names(&root.path().join("sub")), ["ds"]);
+        assert_eq!(std::fs::read(dest.join("d").join("f")).unwrap(), b"one");
+        // Not replaced without force, replaced whole with it.
+        assert!(matches!(
+            DirWriter::create(&dest, false),
+            Err(Error::Exists { .. })
+        ));
+        let w = DirWriter::create(&dest, true).unwrap();
+        std::fs::write(w.path().join("g"), b"two").unwrap();
+        w.commit().unwrap();
+        assert_eq!(names(&dest), ["g"]);
+        assert_eq!(names(&root.path().join("sub")), ["ds"]);
+    }
+
+    #[test]
+    fn a_directory_that_appears_meanwhile_is_not_replaced_without_force() {
+        let root = tempfile::tempdir().unwrap();
+        let dest = root.path().join("ds");
+        let w = DirWriter::create(&dest, false).unwrap();
+        std::fs::write(w.path().join("mine"), b"").unwrap();
+        std::fs::create_dir(&dest).unwrap();
+        std::fs::write(dest.join("theirs"), b"").unwrap();
+        assert!(matches!(w.commit(), Err(Error::Exists { .. })));
+        assert_eq!(names(&dest), ["theirs"]);
+        assert_eq!(names(root.path()), ["ds"]);
+    }
+
+    /// A temporary directory as a killed run leaves it: an owner file nobody holds.
+    fn abandoned(parent: &Path, name: &str, owner: &str) -> PathBuf {
+        let d = parent.join(name);
+        std::fs::create_dir_all(d.join(OUT)).unwrap();
+        std::fs::write(d.join(OUT).join("half.parquet"), b"half").unwrap();
+        std::fs::write(d.join(OWNER), owner).unwrap();
+        d
+    }
+
+    fn dead_pid() -> u32 {
+        let mut c = std::process::Command::new("true").spawn().unwrap();
+        let pid = c.id();
+        c.wait().unwrap();
+        pid
+    }
+
+    #[test]
+    fn a_stale_temporary_dir_from_a_dead_process_is_removed() {
+        let root = tempfile::tempdir().unwrap();
+        let dest = root.path().join("ds");
+        let owner = format!("pid {}\nhost {}\n", dead_pid(), host());
+        abandoned(root.path(), ".ds.tmp-Ab3dE9.aigd", &owner);
+        // Another target's temporary directory is not this run's business.
+        abandoned(root.path(), ".other.tmp-Ab3dE9.aigd", &owner);
+        // aigd before owner files: `.<name>.tmp-<pid>`.
+        std::fs::create_dir(root.path().join(format!(".ds.tmp-{}", dead_pid()))).unwrap();
+        let w = DirWriter::create(&dest, false).unwrap();
+        let staging = w.staging.path().file_name().unwrap().to_string_lossy();
+        assert_eq!(names(root.path()), [&*staging, ".other.tmp-Ab3dE9.aigd"]);
+        w.commit().unwrap();
+        assert_eq!(names(root.path()), [".other.tmp-Ab3dE9.aigd", "ds"]);
+    }
+
+    #[test]
+    fn a_temporary_dir_of_a_live_process_is_left_alone() {
+        let root = tempfile::tempdir().unwrap();
+        let dest = root.path().join("ds");
+        // A live writer in this process: its lock keeps it.
+        let first = DirWriter::create(&dest, false).unwrap();
+        let first_name = first.staging.path().file_name().unwrap().to_owned();
+        assert_eq!(remove_stale(root.path(), ".ds.tmp-"), 0);
+        assert!(root.path().join(&first_name).is_dir());
+        // A live writer in another process: a shell takes the lock with flock(1) on its
+        // descriptor 9 and becomes `sleep`, which holds it until killed.
+        let d = abandoned(
+            root.path(),
+            ".ds.tmp-Zz9yX8.aigd",
+            "pid 1\nhost elsewhere\n",
+        );
+        let mut holder = std::process::Command::new("sh")
+            .args(["-c", "exec 9<\"$0\" && flock -x 9 && exec sleep 60"])
+            .arg(d.join(OWNER))
+            .spawn()
+            .expect("sh and flock(1) from util-linux");
+        let probe = File::open(d.join(OWNER)).unwrap();
+        while probe.try_lock().is_ok() {
+            probe.unlock().unwrap();
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        // An old-layout directory named after a live pid: this process's.
+        let legacy = root.path().join(format!(".ds.tmp-{}", std::process::id()));
+        std::fs::create_dir(&legacy).unwrap();
+        assert_eq!(remove_stale(root.path(), ".ds.tmp-"), 0);
+        assert!(d.is_dir() && legacy.is_dir());
+        // Once that process is gone, its directory is stale.
+        holder.kill().unwrap();
+        holder.wait().unwrap();
+        assert_eq!(remove_stale(root.path(), ".ds.tmp-"), 1);
+        assert!(!d.exists() && legacy.is_dir());
+        assert!(root.path().join(&first_name).is_dir());
+        drop(first);
+        assert_eq!(
+            names(root.path()),
+            [legacy.file_name().unwrap().to_str().unwrap()]
+        );
+    }
+
+    #[test]
+    fn owners_are_judged_by_pid_only_on_this_host() {
+        assert!(!owner_gone(&format!(
+            "pid {}\nhost {}\n",
+            std::process::id(),
+            host()
+        )));
+        assert!(owner_gone(&format!(
+            "pid {}\nhost {}\n",
+            dead_pid(),
+            host()
+        )));
+        assert!(!owner_gone(&format!(
+            "pid {}\nhost not-{}\n",
+            dead_pid(),
+            host()
+        )));
+        assert!(!owner_gone("garbage"));
     }
 }

@@ -2,9 +2,9 @@
 
 use crate::error::{Error, Result};
 use crate::session::SessionMeta;
+use crate::write::atomic::DirWriter;
 use std::fmt::Write as _;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A file to place in the session directory.
 pub struct SessionFile {
@@ -12,55 +12,26 @@ pub struct SessionFile {
     pub bytes: Vec<u8>,
 }
 
-/// Creates `dir` holding `session.json` and `files`: everything is written into a temporary
-/// sibling directory, which is renamed into place. An existing `dir` needs `force`.
+/// Creates `dir` holding `session.json` and `files`, whole or not at all (see
+/// [`DirWriter`]). An existing `dir` needs `force`.
 pub fn write_session_dir(
     dir: &Path,
     force: bool,
     meta: &SessionMeta,
     files: &[SessionFile],
 ) -> Result<()> {
-    if dir.exists() && !force {
-        return Err(Error::Exists {
-            path: dir.to_path_buf(),
-        });
+    let w = DirWriter::create(dir, force)?;
+    let mut json = serde_json::to_string_pretty(meta).expect("session metadata serialises");
+    json.push('\n');
+    put(&w.path().join("session.json"), json.as_bytes())?;
+    for f in files {
+        put(&w.path().join(&f.name), &f.bytes)?;
     }
-    let parent = dir
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
-    let name = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp: PathBuf = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        if tmp.exists() {
-            std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        }
-        std::fs::create_dir(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        let mut json = serde_json::to_string_pretty(meta).expect("session metadata serialises");
-        json.push('\n');
-        put(&tmp.join("session.json"), json.as_bytes())?;
-        for f in files {
-            put(&tmp.join(&f.name), &f.bytes)?;
-        }
-        if dir.exists() {
-            std::fs::remove_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        }
-        std::fs::rename(&tmp, dir).map_err(|e| Error::io(dir, e))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(&tmp);
-    }
-    result
+    w.commit()
 }
 
 fn put(path: &Path, bytes: &[u8]) -> Result<()> {
-    let mut f = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-    f.write_all(bytes).map_err(|e| Error::io(path, e))?;
-    f.sync_all().map_err(|e| Error::io(path, e))
+    std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
 }
 
 /// Canonical `sensors.csv` text of `s`, with `mx,my,mz` and `steps` columns when it has them.
