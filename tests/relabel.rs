@@ -281,3 +281,94 @@ fn json_lines_and_allow_drop() {
         .count();
     assert!(relabelled >= 2);
 }
+
+/// A relabel file marking the first two turns of `ev` as LEFT|RIGHT.
+fn two_turns(d: &Path, seed: u64, ev: &[(String, String, f64)]) -> PathBuf {
+    let file = d.join("relabels.csv");
+    std::fs::write(
+        &file,
+        format!(
+            "session_id,turn_id,t_start,t_end,labels,annotator,note\n\
+             synth-{seed},{},,,LEFT|RIGHT,ann,\n\
+             synth-{seed},{},,,LEFT|RIGHT,ann,\n",
+            ev[0].0, ev[1].0
+        ),
+    )
+    .unwrap();
+    file
+}
+
+#[test]
+fn relabel_audit_is_written_after_the_parquet_rewrite() {
+    let d = tempfile::tempdir().unwrap();
+    let (work, ev) = setup(d.path(), 630);
+    let file = two_turns(d.path(), 630, &ev);
+    let labels = work.join("synth-630/labels.parquet");
+    let audit = work.join("synth-630/relabel_audit.jsonl");
+    let before = std::fs::read(&labels).unwrap();
+    // A file-size limit (in KiB, with SIGXFSZ ignored so that writes fail with EFBIG) that lets
+    // the few audit lines through but not the rewritten labels.parquet.
+    let limit_kib = before.len() / 2048;
+    let o = std::process::Command::new("bash")
+        .args([
+            "-c",
+            "trap '' XFSZ; ulimit -f \"$1\"; shift; exec \"$0\" \"$@\"",
+            env!("CARGO_BIN_EXE_aigd"),
+            &limit_kib.to_string(),
+            "relabel",
+            work.to_str().unwrap(),
+            "--file",
+            file.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("labels.parquet"), "{}", stderr(&o));
+    // Neither changed: an audit listing changes that labels.parquet lacks would lie.
+    assert!(std::fs::read(&labels).unwrap() == before);
+    assert!(!audit.exists(), "the audit was written without the labels");
+    let names: Vec<String> = std::fs::read_dir(work.join("synth-630"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(!names.iter().any(|n| n.starts_with('.')), "{names:?}");
+    // Without the limit both land, and agree.
+    let out = ok(&[
+        "relabel",
+        work.to_str().unwrap(),
+        "--file",
+        file.to_str().unwrap(),
+        "--json",
+    ]);
+    let s: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let changed = s["sessions"][0]["frames_changed"].as_u64().unwrap();
+    let text = std::fs::read_to_string(&audit).unwrap();
+    assert_eq!(text.lines().count() as u64, changed);
+    assert!(
+        text.len() < limit_kib * 1024,
+        "the limit stopped the audit too"
+    );
+    let c = labels_of(&work, 630);
+    let relabelled = c["label_source"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|v| *v == "relabel")
+        .count();
+    assert_eq!(relabelled as u64, changed);
+}
+
+#[test]
+fn relabel_changes_nothing_when_its_audit_cannot_be_written() {
+    let d = tempfile::tempdir().unwrap();
+    let (work, ev) = setup(d.path(), 640);
+    let file = two_turns(d.path(), 640, &ev);
+    let labels = work.join("synth-640/labels.parquet");
+    let before = std::fs::read(&labels).unwrap();
+    // A directory where the audit goes: it can be neither read nor replaced.
+    let audit = work.join("synth-640/relabel_audit.jsonl");
+    std::fs::create_dir_all(audit.join("x")).unwrap();
+    let err = relabel_fails(&work, &file);
+    assert!(err.contains("relabel_audit.jsonl"), "{err}");
+    assert!(std::fs::read(&labels).unwrap() == before);
+}

@@ -1,8 +1,8 @@
 use crate::cli::RelabelArgs;
 use aigd::labels::relabel::{parse_relabels, plan, set_name, LabelSet, SessionInfo};
 use aigd::labels::turns::turn_events;
-use aigd::write::atomic::write_atomic;
-use aigd::write::parquet::{read_labels, write_parquet, METADATA_KEY};
+use aigd::write::atomic::{commit_files, stage_file};
+use aigd::write::parquet::{read_labels, stage_parquet, METADATA_KEY};
 use anyhow::{bail, Context};
 use polars::prelude::*;
 use serde_json::json;
@@ -158,16 +158,22 @@ pub fn run(a: &RelabelArgs) -> anyhow::Result<()> {
         }
         df.with_column(Column::new("label_source".into(), source))?;
         let audit_path = path.parent().unwrap_or(Path::new(".")).join(AUDIT_FILE);
-        let mut text = std::fs::read_to_string(&audit_path).unwrap_or_default();
+        let mut text = match std::fs::read_to_string(&audit_path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+            Err(e) => return Err(aigd::Error::io(&audit_path, e).into()),
+        };
         for e in &audit {
             text.push_str(&e.to_string());
             text.push('\n');
         }
-        write_atomic(&audit_path, true, |w| {
+        // The labels and their audit land together or not at all.
+        let labels = stage_parquet(path, &mut df, &meta)?;
+        let audit = stage_file(&audit_path, |w| {
             w.write_all(text.as_bytes())
                 .map_err(|e| aigd::Error::io(&audit_path, e))
         })?;
-        write_parquet(path, true, &mut df, &meta)?;
+        commit_files(vec![labels, audit], true)?;
     }
     if a.json {
         super::emit(&json!({ "sessions": summary, "dry_run": a.dry_run }).to_string())

@@ -2,7 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::labels::{Frame, Turn};
-use crate::write::atomic::write_atomic;
+use crate::write::atomic::{check_new, commit_files, stage_file, StagedFile};
 use polars::prelude::*;
 use std::path::Path;
 
@@ -114,7 +114,14 @@ pub fn write_parquet(
     df: &mut DataFrame,
     metadata_json: &str,
 ) -> Result<()> {
-    write_atomic(path, force, |w| {
+    check_new(path, force)?;
+    commit_files(vec![stage_parquet(path, df, metadata_json)?], force)
+}
+
+/// Writes what [`write_parquet`] would into a temporary file beside `path`, for
+/// [`commit_files`] to rename together with others.
+pub fn stage_parquet(path: &Path, df: &mut DataFrame, metadata_json: &str) -> Result<StagedFile> {
+    stage_file(path, |w| {
         ParquetWriter::new(w)
             .with_compression(ParquetCompression::Zstd(None))
             .with_key_value_metadata(Some(KeyValueMetadata::from_static(vec![(
@@ -131,7 +138,6 @@ pub fn write_parquet(
     })
 }
 
-/// The arrow schema of frames.parquet (schemas/frames.parquet.json).
 pub fn frames_schema() -> Schema {
     Schema::from_iter([
         Field::new("session_id".into(), DataType::String),
