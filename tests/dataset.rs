@@ -914,3 +914,23 @@ fn many_sessions_use_the_heuristic_within_a_point_of_its_bound() {
         "achieved ±{got} pp, bound ±{bound} pp"
     );
 }
+
+#[test]
+fn validate_terminates_on_a_symlink_loop_and_reports_the_links() {
+    let (_t, ds) = corrupted("loop");
+    // Two links back up the tree: followed, the walk would list 2^40 paths.
+    std::os::unix::fs::symlink(".", ds.join("train/self")).unwrap();
+    std::os::unix::fs::symlink("..", ds.join("train/mcap/up")).unwrap();
+    let o = run_within(120, &["validate", ds.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let rep: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let mut p = problems(&rep);
+    p.sort();
+    assert_eq!(
+        p,
+        [
+            "train/mcap/up: is not listed in manifest.json",
+            "train/self: is not listed in manifest.json"
+        ]
+    );
+}

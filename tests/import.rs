@@ -727,3 +727,35 @@ fn assert_same_frames(a: &Path, b: &Path, tmp: &Path) {
     assert!(fa.as_u64().unwrap() > 0);
     assert_eq!(fa, fb);
 }
+
+#[test]
+fn a_symlink_loop_in_an_export_folder_is_not_followed() {
+    let t = tempfile::tempdir().unwrap();
+    let orig = street(&t.path().join("s"));
+    let e = t.path().join("e");
+    make_sl(&orig, &e, "android", &["--camera"]);
+    // Two links back to the folder itself: followed, the walk would list 2^40 paths.
+    std::os::unix::fs::symlink(".", e.join("loop")).unwrap();
+    std::os::unix::fs::symlink("..", e.join("Camera").join("up")).unwrap();
+    let out = t.path().join("o");
+    let o = run_within(
+        120,
+        &[
+            "import",
+            "sensorlogger",
+            e.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--scene",
+            "street",
+            "--environment",
+            "outdoor",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The export imports as it does without the links: the video found once, in Camera/.
+    assert_eq!(
+        std::fs::read(out.join("clip.mp4")).unwrap(),
+        std::fs::read(orig.join("clip.mp4")).unwrap()
+    );
+}

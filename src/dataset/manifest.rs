@@ -158,12 +158,16 @@ pub fn hash_file(path: &Path) -> Result<(String, u64)> {
     Ok((hex, n))
 }
 
-/// Every regular file under `root` as a path relative to it with `/` separators, sorted.
+/// Every file under `root` as a path relative to it with `/` separators, sorted. Symbolic links
+/// are listed, not followed: a link to a directory may loop back up the tree.
 pub fn list_files(root: &Path) -> Result<Vec<String>> {
     fn walk(root: &Path, dir: &Path, out: &mut Vec<String>) -> Result<()> {
         for e in std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))? {
-            let p = e.map_err(|e| Error::io(dir, e))?.path();
-            if p.is_dir() {
+            let e = e.map_err(|e| Error::io(dir, e))?;
+            let p = e.path();
+            // DirEntry::file_type does not follow symbolic links.
+            let t = e.file_type().map_err(|e| Error::io(&p, e))?;
+            if t.is_dir() {
                 walk(root, &p, out)?;
             } else {
                 let rel = p.strip_prefix(root).unwrap_or(&p);

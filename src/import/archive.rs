@@ -189,13 +189,16 @@ impl Export {
     }
 }
 
+/// Every file under `d`, descending into real directories only: a symbolic link to a directory
+/// is not followed (it may loop back up the tree), and is listed like a file.
 fn walk(root: &Path, d: &Path, out: &mut Vec<String>) {
     let Ok(rd) = std::fs::read_dir(d) else {
         return;
     };
     for e in rd.flatten() {
         let p = e.path();
-        if p.is_dir() {
+        // DirEntry::file_type does not follow symbolic links.
+        if e.file_type().is_ok_and(|t| t.is_dir()) {
             walk(root, &p, out);
         } else if let Ok(rel) = p.strip_prefix(root) {
             out.push(
