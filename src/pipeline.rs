@@ -135,7 +135,12 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         let why = if start > t_last {
             format!("video.start_time {start} is after the last sensor sample at {t_last}")
         } else {
-            "no frame's 1.5 s window fits in one gap-free stretch of sensor data".to_string()
+            let p = &o.labels;
+            let (from, to) = p.span();
+            format!(
+                "no frame's heading from t{from:+.2} s to t{to:+.2} s (H = {} s, W = {} s) fits in one gap-free stretch of sensor data",
+                p.horizon_s, p.window_s
+            )
         };
         return Err(Error::input(
             Location::file(&s.dir.join("session.json")),

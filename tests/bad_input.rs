@@ -410,3 +410,31 @@ fn missing_session_dir_or_sensors() {
         stderr(&o)
     );
 }
+
+#[test]
+fn no_frame_fits_error_names_the_h_and_w_given_not_a_fixed_window() {
+    let d = tempfile::tempdir().unwrap();
+    let (sd, text) = good(d.path());
+    // Stretches of 2.5 s between gaps of 1.5 s: none holds a frame's 3 s of heading.
+    let mut lines = text.lines();
+    let mut kept = vec![lines.next().unwrap().to_string()];
+    let rows: Vec<&str> = lines.collect();
+    let t0: f64 = rows[0].split(',').next().unwrap().parse().unwrap();
+    for l in rows {
+        let t: f64 = l.split(',').next().unwrap().parse().unwrap();
+        if (t - t0).rem_euclid(4.0) < 2.5 {
+            kept.push(l.to_string());
+        }
+    }
+    std::fs::write(sd.join("sensors.csv"), kept.join("\n") + "\n").unwrap();
+    let err = fails_with(
+        &sd,
+        &["--horizon", "3", "--window", "2"],
+        &[
+            "session.json",
+            "no frame can be labelled",
+            "from t+0.00 s to t+3.00 s (H = 3 s, W = 2 s)",
+        ],
+    );
+    assert!(!err.contains("1.5 s"), "{err}");
+}

@@ -22,6 +22,17 @@ pub struct LabelParams {
     pub fps: f64,
 }
 
+impl LabelParams {
+    /// What a frame at t needs of one gap-free heading track, as offsets from t in seconds:
+    /// t itself and the window [t+H−W, t+H] (as `label_grid` checks it).
+    pub fn span(&self) -> (f64, f64) {
+        (
+            (self.horizon_s - self.window_s).min(0.0),
+            self.horizon_s.max(0.0),
+        )
+    }
+}
+
 impl Default for LabelParams {
     fn default() -> Self {
         LabelParams {
@@ -158,6 +169,19 @@ pub fn label_string(frames: &[Frame]) -> String {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn a_frame_needs_t_and_its_window() {
+        let p = |h, w| LabelParams {
+            horizon_s: h,
+            window_s: w,
+            ..LabelParams::default()
+        };
+        assert_eq!(LabelParams::default().span(), (0.0, 1.0));
+        assert_eq!(p(3.0, 2.0).span(), (0.0, 3.0));
+        // A window longer than the horizon reaches back before t.
+        assert_eq!(p(0.5, 2.0).span(), (-1.5, 0.5));
+    }
 
     #[test]
     fn classify_golden() {
