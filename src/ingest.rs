@@ -46,6 +46,9 @@ pub struct IngestReport {
     pub dropped_no_sensors: usize,
     pub label_seconds: f64,
     pub video_seconds: f64,
+    /// Warnings of the labelling, for the command to print (`warning: <id>: …`); none when
+    /// skipped.
+    pub warnings: Vec<String>,
 }
 
 /// The parameters recorded in ingest.json and compared on reruns.
@@ -142,6 +145,7 @@ pub fn ingest_session(
         dropped_no_sensors: 0,
         label_seconds: 0.0,
         video_seconds: 0.0,
+        warnings: Vec::new(),
     };
     if out.exists() && !force {
         match up_to_date(dir, &meta, &out, &params) {
@@ -167,13 +171,12 @@ pub fn ingest_session(
     let started = Instant::now();
     let session = read_session(dir, o.checks)?;
     let (labelled, label_report) = label_session(&session, &o.label)?;
-    for w in label_report
+    report.warnings = label_report
         .warnings
         .iter()
         .chain(&label_report.intent.warnings)
-    {
-        eprintln!("warning: {id}: {w}");
-    }
+        .cloned()
+        .collect();
     report.dropped_outside_coverage = labelled.dropped;
     report.label_seconds = started.elapsed().as_secs_f64();
 

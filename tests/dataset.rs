@@ -934,3 +934,82 @@ fn validate_terminates_on_a_symlink_loop_and_reports_the_links() {
         ]
     );
 }
+
+#[test]
+fn library_warnings_are_printed_once_by_the_command_and_given_in_json() {
+    let t = tempfile::tempdir().unwrap();
+    let s = t.path().join("sessions");
+    sessions(&s, 910, 1, 30, "hall", "indoor");
+    // An outdoor walk without video, called indoor: its GPS and directions are ignored.
+    let moved = synth(
+        &t.path().join("other"),
+        911,
+        &[
+            "--duration",
+            "30",
+            "--environment",
+            "outdoor",
+            "--scene",
+            "hall",
+        ],
+    );
+    let meta = moved.join("session.json");
+    let text = std::fs::read_to_string(&meta).unwrap();
+    assert!(text.contains("\"outdoor\""));
+    std::fs::write(&meta, text.replace("\"outdoor\"", "\"indoor\"")).unwrap();
+    let ignored = "indoor session: gps.csv and directions.json are ignored";
+    let line = format!("warning: synth-911: {ignored}");
+    let o = run(&[
+        "label",
+        moved.to_str().unwrap(),
+        "-o",
+        t.path().join("labelled").to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o).matches(&line).count(), 1, "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["warnings"], serde_json::json!([ignored]));
+    let work = t.path().join("work");
+    let o = run(&[
+        "ingest",
+        s.join("synth-910").to_str().unwrap(),
+        moved.to_str().unwrap(),
+        "-o",
+        work.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o).matches(&line).count(), 1, "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["sessions"][0]["warnings"], serde_json::json!([]));
+    assert_eq!(v["sessions"][1]["warnings"], serde_json::json!([ignored]));
+
+    let o = run(&[
+        "split",
+        work.to_str().unwrap(),
+        "-o",
+        t.path().join("ds").to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let warnings: Vec<&str> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        warnings,
+        [
+            "synth-911: no frames.parquet (no video); left out of the dataset",
+            "indoor: val has no examples (1 groups cannot fill three splits)",
+            "indoor: test has no examples (1 groups cannot fill three splits)",
+        ]
+    );
+    for w in warnings {
+        let line = format!("warning: {w}\n");
+        assert_eq!(stderr(&o).matches(&line).count(), 1, "{}", stderr(&o));
+    }
+}

@@ -372,3 +372,30 @@ fn relabel_changes_nothing_when_its_audit_cannot_be_written() {
     assert!(err.contains("relabel_audit.jsonl"), "{err}");
     assert!(std::fs::read(&labels).unwrap() == before);
 }
+
+#[test]
+fn relabel_json_gives_the_warnings_it_prints() {
+    let d = tempfile::tempdir().unwrap();
+    let (work, ev) = setup(d.path(), 650);
+    let file = d.path().join("dup.csv");
+    let row = format!("synth-650,{},,,LEFT|RIGHT,ann,", ev[0].0);
+    std::fs::write(
+        &file,
+        format!("session_id,turn_id,t_start,t_end,labels,annotator,note\n{row}\n{row}\n"),
+    )
+    .unwrap();
+    let o = run(&[
+        "relabel",
+        work.to_str().unwrap(),
+        "--file",
+        file.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let w = v["warnings"].as_array().unwrap();
+    assert_eq!(w.len(), 1, "{v}");
+    let w = w[0].as_str().unwrap();
+    assert!(w.contains("dup.csv:3: exact duplicate"), "{w}");
+    assert_eq!(stderr(&o).matches(w).count(), 1, "{}", stderr(&o));
+}

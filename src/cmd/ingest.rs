@@ -40,9 +40,14 @@ pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
                 let Some(dir) = a.sessions.get(i) else { break };
                 bar.set_message(dir.display().to_string());
                 let r = ingest_session(dir, &a.out_dir, &opts, a.force).map_err(|e| e.to_string());
-                if let Err(e) = &r {
-                    bar.suspend(|| eprintln!("error: {e}"));
-                }
+                bar.suspend(|| match &r {
+                    Ok(rep) => {
+                        for w in &rep.warnings {
+                            eprintln!("warning: {}: {w}", rep.session_id);
+                        }
+                    }
+                    Err(e) => eprintln!("error: {e}"),
+                });
                 results.lock().unwrap()[i] = Some(r);
                 bar.inc(1);
             });

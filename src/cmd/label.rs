@@ -61,7 +61,12 @@ pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
     let opts = a.params.options();
     let (labelled, report) = label_session(&session, &opts)?;
     let id = &session.meta.session_id;
-    for w in report.warnings.iter().chain(&report.intent.warnings) {
+    let warnings: Vec<&String> = report
+        .warnings
+        .iter()
+        .chain(&report.intent.warnings)
+        .collect();
+    for w in &warnings {
         eprintln!("warning: {id}: {w}");
     }
     if verbose {
@@ -104,6 +109,7 @@ pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
             "dropped_outside_coverage": labelled.dropped,
             "params": params,
             "report": report,
+            "warnings": warnings,
         });
         super::emit(&summary.to_string())
     } else {

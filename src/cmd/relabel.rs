@@ -45,6 +45,7 @@ pub fn run(a: &RelabelArgs) -> anyhow::Result<()> {
         );
     }
     let mut changes = HashMap::new();
+    let mut warned = Vec::new();
     let file_name = a
         .file
         .as_ref()
@@ -56,7 +57,9 @@ pub fn run(a: &RelabelArgs) -> anyhow::Result<()> {
         let rows = parse_relabels(&text).map_err(|ps| problems(file, &ps))?;
         let (c, errors, warnings) = plan(&rows, &sessions, a.window, a.allow_drop);
         for w in &warnings {
-            eprintln!("warning: {}:{}: {}", file.display(), w.line, w.message);
+            let line = format!("{}:{}: {}", file.display(), w.line, w.message);
+            eprintln!("warning: {line}");
+            warned.push(line);
         }
         if !errors.is_empty() {
             return Err(problems(file, &errors));
@@ -176,7 +179,9 @@ pub fn run(a: &RelabelArgs) -> anyhow::Result<()> {
         commit_files(vec![labels, audit], true)?;
     }
     if a.json {
-        super::emit(&json!({ "sessions": summary, "dry_run": a.dry_run }).to_string())
+        super::emit(
+            &json!({ "sessions": summary, "dry_run": a.dry_run, "warnings": warned }).to_string(),
+        )
     } else {
         for s in &summary {
             super::emit(&format!(

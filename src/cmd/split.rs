@@ -29,21 +29,16 @@ pub fn run(a: &SplitArgs) -> anyhow::Result<()> {
             ExcludeArg::Review => Some(Verdict::Review),
         },
     };
-    let m = split_dataset(&dirs, &a.out_dir, &o)?;
-    for (env, r) in &m.ratios {
-        for (share, name) in r.achieved.iter().zip(["train", "val", "test"]) {
-            if *share == 0.0 && r.examples > 0 {
-                eprintln!(
-                    "warning: {env}: {name} has no examples ({} groups cannot fill three splits)",
-                    r.groups
-                );
-            }
-        }
+    let report = split_dataset(&dirs, &a.out_dir, &o)?;
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
     }
+    let m = &report.manifest;
     if a.json {
         let summary = serde_json::json!({
             "dataset": a.out_dir, "splits": m.splits, "ratios": m.ratios,
             "dropped": m.dropped, "excluded": m.excluded, "files": m.files.len(),
+            "warnings": report.warnings,
         });
         return super::emit(&summary.to_string());
     }

@@ -365,8 +365,17 @@ fn batched(
 /// Rows per Parquet row group of the frames table (≈ 2–5 MB of PNG).
 const FRAME_GROUP_ROWS: usize = 512;
 
-/// Builds the dataset at `out`. Returns its manifest.
-pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<Manifest> {
+/// What `split_dataset` made: the manifest it wrote, and warnings for the command to print.
+#[derive(Debug, Clone)]
+pub struct SplitReport {
+    pub manifest: Manifest,
+    /// Sessions left out (no video, their verdict) and splits left empty, each led by the
+    /// session or environment it concerns.
+    pub warnings: Vec<String>,
+}
+
+/// Builds the dataset at `out`.
+pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<SplitReport> {
     crate::write::atomic::check_new(out, o.force)?;
     let jobs = o.jobs.max(1);
     let scanned: Vec<Scanned> = par_map(dirs, jobs, |d| scan(d, o.pad))
@@ -388,17 +397,18 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<M
     sessions.sort_by(|a, b| a.session_id.cmp(&b.session_id));
     let mut without: Vec<String> = without.into_iter().map(|s| s.session_id).collect();
     without.sort();
-    for id in &without {
-        eprintln!("warning: {id}: no frames.parquet (no video); left out of the dataset");
-    }
-    for e in &excluded {
-        eprintln!(
-            "warning: {}: verdict {} ({}); left out of the dataset",
+    let mut warnings: Vec<String> = without
+        .iter()
+        .map(|id| format!("{id}: no frames.parquet (no video); left out of the dataset"))
+        .collect();
+    warnings.extend(excluded.iter().map(|e| {
+        format!(
+            "{}: verdict {} ({}); left out of the dataset",
             e.session_id,
             e.verdict,
             e.reasons.join("; ")
-        );
-    }
+        )
+    }));
     if sessions.is_empty() {
         let (problem, fix) = if excluded.is_empty() {
             (
@@ -464,6 +474,14 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<M
         }
         let n: u64 = a.counts.iter().sum();
         let share = |c: [u64; 3]| c.map(|x| if n == 0 { 0.0 } else { x as f64 / n as f64 });
+        for (count, name) in a.counts.iter().zip(["train", "val", "test"]) {
+            if *count == 0 && n > 0 {
+                warnings.push(format!(
+                    "{env}: {name} has no examples ({} groups cannot fill three splits)",
+                    groups.len()
+                ));
+            }
+        }
         ratios.insert(
             env.to_string(),
             RatioReport {
@@ -563,7 +581,10 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<M
     let mp = tmp.join(MANIFEST_FILE);
     std::fs::write(&mp, text).map_err(|e| Error::io(&mp, e))?;
     dir_writer.commit()?;
-    Ok(m)
+    Ok(SplitReport {
+        manifest: m,
+        warnings,
+    })
 }
 
 #[allow(clippy::too_many_arguments)]
