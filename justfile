@@ -18,6 +18,10 @@ demo: build
     "${CARGO_TARGET_DIR:-target}/debug/aigd" validate out/demo/dataset
     "${CARGO_TARGET_DIR:-target}/debug/aigd" stats out/demo/dataset --plot out/demo/classes.png --force
 
+# Install aigd into ~/.cargo/bin, so that it is on the PATH
+install:
+    cargo install --path . --locked
+
 # Run the whole test suite: unit, property and integration tests, with the Python readers
 test:
     cargo test --no-fail-fast

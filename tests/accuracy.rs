@@ -208,6 +208,7 @@ fn reference_heading(t0: f64, half: f64) -> impl Fn(f64) -> f64 {
 
 #[test]
 fn real_hallway_walk_has_sustained_left_corners_and_quiet_straights() {
+    needs_realdata!("phyphox-hallway-loop");
     let dir = tempfile::tempdir().unwrap();
     let sd = hallway_session(dir.path());
     let out = dir.path().join("fused");

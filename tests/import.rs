@@ -45,6 +45,7 @@ fn sensors(dir: &Path) -> Vec<Vec<f64>> {
 
 #[test]
 fn hallway_walk_imports_and_labels_as_the_foundation_expects() {
+    needs_realdata!("phyphox-hallway-loop");
     let t = tempfile::tempdir().unwrap();
     let out = t.path().join("hallway");
     let o = import(&hallway(), &out, &["--start-time", "1700000000", "--json"]);
@@ -74,6 +75,7 @@ fn hallway_walk_imports_and_labels_as_the_foundation_expects() {
 
 #[test]
 fn start_time_comes_from_meta_time_csv_else_the_flag_else_a_placeholder() {
+    needs_realdata!("phyphox-hallway-loop");
     let t = tempfile::tempdir().unwrap();
     let out = t.path().join("s");
     // Neither: a placeholder start, with a warning (tests/real_exports.rs checks the rest).
@@ -175,6 +177,7 @@ fn other_units(dir: &Path) {
 
 #[test]
 fn units_are_read_from_the_headers() {
+    needs_realdata!("phyphox-hallway-loop");
     let t = tempfile::tempdir().unwrap();
     let other = t.path().join("other");
     other_units(&other);
@@ -217,6 +220,7 @@ fn units_are_read_from_the_headers() {
 
 #[test]
 fn a_missing_sensor_is_named() {
+    needs_realdata!("phyphox-hallway-loop");
     let t = tempfile::tempdir().unwrap();
     let d = t.path().join("partial");
     std::fs::create_dir_all(&d).unwrap();
@@ -251,6 +255,7 @@ fn a_missing_sensor_is_named() {
 
 #[test]
 fn outdoor_location_becomes_gps_csv() {
+    needs_realdata!("phyphox-hallway-loop");
     let t = tempfile::tempdir().unwrap();
     let out = t.path().join("s");
     let o = run(&[

@@ -16,6 +16,7 @@ use std::path::Path;
 
 #[test]
 fn the_real_hand_held_walks_are_classified_hand() {
+    needs_realdata!("phyphox-hallway-loop", "sensorlogger-ronin-mall");
     let lim = PlacementLimits::default();
     // phyphox hallway walk: "held in the hand while walking" (its SOURCE.txt), screen up.
     let h = phyphox::read_export(&realdata("phyphox-hallway-loop"), 1.7e9).unwrap();

@@ -225,6 +225,7 @@ fn every_importer_output_of_every_fixture_labels_and_ingests_unchanged() {
 
 #[test]
 fn the_real_sensor_logger_mall_walk_imports_with_signs_and_labels_with_the_gyro() {
+    needs_realdata!("sensorlogger-ronin-mall");
     let t = tempfile::tempdir().unwrap();
     let mall = realdata("sensorlogger-ronin-mall");
     let out = t.path().join("mall");

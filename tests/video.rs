@@ -285,6 +285,7 @@ fn rotation_metadata_gives_ffmpegs_upright_picture() {
 
 #[test]
 fn real_gopro_clip_matches_ffmpeg_frame_by_frame() {
+    needs_realdata!("gopro-max-walk");
     let d = tempfile::tempdir().unwrap();
     let sd = synth(d.path(), 35, &["--duration", "13"]);
     let clip = realdata("gopro-max-walk").join("max-heromode.mp4");

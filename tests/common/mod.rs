@@ -12,15 +12,75 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// `../shared/realdata/<name>`, beside the repository.
+/// The folder of real recordings: `$AIGD_REALDATA` (relative to the repository root when
+/// relative), else `../shared/realdata` beside the repository.
+pub fn realdata_dir() -> PathBuf {
+    match std::env::var_os("AIGD_REALDATA").filter(|v| !v.is_empty()) {
+        Some(v) => root().join(v),
+        None => root().join("..").join("shared").join("realdata"),
+    }
+}
+
+/// `<realdata>/<name>`. A test reading it starts with [`needs_realdata!`], which skips it when
+/// the recording is absent.
 pub fn realdata(name: &str) -> PathBuf {
-    let p = root().join("..").join("shared").join("realdata").join(name);
+    let p = realdata_dir().join(name);
     assert!(
         p.is_dir(),
-        "real data missing: {}; the tests read ../shared/realdata",
+        "real data missing: {}; the test should start with needs_realdata!({name:?})",
         p.display()
     );
     p
+}
+
+/// Whether CI runs the tests: `CI` set to anything but empty, `0` or `false`.
+pub fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"))
+}
+
+/// Whether every recording in `names` is in [`realdata_dir`]. When one is not, the test is to be
+/// skipped: one loud line on stderr names the test and what is missing (written past the test
+/// harness's capture, so that it shows). Under CI it fails the test instead: CI never skips.
+pub fn have_realdata(test: &str, names: &[&str]) -> bool {
+    let dir = realdata_dir();
+    let missing: Vec<&str> = names
+        .iter()
+        .copied()
+        .filter(|n| !dir.join(n).is_dir())
+        .collect();
+    if missing.is_empty() {
+        return true;
+    }
+    let what = format!(
+        "{test}: real data missing: {} in {} (set AIGD_REALDATA to the folder of real recordings)",
+        missing.join(", "),
+        dir.display()
+    );
+    if in_ci() {
+        panic!("{what}; CI is set, so this fails instead of skipping");
+    }
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr(), "SKIPPED {what}");
+    false
+}
+
+/// Returns from the test, skipped, unless the named real recordings are present (see
+/// [`have_realdata`]).
+#[macro_export]
+macro_rules! needs_realdata {
+    ($($name:expr),+ $(,)?) => {
+        if !$crate::common::have_realdata(
+            &format!(
+                "{}:{} {}",
+                file!(),
+                line!(),
+                std::thread::current().name().unwrap_or("")
+            ),
+            &[$($name),+],
+        ) {
+            return;
+        }
+    };
 }
 
 pub fn run(args: &[&str]) -> Output {
