@@ -22,8 +22,8 @@ demo: build
 install:
     cargo install --path . --locked
 
-# Run the whole test suite: unit, property and integration tests, with the Python readers
-test:
+# `just lint`, then the whole test suite: unit, property and integration tests, Python readers
+test: lint
     cargo test --no-fail-fast
 
 # Benchmarks: video ingest against ffmpeg, and dataset assembly on 1 h and 3 h corpora (time,
@@ -41,7 +41,7 @@ fixtures: build
     rm -rf fixtures/sessions
     fixtures/regenerate.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" fixtures/sessions
 
-# Check formatting and lints
+# Check formatting (rustfmt) and lints (clippy, warnings are errors)
 lint:
     cargo fmt --all -- --check
     cargo clippy --all-targets -- -D warnings
