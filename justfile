@@ -18,8 +18,12 @@ demo: build
     "${CARGO_TARGET_DIR:-target}/debug/aigd" validate out/demo/dataset
     "${CARGO_TARGET_DIR:-target}/debug/aigd" stats out/demo/dataset --plot out/demo/classes.png --force
 
-# Run the whole test suite: unit, property and integration tests, with the Python readers
-test:
+# Install aigd into ~/.cargo/bin, so that it is on the PATH
+install:
+    cargo install --path . --locked
+
+# `just lint`, then the whole test suite: unit, property and integration tests, Python readers
+test: lint
     cargo test --no-fail-fast
 
 # Benchmarks: video ingest against ffmpeg, and dataset assembly on 1 h and 3 h corpora (time,
@@ -37,7 +41,7 @@ fixtures: build
     rm -rf fixtures/sessions
     fixtures/regenerate.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" fixtures/sessions
 
-# Check formatting and lints
+# Check formatting (rustfmt) and lints (clippy, warnings are errors)
 lint:
     cargo fmt --all -- --check
     cargo clippy --all-targets -- -D warnings
