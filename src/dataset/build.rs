@@ -421,9 +421,15 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<S
                 "see aigd qa, or pass --exclude-verdict none",
             )
         };
+        // What was left out, and why, belongs in the refusal: there is no dataset to carry it.
+        let problem = if warnings.is_empty() {
+            problem.to_string()
+        } else {
+            format!("{problem} ({})", warnings.join("; "))
+        };
         return Err(Error::input(
             Location::file(dirs.first().map(|p| p.as_path()).unwrap_or(Path::new("."))),
-            problem.to_string(),
+            problem,
             fix,
         ));
     }
