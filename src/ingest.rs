@@ -258,14 +258,25 @@ fn up_to_date(
             "it was made with --video-start-correction {made_with}, not {correction}"
         ));
     }
-    let mut inputs = vec![dir.join("session.json"), dir.join("sensors.csv")];
+    let inputs: Vec<PathBuf> = input_files(dir, meta)
+        .into_iter()
+        .map(|n| dir.join(n))
+        .collect();
+    let names: Vec<String> = input_files(dir, meta);
+    let recorded: Option<Vec<String>> = serde_json::from_value(record["inputs"].clone()).ok();
+    if recorded.as_ref() != Some(&names) {
+        return Err(format!(
+            "its inputs were {} and are now {}",
+            recorded.map_or("not recorded".into(), |r| r.join(", ")),
+            names.join(", ")
+        ));
+    }
     let mut outputs = vec![
         out.join(LABELS_FILE),
         out.join(INGEST_FILE),
         out.join(QA_FILE),
     ];
-    if let Some(v) = &meta.video {
-        inputs.push(dir.join(&v.path));
+    if meta.video.is_some() {
         outputs.push(out.join(FRAMES_FILE));
     }
     let newest_in = inputs.iter().filter_map(|p| mtime(p)).max();
@@ -298,6 +309,22 @@ fn rejudge(out: &Path, lim: &crate::quality::QaLimits) -> Result<bool> {
     crate::quality::judge(&mut qa, lim);
     crate::quality::write_report(out, &qa)?;
     Ok(true)
+}
+
+/// The session's files that ingest reads: session.json, sensors.csv, the video, and those of
+/// gps.csv, directions.json and orientation.csv that exist. Recorded in ingest.json, so that
+/// one added or removed later makes the work dir out of date, as one edited later does.
+fn input_files(dir: &Path, meta: &SessionMeta) -> Vec<String> {
+    let mut v = vec!["session.json".to_string(), "sensors.csv".to_string()];
+    if let Some(video) = &meta.video {
+        v.push(video.path.clone());
+    }
+    for f in ["gps.csv", "directions.json", crate::heading::os::FILE] {
+        if dir.join(f).is_file() {
+            v.push(f.to_string());
+        }
+    }
+    v
 }
 
 /// Adds a known correction to the video's start.
@@ -440,6 +467,7 @@ pub fn ingest_session(
         &label_meta.to_string(),
     )?;
     let v = VideoRecord {
+        inputs: input_files(dir, &meta),
         report: video.as_ref(),
         sync: sync.as_ref(),
         start_correction_s: o.video_start_correction_s,
@@ -498,6 +526,8 @@ fn frames_for(
 
 /// What ingest.json records of the video pass.
 struct VideoRecord<'a> {
+    /// The input files read (`input_files`).
+    inputs: Vec<String>,
     report: Option<&'a VideoReport>,
     sync: Option<&'a crate::sync::SyncEstimate>,
     start_correction_s: f64,
@@ -511,7 +541,7 @@ fn write_record(
     label: &LabelReport,
     v: VideoRecord,
 ) -> Result<()> {
-    let (video, sync, correction) = (v.report, v.sync, v.start_correction_s);
+    let (video, sync, correction, inputs) = (v.report, v.sync, v.start_correction_s, v.inputs);
     // No timings here: the same inputs must give the same bytes.
     let video = video.map(|v| {
         json!({
@@ -537,6 +567,7 @@ fn write_record(
         "label_report": label,
         "video": video,
         "video_start_correction_s": correction,
+        "inputs": inputs,
         "sync": sync,
     });
     let mut text = serde_json::to_string_pretty(&rec).expect("record serialises");

@@ -350,3 +350,67 @@ fn a_killed_runs_temporary_dir_is_removed_by_the_next_run_unless_its_owner_lives
     synth(dir.path(), 7, &["--duration", "20", "--force"]);
     assert!(!live.exists());
 }
+
+/// Issue 16, item 2: every input of a work dir counts for its freshness. Editing, adding or
+/// removing gps.csv, directions.json or orientation.csv makes a rerun of ingest refuse the work
+/// dir as out of date, where it used to say "skipped" and keep stale intent.
+#[test]
+fn editing_gps_directions_or_orientation_makes_the_work_dir_out_of_date() {
+    let t = tempfile::tempdir().unwrap();
+    let s = synth(
+        &t.path().join("s"),
+        140,
+        &["--duration", "60", "--environment", "outdoor"],
+    );
+    assert!(s.join("gps.csv").is_file() && s.join("directions.json").is_file());
+    let work = t.path().join("work");
+    let ingest = |extra: &[&str]| {
+        let mut a = vec![
+            "ingest",
+            s.to_str().unwrap(),
+            "-o",
+            work.to_str().unwrap(),
+            "--json",
+        ];
+        a.extend_from_slice(extra);
+        run(&a)
+    };
+    let status = |o: &std::process::Output| -> String {
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["sessions"][0]["status"]
+            .as_str()
+            .unwrap_or("error")
+            .to_string()
+    };
+    assert_eq!(status(&ingest(&[])), "done");
+    assert_eq!(status(&ingest(&[])), "skipped");
+    let stale = |what: &str| {
+        let o = ingest(&[]);
+        assert_eq!(o.status.code(), Some(1), "{what}: {}", stdout(&o));
+        let e = stderr(&o);
+        assert!(e.contains("out of date"), "{what}: {e}");
+        e
+    };
+    // Edited later than the work dir.
+    for f in ["gps.csv", "directions.json"] {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        let text = std::fs::read(s.join(f)).unwrap();
+        std::fs::write(s.join(f), text).unwrap();
+        let e = stale(f);
+        assert!(e.contains("its inputs changed"), "{f}: {e}");
+        assert_eq!(status(&ingest(&["--force"])), "done");
+    }
+    // Removed, or added, since.
+    let dirs = std::fs::read(s.join("directions.json")).unwrap();
+    std::fs::remove_file(s.join("directions.json")).unwrap();
+    let e = stale("directions.json removed");
+    assert!(
+        e.contains("its inputs were session.json, sensors.csv, gps.csv, directions.json and are now session.json, sensors.csv, gps.csv"),
+        "{e}"
+    );
+    std::fs::write(s.join("directions.json"), dirs).unwrap();
+    assert_eq!(status(&ingest(&["--force"])), "done");
+    std::fs::write(s.join("orientation.csv"), "time,qx,qy,qz,qw\n").unwrap();
+    let e = stale("orientation.csv added");
+    assert!(e.contains("orientation.csv"), "{e}");
+}
