@@ -14,12 +14,7 @@ use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::time::{Instant, SystemTime};
 
-pub const LABELS_FILE: &str = "labels.parquet";
-pub const FRAMES_FILE: &str = "frames.parquet";
-/// Records the tool, parameters and counts; also how reruns know what made a work dir.
-pub const INGEST_FILE: &str = "ingest.json";
-/// The curation verdict and its figures (schemas/qa.schema.json, docs/quality.md).
-pub const QA_FILE: &str = "qa.json";
+pub use crate::work::{FRAMES_FILE, INGEST_FILE, LABELS_FILE, QA_FILE};
 
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct IngestOptions {
@@ -62,94 +57,7 @@ pub struct IngestReport {
     pub warnings: Vec<String>,
 }
 
-/// The parameters recorded in ingest.json and compared on reruns: everything that changes a
-/// label or a frame byte, and nothing per-session or resolved (the heading actually used) and
-/// nothing that changes only the verdict (the `--qa-*` thresholds, recorded in qa.json).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Params {
-    pub horizon_s: f64,
-    pub window_s: f64,
-    pub threshold_deg: f64,
-    pub fps: f64,
-    pub heading: crate::heading::HeadingMethod,
-    pub smooth_hz: f64,
-    pub gravity_hz: f64,
-    pub mag_median_s: usize,
-    pub mag_mean_s: usize,
-    pub gps_max_accuracy_m: f64,
-    pub gps_max_speed_mps: f64,
-    pub gps_max_gap_s: f64,
-    pub allow_inverted: bool,
-    pub image_size: u32,
-    pub fit: crate::video::Fit,
-    pub max_frame_offset_s: f64,
-}
-
-impl Params {
-    pub fn of(o: &IngestOptions) -> Params {
-        Params {
-            horizon_s: o.label.labels.horizon_s,
-            window_s: o.label.labels.window_s,
-            threshold_deg: o.label.labels.threshold_deg,
-            fps: o.label.labels.fps,
-            heading: o.label.method,
-            smooth_hz: o.label.fused.smooth_hz,
-            gravity_hz: o.label.fused.gravity_hz,
-            mag_median_s: o.label.fused.mag_median_s,
-            mag_mean_s: o.label.fused.mag_mean_s,
-            gps_max_accuracy_m: o.label.gps.max_accuracy_m,
-            gps_max_speed_mps: o.label.gps.max_speed_mps,
-            gps_max_gap_s: o.label.gps.max_gap_s,
-            allow_inverted: o.checks.allow_inverted,
-            image_size: o.video.size,
-            fit: o.video.fit,
-            max_frame_offset_s: o.video.max_offset_s,
-        }
-    }
-
-    /// The options these parameters stand for (the rest at their defaults, which no flag
-    /// changes), judged by `qa`.
-    pub fn options(&self, qa: crate::quality::QaLimits) -> IngestOptions {
-        let d = IngestOptions::default();
-        IngestOptions {
-            label: LabelOptions {
-                labels: crate::labels::LabelParams {
-                    horizon_s: self.horizon_s,
-                    window_s: self.window_s,
-                    threshold_deg: self.threshold_deg,
-                    fps: self.fps,
-                },
-                method: self.heading,
-                fused: crate::heading::FusedParams {
-                    smooth_hz: self.smooth_hz,
-                    gravity_hz: self.gravity_hz,
-                    mag_median_s: self.mag_median_s,
-                    mag_mean_s: self.mag_mean_s,
-                },
-                gps: crate::intent::gps::GpsCleaning {
-                    max_accuracy_m: self.gps_max_accuracy_m,
-                    max_speed_mps: self.gps_max_speed_mps,
-                    max_gap_s: self.gps_max_gap_s,
-                    ..d.label.gps
-                },
-                mag: d.label.mag,
-            },
-            checks: SensorChecks {
-                allow_inverted: self.allow_inverted,
-            },
-            video: SampleOptions {
-                fps: self.fps,
-                size: self.image_size,
-                fit: self.fit,
-                max_offset_s: self.max_frame_offset_s,
-                ..d.video
-            },
-            qa,
-            ..d
-        }
-    }
-}
+pub use crate::work::Params;
 
 /// The parameters as recorded in ingest.json.
 pub fn params_json(o: &IngestOptions) -> Value {

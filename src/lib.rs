@@ -17,6 +17,7 @@ pub mod session;
 pub mod sync;
 pub mod synth;
 pub mod video;
+pub mod work;
 pub mod write;
 
 pub use error::{Error, Result};

@@ -38,20 +38,7 @@ impl LabelParamArgs {
 
 /// The parameters that made an output, recorded in its metadata.
 pub fn params_json(o: &LabelOptions) -> serde_json::Value {
-    json!({
-        "horizon_s": o.labels.horizon_s,
-        "window_s": o.labels.window_s,
-        "threshold_deg": o.labels.threshold_deg,
-        "fps": o.labels.fps,
-        "heading": o.method.to_string(),
-        "smooth_hz": o.fused.smooth_hz,
-        "gravity_hz": o.fused.gravity_hz,
-        "mag_median_s": o.fused.mag_median_s,
-        "mag_mean_s": o.fused.mag_mean_s,
-        "gps_max_accuracy_m": o.gps.max_accuracy_m,
-        "gps_max_speed_mps": o.gps.max_speed_mps,
-        "gps_max_gap_s": o.gps.max_gap_s,
-    })
+    serde_json::to_value(aigd::work::LabelRecord::of(o)).expect("params serialise")
 }
 
 pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {

@@ -31,8 +31,8 @@ pub fn run(a: &RelabelArgs) -> anyhow::Result<()> {
     let mut sessions: HashMap<String, SessionInfo> = HashMap::new();
     for f in super::turns::label_files(&a.work_dirs)? {
         let (id, frames, meta) = read_labels(&f)?;
-        let fps = meta["params"]["fps"].as_f64().unwrap_or(2.0);
-        let w = meta["params"]["window_s"].as_f64().unwrap_or(0.5);
+        let rec = aigd::work::LabelRecord::from_metadata(&f, &meta)?;
+        let (fps, w) = (rec.fps, rec.window_s);
         let events = turn_events(&id, &frames, fps, w);
         paths.insert(id.clone(), f);
         sessions.insert(

@@ -13,8 +13,8 @@ pub fn run(a: &ReviewArgs) -> anyhow::Result<()> {
     let mut all = Vec::new();
     for f in super::turns::label_files(&a.work_dirs)? {
         let (id, frames, meta) = read_labels(&f)?;
-        let fps = meta["params"]["fps"].as_f64().unwrap_or(2.0);
-        let w = meta["params"]["window_s"].as_f64().unwrap_or(0.5);
+        let rec = aigd::work::LabelRecord::from_metadata(&f, &meta)?;
+        let (fps, w) = (rec.fps, rec.window_s);
         let events = turn_events(&id, &frames, fps, w);
         let frames_path = f.with_file_name("frames.parquet");
         let mut pictures = HashMap::new();

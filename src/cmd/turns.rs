@@ -58,8 +58,8 @@ pub fn run(a: &TurnsArgs) -> anyhow::Result<()> {
     let mut events = Vec::new();
     for f in label_files(&a.work_dirs)? {
         let (id, frames, meta) = read_labels(&f)?;
-        let fps = meta["params"]["fps"].as_f64().unwrap_or(2.0);
-        let w = meta["params"]["window_s"].as_f64().unwrap_or(0.5);
+        let rec = aigd::work::LabelRecord::from_metadata(&f, &meta)?;
+        let (fps, w) = (rec.fps, rec.window_s);
         events.extend(turn_events(&id, &frames, fps, w));
     }
     if let Some(out) = &a.out {

@@ -1,0 +1,157 @@
+//! The work-dir format (docs/video.md, "The work directory"): the files of a session's work
+//! dir, and the parameter records that say what made them, written once and read back typed.
+
+use crate::ingest::IngestOptions;
+use crate::pipeline::LabelOptions;
+use crate::session::SensorChecks;
+use crate::video::SampleOptions;
+use serde::{Deserialize, Serialize};
+
+pub const LABELS_FILE: &str = "labels.parquet";
+pub const FRAMES_FILE: &str = "frames.parquet";
+/// Records the tool, parameters and counts; also how reruns know what made a work dir.
+pub const INGEST_FILE: &str = "ingest.json";
+/// The curation verdict and its figures (schemas/qa.schema.json, docs/quality.md).
+pub const QA_FILE: &str = "qa.json";
+
+/// The parameters recorded in ingest.json and compared on reruns: everything that changes a
+/// label or a frame byte, and nothing per-session or resolved (the heading actually used) and
+/// nothing that changes only the verdict (the `--qa-*` thresholds, recorded in qa.json).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Params {
+    pub horizon_s: f64,
+    pub window_s: f64,
+    pub threshold_deg: f64,
+    pub fps: f64,
+    pub heading: crate::heading::HeadingMethod,
+    pub smooth_hz: f64,
+    pub gravity_hz: f64,
+    pub mag_median_s: usize,
+    pub mag_mean_s: usize,
+    pub gps_max_accuracy_m: f64,
+    pub gps_max_speed_mps: f64,
+    pub gps_max_gap_s: f64,
+    pub allow_inverted: bool,
+    pub image_size: u32,
+    pub fit: crate::video::Fit,
+    pub max_frame_offset_s: f64,
+}
+
+impl Params {
+    pub fn of(o: &IngestOptions) -> Params {
+        Params {
+            horizon_s: o.label.labels.horizon_s,
+            window_s: o.label.labels.window_s,
+            threshold_deg: o.label.labels.threshold_deg,
+            fps: o.label.labels.fps,
+            heading: o.label.method,
+            smooth_hz: o.label.fused.smooth_hz,
+            gravity_hz: o.label.fused.gravity_hz,
+            mag_median_s: o.label.fused.mag_median_s,
+            mag_mean_s: o.label.fused.mag_mean_s,
+            gps_max_accuracy_m: o.label.gps.max_accuracy_m,
+            gps_max_speed_mps: o.label.gps.max_speed_mps,
+            gps_max_gap_s: o.label.gps.max_gap_s,
+            allow_inverted: o.checks.allow_inverted,
+            image_size: o.video.size,
+            fit: o.video.fit,
+            max_frame_offset_s: o.video.max_offset_s,
+        }
+    }
+
+    /// The options these parameters stand for (the rest at their defaults, which no flag
+    /// changes), judged by `qa`.
+    pub fn options(&self, qa: crate::quality::QaLimits) -> IngestOptions {
+        let d = IngestOptions::default();
+        IngestOptions {
+            label: LabelOptions {
+                labels: crate::labels::LabelParams {
+                    horizon_s: self.horizon_s,
+                    window_s: self.window_s,
+                    threshold_deg: self.threshold_deg,
+                    fps: self.fps,
+                },
+                method: self.heading,
+                fused: crate::heading::FusedParams {
+                    smooth_hz: self.smooth_hz,
+                    gravity_hz: self.gravity_hz,
+                    mag_median_s: self.mag_median_s,
+                    mag_mean_s: self.mag_mean_s,
+                },
+                gps: crate::intent::gps::GpsCleaning {
+                    max_accuracy_m: self.gps_max_accuracy_m,
+                    max_speed_mps: self.gps_max_speed_mps,
+                    max_gap_s: self.gps_max_gap_s,
+                    ..d.label.gps
+                },
+                mag: d.label.mag,
+            },
+            checks: SensorChecks {
+                allow_inverted: self.allow_inverted,
+            },
+            video: SampleOptions {
+                fps: self.fps,
+                size: self.image_size,
+                fit: self.fit,
+                max_offset_s: self.max_frame_offset_s,
+                ..d.video
+            },
+            qa,
+            ..d
+        }
+    }
+}
+
+/// The labelling parameters recorded in a labels.parquet's metadata (`params`), by `aigd label`
+/// and (with more beside them) by `aigd ingest`: what the worklist, relabelling and review need
+/// to rebuild the turn events.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LabelRecord {
+    pub horizon_s: f64,
+    pub window_s: f64,
+    pub threshold_deg: f64,
+    pub fps: f64,
+    pub heading: crate::heading::HeadingMethod,
+    pub smooth_hz: f64,
+    pub gravity_hz: f64,
+    pub mag_median_s: usize,
+    pub mag_mean_s: usize,
+    pub gps_max_accuracy_m: f64,
+    pub gps_max_speed_mps: f64,
+    pub gps_max_gap_s: f64,
+}
+
+impl LabelRecord {
+    pub fn of(o: &LabelOptions) -> LabelRecord {
+        LabelRecord {
+            horizon_s: o.labels.horizon_s,
+            window_s: o.labels.window_s,
+            threshold_deg: o.labels.threshold_deg,
+            fps: o.labels.fps,
+            heading: o.method,
+            smooth_hz: o.fused.smooth_hz,
+            gravity_hz: o.fused.gravity_hz,
+            mag_median_s: o.fused.mag_median_s,
+            mag_mean_s: o.fused.mag_mean_s,
+            gps_max_accuracy_m: o.gps.max_accuracy_m,
+            gps_max_speed_mps: o.gps.max_speed_mps,
+            gps_max_gap_s: o.gps.max_gap_s,
+        }
+    }
+
+    /// The record in the `aigd` metadata of labels.parquet at `path`: no defaults, a file
+    /// without one is refused.
+    pub fn from_metadata(
+        path: &std::path::Path,
+        meta: &serde_json::Value,
+    ) -> crate::error::Result<LabelRecord> {
+        serde_json::from_value(meta["params"].clone()).map_err(|e| {
+            crate::error::Error::input(
+                crate::error::Location::file(path),
+                format!("its metadata has no complete labelling parameters: {e}"),
+                "rebuild it with aigd label or aigd ingest",
+            )
+        })
+    }
+}
