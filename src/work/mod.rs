@@ -17,21 +17,11 @@ pub const QA_FILE: &str = "qa.json";
 /// The parameters recorded in ingest.json and compared on reruns: everything that changes a
 /// label or a frame byte, and nothing per-session or resolved (the heading actually used) and
 /// nothing that changes only the verdict (the `--qa-*` thresholds, recorded in qa.json).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Params {
-    pub horizon_s: f64,
-    pub window_s: f64,
-    pub threshold_deg: f64,
-    pub fps: f64,
-    pub heading: crate::heading::HeadingMethod,
-    pub smooth_hz: f64,
-    pub gravity_hz: f64,
-    pub mag_median_s: usize,
-    pub mag_mean_s: usize,
-    pub gps_max_accuracy_m: f64,
-    pub gps_max_speed_mps: f64,
-    pub gps_max_gap_s: f64,
+    /// The labelling part, as `aigd label` records it (flattened: one flat JSON object).
+    #[serde(flatten)]
+    pub label: LabelRecord,
     pub allow_inverted: bool,
     pub image_size: u32,
     pub fit: crate::video::Fit,
@@ -41,18 +31,7 @@ pub struct Params {
 impl Params {
     pub fn of(o: &IngestOptions) -> Params {
         Params {
-            horizon_s: o.label.labels.horizon_s,
-            window_s: o.label.labels.window_s,
-            threshold_deg: o.label.labels.threshold_deg,
-            fps: o.label.labels.fps,
-            heading: o.label.method,
-            smooth_hz: o.label.fused.smooth_hz,
-            gravity_hz: o.label.fused.gravity_hz,
-            mag_median_s: o.label.fused.mag_median_s,
-            mag_mean_s: o.label.fused.mag_mean_s,
-            gps_max_accuracy_m: o.label.gps.max_accuracy_m,
-            gps_max_speed_mps: o.label.gps.max_speed_mps,
-            gps_max_gap_s: o.label.gps.max_gap_s,
+            label: LabelRecord::of(&o.label),
             allow_inverted: o.checks.allow_inverted,
             image_size: o.video.size,
             fit: o.video.fit,
@@ -67,22 +46,22 @@ impl Params {
         IngestOptions {
             label: LabelOptions {
                 labels: crate::labels::LabelParams {
-                    horizon_s: self.horizon_s,
-                    window_s: self.window_s,
-                    threshold_deg: self.threshold_deg,
-                    fps: self.fps,
+                    horizon_s: self.label.horizon_s,
+                    window_s: self.label.window_s,
+                    threshold_deg: self.label.threshold_deg,
+                    fps: self.label.fps,
                 },
-                method: self.heading,
+                method: self.label.heading,
                 fused: crate::heading::FusedParams {
-                    smooth_hz: self.smooth_hz,
-                    gravity_hz: self.gravity_hz,
-                    mag_median_s: self.mag_median_s,
-                    mag_mean_s: self.mag_mean_s,
+                    smooth_hz: self.label.smooth_hz,
+                    gravity_hz: self.label.gravity_hz,
+                    mag_median_s: self.label.mag_median_s,
+                    mag_mean_s: self.label.mag_mean_s,
                 },
                 gps: crate::intent::gps::GpsCleaning {
-                    max_accuracy_m: self.gps_max_accuracy_m,
-                    max_speed_mps: self.gps_max_speed_mps,
-                    max_gap_s: self.gps_max_gap_s,
+                    max_accuracy_m: self.label.gps_max_accuracy_m,
+                    max_speed_mps: self.label.gps_max_speed_mps,
+                    max_gap_s: self.label.gps_max_gap_s,
                     ..d.label.gps
                 },
                 mag: d.label.mag,
@@ -91,7 +70,7 @@ impl Params {
                 allow_inverted: self.allow_inverted,
             },
             video: SampleOptions {
-                fps: self.fps,
+                fps: self.label.fps,
                 size: self.image_size,
                 fit: self.fit,
                 max_offset_s: self.max_frame_offset_s,

@@ -270,6 +270,26 @@ pub fn aigd_metadata<R: polars::io::mmap::MmapBytesReader>(
         .and_then(|v| serde_json::from_str(&v).ok())
 }
 
+/// The refusal of a labels.parquet that cannot be read back.
+fn not_labels(path: &Path) -> impl Fn(String) -> Error + '_ {
+    move |m: String| {
+        Error::input(
+            crate::error::Location::file(path),
+            m,
+            "rebuild it with aigd label or aigd ingest",
+        )
+    }
+}
+
+/// Column `n` of `df`, or the refusal `bad` makes.
+fn column(df: &DataFrame, n: &str, bad: &impl Fn(String) -> Error) -> Result<Series> {
+    Ok(df
+        .column(n)
+        .map_err(|_| bad(format!("no column {n:?}")))?
+        .as_materialized_series()
+        .clone())
+}
+
 /// Reads labels.parquet back: the session id, the frames (in file order, with their automatic
 /// labels, so turn ids survive relabelling) and the `aigd`
 /// metadata (parameters), for the worklist and relabelling.
@@ -281,13 +301,7 @@ pub fn read_labels(
     serde_json::Value,
 )> {
     use crate::labels::{turns::LabelledFrame, Turn};
-    let bad = |m: String| {
-        Error::input(
-            crate::error::Location::file(path),
-            m,
-            "rebuild it with aigd label or aigd ingest",
-        )
-    };
+    let bad = not_labels(path);
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut reader = ParquetReader::new(file);
     let meta = aigd_metadata(&mut reader)
@@ -295,13 +309,7 @@ pub fn read_labels(
     let df = reader
         .finish()
         .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
-    let col = |n: &str| -> Result<Series> {
-        Ok(df
-            .column(n)
-            .map_err(|_| bad(format!("no column {n:?}")))?
-            .as_materialized_series()
-            .clone())
-    };
+    let col = |n: &str| column(&df, n, &bad);
     let (fi, t, h, d, l, r) = (
         col("frame_index")?,
         col("t")?,
@@ -376,25 +384,13 @@ pub fn read_frame_pngs(path: &Path) -> Result<Vec<(u32, Vec<u8>)>> {
 /// the time, heading, automatic label and GPS position.
 pub fn read_qa_series(path: &Path) -> Result<crate::quality::report::Series> {
     let (_, frames, _) = read_labels(path)?;
-    let bad = |m: String| {
-        Error::input(
-            crate::error::Location::file(path),
-            m,
-            "rebuild it with aigd ingest",
-        )
-    };
+    let bad = not_labels(path);
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let df = ParquetReader::new(file)
         .with_columns(Some(vec!["gps_lat".into(), "gps_lon".into()]))
         .finish()
         .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
-    let col = |n: &str| -> Result<Series> {
-        Ok(df
-            .column(n)
-            .map_err(|_| bad(format!("no column {n:?}")))?
-            .as_materialized_series()
-            .clone())
-    };
+    let col = |n: &str| column(&df, n, &bad);
     let (lat, lon) = (col("gps_lat")?, col("gps_lon")?);
     let typed = |e: PolarsError| bad(format!("unexpected column type: {e}"));
     let (lat, lon) = (lat.f64().map_err(typed)?, lon.f64().map_err(typed)?);
