@@ -59,6 +59,38 @@ pub enum ImportCommand {
     Phyphox(PhyphoxArgs),
     /// A Sensor Logger export (iOS or Android): per-sensor CSVs, optional Camera video.
     Sensorlogger(SensorLoggerArgs),
+    /// A GoPro recording: one MP4, or the chapters of one recording, with GPMF telemetry.
+    Gopro(GoproArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct GoproArgs {
+    /// The camera's MP4 files: one clip, or every chapter of one recording (GX010042.MP4,
+    /// GX020042.MP4, ...), which become one session.
+    #[arg(required = true)]
+    pub clips: Vec<PathBuf>,
+    /// The session directory to create.
+    #[arg(short, long = "out")]
+    pub out_dir: PathBuf,
+    /// Scene name for session.json (splits keep scenes apart).
+    #[arg(long)]
+    pub scene: String,
+    /// indoor or outdoor (GPS is written outdoors only).
+    #[arg(long, value_parser = parse_env)]
+    pub environment: Environment,
+    /// Session id (default: the first file's name, made safe).
+    #[arg(long)]
+    pub session_id: Option<String>,
+    /// Replace an existing session directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Unix time of the first video frame, when the recording has no GPS fix (replaces the
+    /// GPS time when it has one).
+    #[arg(long, value_parser = number)]
+    pub start_time: Option<f64>,
 }
 
 #[derive(Debug, Args)]

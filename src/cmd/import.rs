@@ -1,12 +1,15 @@
-use crate::cli::{ImportCommand, ImportCommon, PhyphoxArgs, SensorLoggerArgs, SignsArg};
+use crate::cli::{GoproArgs, ImportCommand, ImportCommon, PhyphoxArgs, SensorLoggerArgs, SignsArg};
 use aigd::import::archive::{Export, Limits};
+use aigd::import::gopro;
 use aigd::import::phyphox;
 use aigd::import::sensorlogger::{self, Signs};
 use aigd::session::VideoRef;
 use aigd::session::{
     is_safe_id, App, Axes, AxesSource, Environment, ImportRecord, SessionMeta, FORMAT,
 };
-use aigd::write::session::{sensors_csv_of, write_session_dir, SessionFile};
+use aigd::write::session::{
+    sensors_csv_of, write_session_dir, write_session_dir_with, SessionFile,
+};
 use serde_json::json;
 use std::path::Path;
 
@@ -14,6 +17,7 @@ pub fn run(c: &ImportCommand) -> anyhow::Result<()> {
     match c {
         ImportCommand::Phyphox(a) => phyphox_run(a),
         ImportCommand::Sensorlogger(a) => sensorlogger_run(a),
+        ImportCommand::Gopro(a) => gopro_run(a),
     }
 }
 
@@ -25,8 +29,8 @@ fn limits(c: &ImportCommon) -> Limits {
 }
 
 /// The session id: `--session-id`, else the export's name with unsafe characters replaced.
-fn session_id(c: &ImportCommon, export: &Path) -> anyhow::Result<String> {
-    if let Some(id) = &c.session_id {
+fn session_id(given: Option<&String>, export: &Path) -> anyhow::Result<String> {
+    if let Some(id) = given {
         anyhow::ensure!(
             is_safe_id(id),
             "--session-id {id:?} is not 1-128 characters of A-Z a-z 0-9 . _ - (not starting with '.')"
@@ -37,7 +41,10 @@ fn session_id(c: &ImportCommon, export: &Path) -> anyhow::Result<String> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let stem = stem.strip_suffix(".zip").unwrap_or(&stem);
+    let stem = [".zip", ".mp4", ".MP4"]
+        .iter()
+        .find_map(|x| stem.strip_suffix(x))
+        .unwrap_or(&stem);
     let mut id: String = stem
         .chars()
         .map(|ch| {
@@ -84,14 +91,20 @@ fn gps_file(
 
 /// The session id, after checking that the output may be written, and the opened export.
 fn open_export(c: &ImportCommon, export: &Path) -> anyhow::Result<(String, Export)> {
-    let id = session_id(c, export)?;
-    if c.out_dir.exists() && !c.force {
+    let id = session_id(c.session_id.as_ref(), export)?;
+    check_out(&c.out_dir, c.force)?;
+    Ok((id, Export::open(export, limits(c))?))
+}
+
+/// Refuses an existing output without `--force`, before any reading.
+fn check_out(out: &Path, force: bool) -> anyhow::Result<()> {
+    if out.exists() && !force {
         return Err(aigd::Error::Exists {
-            path: c.out_dir.clone(),
+            path: out.to_path_buf(),
         }
         .into());
     }
-    Ok((id, Export::open(export, limits(c))?))
+    Ok(())
 }
 
 fn phyphox_run(a: &PhyphoxArgs) -> anyhow::Result<()> {
@@ -307,5 +320,132 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
         dropped_note(imp.gps_dropped, imp.gps_disordered),
         if imp.video.is_some() { ", video" } else { "" },
         c.out_dir.display()
+    ))
+}
+
+fn gopro_run(a: &GoproArgs) -> anyhow::Result<()> {
+    let clips = gopro::order_chapters(&a.clips)?;
+    let id = session_id(a.session_id.as_ref(), &clips[0])?;
+    check_out(&a.out_dir, a.force)?;
+    let imp = gopro::import(&clips, a.start_time)?;
+    let s = &imp.sensors;
+    let mut files = vec![SessionFile {
+        name: "sensors.csv".into(),
+        bytes: sensors_csv_of(s).into_bytes(),
+    }];
+    let names: Vec<String> = clips
+        .iter()
+        .map(|p| {
+            p.file_name()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    let mut notes = vec![format!(
+        "imported from the {} recording {} by {}; axes from {}; start time from {}",
+        if imp.camera.is_empty() {
+            "GoPro"
+        } else {
+            &imp.camera
+        },
+        names.join(" + "),
+        aigd::TOOL,
+        match imp.axes_from {
+            gopro::AxesFrom::Orin => "ORIN",
+            gopro::AxesFrom::Model => "the camera model's data order",
+        },
+        match imp.start_source {
+            gopro::StartSource::Gpsu => "GPSU (GPS UTC)",
+            gopro::StartSource::Flag => "--start-time",
+            gopro::StartSource::CreationTime => "the MP4 creation time (camera clock)",
+        }
+    )];
+    if clips.len() > 1 {
+        notes.push(format!(
+            "{} chapters joined into clip.mp4 (video stream copied, not re-encoded)",
+            clips.len()
+        ));
+    }
+    let gps_written = gps_file(
+        imp.gps_csv.as_deref(),
+        a.environment,
+        &mut files,
+        &mut notes,
+    );
+    let meta = SessionMeta {
+        format: FORMAT.into(),
+        session_id: id.clone(),
+        scene: a.scene.clone(),
+        environment: a.environment,
+        // The lens looks along −z of the canonical frame (aigd::import::gopro).
+        forward_axis: Some("-z".parse().expect("a valid axis")),
+        video: Some(VideoRef {
+            path: "clip.mp4".into(),
+            start_time: imp.start_time,
+            sync: None,
+        }),
+        route_index: None,
+        notes: Some(notes.join("; ")),
+        import: Some(ImportRecord {
+            app: App::Gopro,
+            axes: Axes::Android,
+            axes_source: match imp.axes_from {
+                gopro::AxesFrom::Orin => AxesSource::Orin,
+                gopro::AxesFrom::Model => AxesSource::Model,
+            },
+        }),
+        start_time_known: None,
+    };
+    let mut warnings = imp.warnings.clone();
+    write_session_dir_with(&a.out_dir, a.force, &meta, &files, |dir| {
+        let clip = dir.join("clip.mp4");
+        if clips.len() == 1 {
+            std::fs::copy(&clips[0], &clip).map_err(|e| aigd::Error::io(&clips[0], e))?;
+            return Ok(());
+        }
+        let offsets = aigd::video::remux::concat_video(&clips, &clip)?;
+        for (c, o) in imp.chapters.iter().zip(&offsets) {
+            if (c.offset_s - o).abs() > 0.002 {
+                warnings.push(format!(
+                    "{}: the joined video starts it at {o:.4} s, its telemetry at {:.4} s",
+                    c.path.display(),
+                    c.offset_s
+                ));
+            }
+        }
+        Ok(())
+    })?;
+    for w in &warnings {
+        eprintln!("warning: {id}: {w}");
+    }
+    let (rate, gaps) = aigd::import::sampling(&s.t);
+    let span = s.t.last().unwrap_or(&0.0) - s.t.first().unwrap_or(&0.0);
+    if a.json {
+        return super::emit(
+            &json!({
+                "session_id": id, "out_dir": a.out_dir, "camera": imp.camera, "rows": s.t.len(),
+                "rate_hz": rate, "gaps": gaps, "duration_s": span, "start_time": imp.start_time,
+                "start_source": imp.start_source, "axes_from": imp.axes_from,
+                "magnetometer": s.mag.is_some(), "gps_fixes": imp.gps_fixes,
+                "gps_dropped": imp.gps_dropped, "gps_written": gps_written,
+                "chapters": imp.chapters, "import": meta.import, "warnings": warnings,
+            })
+            .to_string(),
+        );
+    }
+    super::emit(&format!(
+        "{id}: {} ({} chapter{}), {} rows at {rate:.1} Hz, {span:.1} s, {gaps} gaps over 1 s, {}, GPS {} -> {}",
+        if imp.camera.is_empty() { "GoPro" } else { &imp.camera },
+        clips.len(),
+        if clips.len() == 1 { "" } else { "s" },
+        s.t.len(),
+        if s.mag.is_some() { "magnetometer" } else { "no magnetometer" },
+        if gps_written {
+            format!("{} fixes ({} dropped without a 3D fix)", imp.gps_fixes, imp.gps_dropped)
+        } else {
+            "not written".into()
+        },
+        a.out_dir.display()
     ))
 }

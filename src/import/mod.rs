@@ -1,5 +1,8 @@
 //! Importers, one file per foreign format; `archive.rs` opens exports (folders or zips) safely.
 pub mod archive;
+pub mod gopro;
+pub mod gpmf;
+pub mod mp4;
 pub mod phyphox;
 pub mod sensorlogger;
 pub mod timed_meta;

@@ -121,6 +121,7 @@ pub struct VideoSync {
 pub enum App {
     Sensorlogger,
     Phyphox,
+    Gopro,
 }
 
 /// A sign convention of the accelerometer axes.
@@ -145,6 +146,10 @@ pub enum AxesSource {
     Flag,
     /// The app uses one convention on every platform (phyphox).
     App,
+    /// The camera's telemetry gave each channel's axis (GoPro's `ORIN`).
+    Orin,
+    /// The camera model's documented axis order (GoPro HERO5–7 and Fusion, without `ORIN`).
+    Model,
 }
 
 /// What an importer established about the export, so that later stages need not guess. A

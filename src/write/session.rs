@@ -20,6 +20,22 @@ pub fn write_session_dir(
     meta: &SessionMeta,
     files: &[SessionFile],
 ) -> Result<()> {
+    write_session_dir_with(dir, force, meta, files, |_| Ok(()))
+}
+
+/// [`write_session_dir`], with `fill` writing further files (too large to hold in memory, such
+/// as a video) into the temporary directory it is given before the whole is renamed into place.
+/// When `fill` fails nothing is left behind.
+pub fn write_session_dir_with<F>(
+    dir: &Path,
+    force: bool,
+    meta: &SessionMeta,
+    files: &[SessionFile],
+    fill: F,
+) -> Result<()>
+where
+    F: FnOnce(&Path) -> Result<()>,
+{
     let w = DirWriter::create(dir, force)?;
     let mut json = serde_json::to_string_pretty(meta).expect("session metadata serialises");
     json.push('\n');
@@ -27,6 +43,7 @@ pub fn write_session_dir(
     for f in files {
         put(&w.path().join(&f.name), &f.bytes)?;
     }
+    fill(w.path())?;
     w.commit()
 }
 
