@@ -26,6 +26,11 @@ install:
 test: lint
     cargo test --no-fail-fast
 
+# Mutation fuzzing of every parser and reader (tests/fuzz.rs), longer than in `just test`:
+# `just fuzz 2000 5` runs 2000 cases per target with seed 5
+fuzz cases="500" seed="17":
+    AIGD_FUZZ_CASES={{cases}} AIGD_FUZZ_SEED={{seed}} cargo test --test fuzz -- --nocapture
+
 # Benchmarks: video ingest against ffmpeg, and dataset assembly on 1 h and 3 h corpora (time,
 # peak memory); see docs/performance.md
 bench runs="5": build

@@ -710,6 +710,47 @@ fn check_examples(
     }
 }
 
+/// The largest chunk accepted, uncompressed (aigd writes one chunk per few MB of frames).
+const MAX_CHUNK: u64 = 1 << 30;
+
+/// Walks the records between the magic bytes: each must fit in the file, and a chunk's
+/// declared uncompressed size must be plausible, before the mcap reader trusts them (it
+/// allocates the declared size, so a corrupt size would abort the process).
+fn record_framing(buf: &[u8]) -> std::result::Result<(), String> {
+    let end = buf.len() - 8;
+    let mut at = 8usize;
+    while at < end {
+        let Some(head) = buf.get(at..at + 9) else {
+            return Err(format!("a record header at byte {at} runs past the end"));
+        };
+        let (op, len) = (
+            head[0],
+            u64::from_le_bytes(head[1..9].try_into().expect("8 bytes")),
+        );
+        let body = at + 9;
+        if len > (end - body) as u64 {
+            return Err(format!(
+                "the record (opcode 0x{op:02x}) at byte {at} claims {len} bytes; {} remain",
+                end - body
+            ));
+        }
+        if op == 0x06 {
+            // Chunk: start time, end time, uncompressed size, ...
+            let size = buf
+                .get(body + 16..body + 24)
+                .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
+                .ok_or_else(|| format!("the chunk at byte {at} is too short"))?;
+            if size > MAX_CHUNK {
+                return Err(format!(
+                    "the chunk at byte {at} declares {size} bytes uncompressed, over the {MAX_CHUNK} accepted"
+                ));
+            }
+        }
+        at = body + len as usize;
+    }
+    Ok(())
+}
+
 /// CRCs of an MCAP file that the reader does not check itself: the data section (in DataEnd)
 /// and the summary section (in the Footer). Zero means "not recorded".
 fn section_crcs(buf: &[u8]) -> std::result::Result<(), String> {
@@ -731,7 +772,13 @@ fn section_crcs(buf: &[u8]) -> std::result::Result<(), String> {
     }
     if footer.summary_crc != 0 && footer.summary_start > 0 {
         let end = buf.len() - 8 - 4;
-        if crc32fast::hash(&buf[footer.summary_start as usize..end]) != footer.summary_crc {
+        let Some(summary) = buf.get(footer.summary_start as usize..end) else {
+            return Err(format!(
+                "the footer's summary start {} lies outside the file",
+                footer.summary_start
+            ));
+        };
+        if crc32fast::hash(summary) != footer.summary_crc {
             return Err("summary section CRC mismatch".into());
         }
     }
@@ -754,6 +801,9 @@ fn check_mcap(
     checked.mcap_files += 1;
     if buf.len() < 8 + 8 + 37 || &buf[..8] != mcap::MAGIC || &buf[buf.len() - 8..] != mcap::MAGIC {
         return sink.file(rel, "is not an MCAP file (magic bytes missing)".into());
+    }
+    if let Err(e) = record_framing(&buf) {
+        return sink.file(rel, format!("cannot be read: {e}"));
     }
     if let Err(e) = section_crcs(&buf) {
         sink.file(rel, e);
@@ -830,5 +880,48 @@ fn check_mcap(
         }
         Ok(None) => sink.file(rel, "has no summary section".into()),
         Err(e) => sink.file(rel, format!("summary unreadable: {e}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An MCAP buffer: magic, `records`, magic (no footer needed by the framing walk).
+    fn mcap_with(records: &[u8]) -> Vec<u8> {
+        let mut b = mcap::MAGIC.to_vec();
+        b.extend_from_slice(records);
+        b.extend_from_slice(mcap::MAGIC);
+        b
+    }
+
+    fn record(op: u8, body: &[u8]) -> Vec<u8> {
+        let mut r = vec![op];
+        r.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        r.extend_from_slice(body);
+        r
+    }
+
+    /// Found by tests/fuzz.rs (seed 17, validate of a mutated .mcap, case 12): a chunk whose
+    /// uncompressed size was corrupted made the mcap reader allocate it and abort.
+    #[test]
+    fn a_chunk_declaring_an_absurd_size_is_refused_before_the_reader_allocates_it() {
+        let mut chunk = vec![0u8; 16];
+        chunk.extend_from_slice(&2_748_926_567_846_932_106u64.to_le_bytes());
+        chunk.extend_from_slice(&[0; 4 + 4 + 8]);
+        let e = record_framing(&mcap_with(&record(0x06, &chunk))).unwrap_err();
+        assert!(
+            e.contains("declares 2748926567846932106 bytes uncompressed"),
+            "{e}"
+        );
+        // A plausible chunk passes; a record longer than the file does not.
+        let mut fine = vec![0u8; 16];
+        fine.extend_from_slice(&1000u64.to_le_bytes());
+        fine.extend_from_slice(&[0; 16]);
+        assert!(record_framing(&mcap_with(&record(0x06, &fine))).is_ok());
+        let mut long = record(0x05, &[0; 8]);
+        long[1..9].copy_from_slice(&u64::MAX.to_le_bytes());
+        let e = record_framing(&mcap_with(&long)).unwrap_err();
+        assert!(e.contains("claims 18446744073709551615 bytes"), "{e}");
     }
 }
