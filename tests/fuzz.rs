@@ -343,7 +343,7 @@ fn fuzz_relabel_csv() {
     let mut seed = String::from("session_id,turn_id,t_start,t_end,labels,annotator,note\n");
     for line in turns.lines().skip(1).take(3) {
         let c: Vec<&str> = line.split(',').collect();
-        seed.push_str(&format!("{},{},,,LEFT|FRONT,ann,fuzz\n", c[0], c[1]));
+        seed.push_str(&format!("{},{},,,LEFT|FRONT|RIGHT,ann,fuzz\n", c[0], c[1]));
     }
     let prepare = |d: &Path, input: &[u8]| {
         let w = d.join("work");

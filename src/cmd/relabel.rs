@@ -75,6 +75,9 @@ pub fn run(a: &RelabelArgs) -> anyhow::Result<()> {
         if mine.is_empty() && !a.clear {
             continue;
         }
+        // A relabel killed while renaming its files is finished first, so that labels.parquet
+        // and its audit are read as they were written: together.
+        aigd::write::atomic::recover(path.parent().unwrap_or(Path::new(".")));
         let file = std::fs::File::open(path).with_context(|| path.display().to_string())?;
         let mut reader = ParquetReader::new(file);
         let meta = reader

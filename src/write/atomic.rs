@@ -74,7 +74,8 @@ pub fn stage_file<F>(path: &Path, fill: F) -> Result<StagedFile>
 where
     F: FnOnce(&mut BufWriter<File>) -> Result<()>,
 {
-    parent_of(path)?;
+    let dir = parent_of(path)?;
+    recover(&dir);
     let staged = StagedFile {
         tmp: path.with_file_name(format!(".{}.tmp-{}", file_name(path), std::process::id())),
         dest: path.to_path_buf(),
@@ -98,6 +99,12 @@ pub fn commit_files(files: Vec<StagedFile>, force: bool) -> Result<()> {
         check_new(&f.dest, force)?;
     }
     let keep_old = files.len() > 1;
+    // A journal, so that a run killed between the renames is finished by the next ([recover]).
+    let journal = if keep_old {
+        Some(write_journal(&files)?)
+    } else {
+        None
+    };
     // (file, the copy of what it replaced) for each file in place.
     let mut done: Vec<(&StagedFile, Option<PathBuf>)> = Vec::new();
     let mut failed = None;
@@ -134,6 +141,9 @@ pub fn commit_files(files: Vec<StagedFile>, force: bool) -> Result<()> {
                 None => std::fs::remove_file(&f.dest),
             };
         }
+        if let Some(j) = &journal {
+            let _ = std::fs::remove_file(j);
+        }
         return Err(e);
     }
     for (f, old) in &done {
@@ -142,7 +152,83 @@ pub fn commit_files(files: Vec<StagedFile>, force: bool) -> Result<()> {
         }
         sync_dir(&parent_of(&f.dest)?)?;
     }
+    if let Some(j) = &journal {
+        let _ = std::fs::remove_file(j);
+        sync_dir(&parent_of(j)?)?;
+    }
     Ok(())
+}
+
+/// Name prefix of a multi-file commit's journal: `.aigd-commit-<pid>`.
+const JOURNAL: &str = ".aigd-commit-";
+
+/// Writes the journal of a commit of `files` (all staged and synced) beside the first: this
+/// process's pid and host, then `tmp<TAB>dest` per file.
+fn write_journal(files: &[StagedFile]) -> Result<PathBuf> {
+    let dir = parent_of(&files[0].dest)?;
+    let path = dir.join(format!("{JOURNAL}{}", std::process::id()));
+    let mut text = format!("pid {}\nhost {}\n", std::process::id(), host());
+    for f in files {
+        text.push_str(&format!("{}\t{}\n", f.tmp.display(), f.dest.display()));
+    }
+    let mut file = File::create(&path).map_err(|e| Error::io(&path, e))?;
+    file.write_all(text.as_bytes())
+        .and_then(|_| file.sync_all())
+        .map_err(|e| Error::io(&path, e))?;
+    sync_dir(&dir)?;
+    Ok(path)
+}
+
+/// Finishes or clears what killed writers left in `dir`. A commit journal whose process is
+/// gone means that every file it lists was complete and synced before the first rename, so each
+/// one still staged is renamed into place (rolled forward: the files land together), and the
+/// copies of what they replaced are removed. Staged files (`.<name>.tmp-<pid>`,
+/// `.<name>.old-<pid>`) of processes that are gone are removed. Best effort; returns how many
+/// entries it acted on.
+pub fn recover(dir: &Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let names: Vec<String> = entries
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    let mut acted = 0;
+    for n in names.iter().filter(|n| n.starts_with(JOURNAL)) {
+        let path = dir.join(n);
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            continue;
+        };
+        if !owner_gone(&text) {
+            continue;
+        }
+        for line in text.lines().filter(|l| l.contains('\t')) {
+            let (tmp, dest) = line.split_once('\t').expect("a tab");
+            if Path::new(tmp).is_file() && std::fs::rename(tmp, dest).is_ok() {
+                acted += 1;
+            }
+        }
+        let _ = sync_dir(dir);
+        if std::fs::remove_file(&path).is_ok() {
+            acted += 1;
+        }
+    }
+    for n in &names {
+        let pid = n
+            .rsplit_once(".tmp-")
+            .or_else(|| n.rsplit_once(".old-"))
+            .filter(|_| n.starts_with('.') && !n.starts_with(JOURNAL))
+            .map(|(_, pid)| pid);
+        let Some(pid) = pid.filter(|p| !p.is_empty() && p.bytes().all(|b| b.is_ascii_digit()))
+        else {
+            continue;
+        };
+        let p = dir.join(n);
+        if !pid_alive(pid) && p.is_file() && std::fs::remove_file(&p).is_ok() {
+            acted += 1;
+        }
+    }
+    acted
 }
 
 /// Writes `path` through `fill`, atomically. On any error the temporary file is removed and the
@@ -559,5 +645,61 @@ mod tests {
             host()
         )));
         assert!(!owner_gone("garbage"));
+    }
+
+    /// tests/crash.rs kills relabel at random points, but the window between its two renames
+    /// is too short to hit by chance: the state it leaves is made here.
+    #[test]
+    fn a_commit_killed_between_its_renames_is_finished_by_the_next_writer() {
+        let d = tempfile::tempdir().unwrap();
+        let (a, b) = (
+            d.path().join("labels.parquet"),
+            d.path().join("audit.jsonl"),
+        );
+        std::fs::write(&a, "old labels").unwrap();
+        std::fs::write(&b, "old audit").unwrap();
+        let pid = dead_pid();
+        // Staged both, renamed the first, then killed: new labels beside the old audit.
+        let (ta, tb) = (
+            d.path().join(format!(".labels.parquet.tmp-{pid}")),
+            d.path().join(format!(".audit.jsonl.tmp-{pid}")),
+        );
+        std::fs::write(&ta, "new labels").unwrap();
+        std::fs::write(&tb, "new audit").unwrap();
+        std::fs::hard_link(&a, d.path().join(format!(".labels.parquet.old-{pid}"))).unwrap();
+        std::fs::write(
+            d.path().join(format!("{JOURNAL}{pid}")),
+            format!(
+                "pid {pid}\nhost {}\n{}\t{}\n{}\t{}\n",
+                host(),
+                ta.display(),
+                a.display(),
+                tb.display(),
+                b.display()
+            ),
+        )
+        .unwrap();
+        std::fs::rename(&ta, &a).unwrap();
+        // A stray staged file of another dead writer, and a live one's.
+        std::fs::write(d.path().join(format!(".qa.json.tmp-{pid}")), "x").unwrap();
+        let live = d
+            .path()
+            .join(format!(".qa.json.tmp-{}", std::process::id()));
+        std::fs::write(&live, "mine").unwrap();
+        assert!(recover(d.path()) >= 3);
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "new labels");
+        assert_eq!(std::fs::read_to_string(&b).unwrap(), "new audit");
+        let mut left: Vec<String> = std::fs::read_dir(d.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        let live_name = live.file_name().unwrap().to_string_lossy().into_owned();
+        assert_eq!(left, [live_name.as_str(), "audit.jsonl", "labels.parquet"]);
+        // A journal of a live process is left alone.
+        let j = d.path().join(format!("{JOURNAL}{}", std::process::id()));
+        std::fs::write(&j, format!("pid {}\nhost {}\n", std::process::id(), host())).unwrap();
+        recover(d.path());
+        assert!(j.exists());
     }
 }
