@@ -14,8 +14,7 @@
 mod common;
 use common::*;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Output};
 
 /// Seconds one case may run.
 const LIMIT_S: u64 = 60;
@@ -105,37 +104,7 @@ fn mutate(rng: &mut Rng, b: &[u8], region: Option<std::ops::Range<usize>>) -> Ve
 
 /// Runs aigd with `args` under the time limit and the address-space cap.
 fn run_capped(args: &[String]) -> (Output, bool) {
-    let dir = tempfile::tempdir().unwrap();
-    let (out, err) = (dir.path().join("stdout"), dir.path().join("stderr"));
-    let mut child = Command::new("bash")
-        .arg("-c")
-        .arg(format!("ulimit -v {MEM_KIB}; exec \"$0\" \"$@\""))
-        .arg(env!("CARGO_BIN_EXE_aigd"))
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(std::fs::File::create(&out).unwrap())
-        .stderr(std::fs::File::create(&err).unwrap())
-        .spawn()
-        .expect("run aigd");
-    let start = Instant::now();
-    let mut timed_out = false;
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if start.elapsed() > Duration::from_secs(LIMIT_S) {
-            timed_out = true;
-            let _ = child.kill();
-            break child.wait().unwrap();
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    };
-    let o = Output {
-        status,
-        stdout: std::fs::read(&out).unwrap(),
-        stderr: std::fs::read(&err).unwrap(),
-    };
-    (o, timed_out)
+    common::run_capped(args, LIMIT_S, MEM_KIB)
 }
 
 /// Every file under `dir` with its bytes, sorted by path.

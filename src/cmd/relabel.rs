@@ -52,8 +52,7 @@ pub fn run(a: &RelabelArgs) -> anyhow::Result<()> {
         .map(|p| p.display().to_string())
         .unwrap_or_default();
     if let Some(file) = &a.file {
-        let text = std::fs::read_to_string(file)
-            .with_context(|| format!("{}: cannot read", file.display()))?;
+        let text = aigd::session::read::read_text(file, aigd::session::read::MAX_TABLE)?;
         let rows = parse_relabels(&text).map_err(|ps| problems(file, &ps))?;
         let (c, errors, warnings) = plan(&rows, &sessions, a.window, a.allow_drop);
         for w in &warnings {

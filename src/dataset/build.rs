@@ -157,8 +157,7 @@ pub fn read_pins(
     };
     let mut rd = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| crate::session::csv_error(path, e))?;
+        .from_reader(crate::session::read::open_csv(path)?);
     let headers = rd
         .headers()
         .map_err(|e| crate::session::csv_error(path, e))?

@@ -24,7 +24,7 @@ pub struct Sample {
 
 /// Reads orientation.csv: `time`, `qw`, `qx`, `qy`, `qz` (other columns ignored).
 pub fn read_orientation(path: &Path) -> Result<Vec<Sample>> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let file = crate::session::read::open_csv(path)?;
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_reader(file);

@@ -142,7 +142,7 @@ pub struct Route {
 
 /// Reads `path` and picks route `route_index`.
 pub fn read_directions(path: &Path, route_index: usize) -> Result<Route> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::session::read::read_text(path, crate::session::read::MAX_JSON)?;
     parse_directions(path, &text, route_index)
 }
 

@@ -70,7 +70,7 @@ pub fn read_gps(path: &Path) -> Result<Vec<Fix>> {
 
 /// `read_gps`, with the count of repeated rows that were dropped.
 pub fn read_gps_file(path: &Path) -> Result<GpsFile> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let file = crate::session::read::open_csv(path)?;
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_reader(file);

@@ -238,14 +238,14 @@ pub fn plan(
     let mut changes: HashMap<String, Vec<Change>> = HashMap::new();
     // frame → (line, set) of the row that first set it, per session.
     let mut owner: HashMap<(String, u32), (u64, LabelSet)> = HashMap::new();
-    for (i, r) in rows.iter().enumerate() {
-        if rows[..i].iter().any(|p| {
-            p.session_id == r.session_id
-                && p.target == r.target
-                && p.labels == r.labels
-                && p.annotator == r.annotator
-                && p.note == r.note
-        }) {
+    // Rows seen, by everything but their line: a set, so that a million rows stay linear.
+    let mut seen: std::collections::HashSet<String> = std::collections::HashSet::new();
+    for r in rows {
+        let key = format!(
+            "{:?}",
+            (&r.session_id, &r.target, &r.labels, &r.annotator, &r.note)
+        );
+        if !seen.insert(key) {
             warnings.push(Problem {
                 line: r.line,
                 message: "exact duplicate of an earlier row; ignored".into(),

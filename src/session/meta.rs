@@ -196,7 +196,7 @@ pub const PLACEHOLDER_START: f64 = 1.0e9;
 /// Reads and validates `DIR/session.json`, and checks that a named video file exists.
 pub fn read_meta(dir: &Path) -> Result<SessionMeta> {
     let path = dir.join("session.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let text = super::read::read_text(&path, super::read::MAX_JSON)?;
     let meta: SessionMeta = serde_json::from_str(&text).map_err(|e| {
         Error::input(
             Location::at(&path, e.line() as u64, e.column() as u64),

@@ -2,6 +2,7 @@
 //! schemas/session.schema.json): types, reading and validation.
 
 mod meta;
+pub mod read;
 mod sensors_csv;
 
 pub(crate) use sensors_csv::csv_error;

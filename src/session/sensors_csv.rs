@@ -44,11 +44,11 @@ pub fn read_sensors(path: &Path) -> Result<Sensors> {
 
 /// Reads and validates `sensors.csv`. Errors name the line and column and say how to fix it.
 pub fn read_sensors_with(path: &Path, checks: SensorChecks) -> Result<Sensors> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let file = super::read::open_csv(path)?;
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)
-        .from_reader(std::io::BufReader::with_capacity(1 << 16, file));
+        .from_reader(file);
     let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
     let names: Vec<&str> = headers.iter().collect();
 

@@ -269,3 +269,39 @@ pub fn clear_agreement(rows: &[LabelRow], truth: &[TruthRow]) -> (usize, usize) 
         .count();
     (agree, clear.len())
 }
+
+/// Runs aigd with `args` in a child process under `ulimit -v mem_kib` and a limit of `secs`
+/// (then killed). Returns the output and whether it was killed for running too long.
+pub fn run_capped(args: &[String], secs: u64, mem_kib: u64) -> (Output, bool) {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, err) = (dir.path().join("stdout"), dir.path().join("stderr"));
+    let mut child = Command::new("bash")
+        .arg("-c")
+        .arg(format!("ulimit -v {mem_kib}; exec \"$0\" \"$@\""))
+        .arg(env!("CARGO_BIN_EXE_aigd"))
+        .args(args)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::fs::File::create(&out).unwrap())
+        .stderr(std::fs::File::create(&err).unwrap())
+        .spawn()
+        .expect("run aigd");
+    let start = std::time::Instant::now();
+    let mut timed_out = false;
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > std::time::Duration::from_secs(secs) {
+            timed_out = true;
+            let _ = child.kill();
+            break child.wait().unwrap();
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    };
+    let o = Output {
+        status,
+        stdout: std::fs::read(&out).unwrap(),
+        stderr: std::fs::read(&err).unwrap(),
+    };
+    (o, timed_out)
+}

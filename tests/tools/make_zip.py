@@ -4,7 +4,8 @@
 usage:
   make_zip.py folder ZIP DIR [PREFIX]       every file of DIR, under PREFIX/ when given
   make_zip.py add ZIP NAME TEXT             append an entry NAME with TEXT
-  make_zip.py evil ZIP KIND                 KIND: dotdot, absolute, symlink, many, bomb, liar (a bomb whose headers understate its size)
+  make_zip.py evil ZIP KIND                 KIND: dotdot, absolute, symlink, many, bomb, liar (a bomb whose headers understate its size),
+                                            overlap (200 central-directory entries sharing one 32 MB entry's data)
 """
 import os
 import stat
@@ -27,7 +28,7 @@ def main(cmd, path, *args):
     elif cmd == "evil":
         kind = args[0]
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
-            if kind != "liar":
+            if kind not in ("liar", "overlap"):
                 z.writestr("Accelerometer.csv", "\"Time (s)\",\"X (m/s^2)\",\"Y (m/s^2)\",\"Z (m/s^2)\"\n")
             if kind == "dotdot":
                 z.writestr("../evil.csv", "x")
@@ -45,6 +46,8 @@ def main(cmd, path, *args):
                 z.writestr("Gyroscope.csv", b"0" * (64 << 20))
             elif kind == "liar":
                 z.writestr("Accelerometer.csv", b"0" * (64 << 20))
+            elif kind == "overlap":
+                z.writestr("Gyroscope.csv", b"0" * (32 << 20))
             else:
                 sys.exit(f"unknown kind {kind}")
         if kind == "liar":
@@ -59,6 +62,21 @@ def main(cmd, path, *args):
                         data[at + field:at + field + 4] = (100).to_bytes(4, "little")
                     at += 4
             open(path, "wb").write(data)
+        if kind == "overlap":
+            # Every extra central-directory entry points at the one local entry (its data is
+            # read again for each): 200 x 32 MB from 32 KB.
+            data = bytearray(open(path, "rb").read())
+            cd = data.find(b"PK\x01\x02")
+            eocd = data.rfind(b"PK\x05\x06")
+            record = bytes(data[cd:eocd])
+            extra = b"".join(record.replace(b"Gyroscope.csv", f"overlap{i:02d}.csv".encode()[:13].ljust(13, b"_"))
+                             for i in range(200))
+            tail = bytearray(data[eocd:])
+            n = 1 + 200
+            tail[8:10] = n.to_bytes(2, "little")
+            tail[10:12] = n.to_bytes(2, "little")
+            tail[12:16] = (len(record) + len(extra)).to_bytes(4, "little")
+            open(path, "wb").write(bytes(data[:eocd]) + extra + bytes(tail))
     else:
         sys.exit(__doc__)
 
