@@ -330,3 +330,57 @@ fn relabel_killed_never_leaves_labels_and_audit_disagreeing() {
     );
     assert!(killed * 2 >= kills(), "only {killed} runs were killed");
 }
+
+/// Issue 17, concurrency: two `aigd split` runs into one output at once. One lands; the other
+/// waits or is refused with a clear message; the dataset is never a mix of both.
+#[test]
+fn two_splits_into_one_output_never_mix() {
+    let t = tempfile::tempdir().unwrap();
+    let works = fixture_work(t.path());
+    let reference = t.path().join("reference");
+    let mut a = vec!["split".to_string()];
+    a.extend(works.iter().cloned());
+    run_ok(&[a.clone(), vec!["-o".into(), s(&reference)]].concat());
+    let want = tree(&reference);
+    // Another seed gives another assignment: a mix of the two would show.
+    let mut other = a.clone();
+    other.extend(["--seed".into(), "5".into()]);
+    let other_ref = t.path().join("other");
+    run_ok(&[other.clone(), vec!["-o".into(), s(&other_ref)]].concat());
+    let want_other = tree(&other_ref);
+    assert_ne!(want, want_other, "the two seeds give the same dataset");
+    for round in 0..5 {
+        let parent = t.path().join(format!("round-{round}"));
+        std::fs::create_dir_all(&parent).unwrap();
+        let ds = parent.join("ds");
+        let spawn = |args: &[String]| {
+            Command::new(env!("CARGO_BIN_EXE_aigd"))
+                .args(args)
+                .args(["-o", ds.to_str().unwrap()])
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        };
+        let (p, q) = (spawn(&a), spawn(&other));
+        let (op, oq) = (p.wait_with_output().unwrap(), q.wait_with_output().unwrap());
+        let codes = (op.status.code(), oq.status.code());
+        let got = tree(&ds);
+        // Exactly one landed (the other found the output in place: no --force), whole.
+        match codes {
+            (Some(0), Some(1)) => {
+                assert_eq!(got, want, "round {round}: not the first run's dataset");
+                assert!(String::from_utf8_lossy(&oq.stderr).contains("already exists"));
+            }
+            (Some(1), Some(0)) => {
+                assert_eq!(
+                    got, want_other,
+                    "round {round}: not the second run's dataset"
+                );
+                assert!(String::from_utf8_lossy(&op.stderr).contains("already exists"));
+            }
+            c => panic!("round {round}: exit codes {c:?}"),
+        }
+        assert_eq!(names(&parent), ["ds"], "round {round}: stray files");
+    }
+}

@@ -146,7 +146,10 @@ fn an_mp4_whose_box_sizes_lie_is_refused_or_read_as_the_honest_one() {
         }
     }
     // The GoPro reader: the same lie in a camera file.
-    if have_realdata("an_mp4_whose_box_sizes_lie_is_refused_or_read_as_the_honest_one", &["gopro-max-walk"]) {
+    if have_realdata(
+        "an_mp4_whose_box_sizes_lie_is_refused_or_read_as_the_honest_one",
+        &["gopro-max-walk"],
+    ) {
         let mut g = std::fs::read(realdata("gopro-max-walk").join("max-heromode.mp4")).unwrap();
         let at = g.windows(4).rposition(|w| w == b"moov").unwrap() - 4;
         g[at..at + 4].copy_from_slice(&u32::MAX.to_be_bytes());
