@@ -308,6 +308,16 @@ impl DirWriter {
             if replacing {
                 let _ = std::fs::rename(&old, &self.dest);
             }
+            // Another run put its output in place between the check and the rename.
+            let taken = matches!(
+                e.kind(),
+                std::io::ErrorKind::DirectoryNotEmpty | std::io::ErrorKind::AlreadyExists
+            );
+            if taken && !replacing {
+                return Err(Error::Exists {
+                    path: self.dest.clone(),
+                });
+            }
             return Err(Error::io(&self.dest, e));
         }
         sync_dir(&parent_of(&self.dest)?)?;
