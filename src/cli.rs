@@ -69,24 +69,8 @@ pub struct GoproArgs {
     /// GX020042.MP4, ...), which become one session.
     #[arg(required = true)]
     pub clips: Vec<PathBuf>,
-    /// The session directory to create.
-    #[arg(short, long = "out")]
-    pub out_dir: PathBuf,
-    /// Scene name for session.json (splits keep scenes apart).
-    #[arg(long)]
-    pub scene: String,
-    /// indoor or outdoor (GPS is written outdoors only).
-    #[arg(long, value_parser = parse_env)]
-    pub environment: Environment,
-    /// Session id (default: the first file's name, made safe).
-    #[arg(long)]
-    pub session_id: Option<String>,
-    /// Replace an existing session directory.
-    #[arg(long)]
-    pub force: bool,
-    /// Print the summary as JSON.
-    #[arg(long)]
-    pub json: bool,
+    #[command(flatten)]
+    pub out: SessionOut,
     /// Unix time of the first video frame, when the recording has no GPS fix (replaces the
     /// GPS time when it has one).
     #[arg(long, value_parser = number)]
@@ -111,8 +95,9 @@ pub enum SignsArg {
     Ios,
 }
 
+/// The session an importer writes, and how it reports.
 #[derive(Debug, Args)]
-pub struct ImportCommon {
+pub struct SessionOut {
     /// The session directory to create.
     #[arg(short, long = "out")]
     pub out_dir: PathBuf,
@@ -131,6 +116,12 @@ pub struct ImportCommon {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ImportCommon {
+    #[command(flatten)]
+    pub out: SessionOut,
     /// Largest total size a zip export may unpack to, MB (zip-bomb guard).
     #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u64).range(1..))]
     pub max_unzipped_mb: u64,

@@ -14,30 +14,11 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn kills() -> usize {
-    std::env::var("AIGD_CRASH_KILLS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(20)
+    env_num("AIGD_CRASH_KILLS", 20)
 }
 
 fn seed() -> u64 {
-    std::env::var("AIGD_CRASH_SEED")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(23)
-}
-
-/// splitmix64 on [0, 1).
-struct Rng(u64);
-
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
+    env_num("AIGD_CRASH_SEED", 23)
 }
 
 /// Every file under `dir` (relative path, length and hash of its bytes), sorted.

@@ -22,37 +22,11 @@ const LIMIT_S: u64 = 60;
 const MEM_KIB: u64 = 8 << 20;
 
 fn cases() -> usize {
-    std::env::var("AIGD_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(16)
+    env_num("AIGD_FUZZ_CASES", 16)
 }
 
 fn seed() -> u64 {
-    std::env::var("AIGD_FUZZ_SEED")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(17)
-}
-
-/// splitmix64: small, seedable, the same everywhere.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        if n == 0 {
-            0
-        } else {
-            (self.next() % n as u64) as usize
-        }
-    }
+    env_num("AIGD_FUZZ_SEED", 17)
 }
 
 /// One to four mutations of `b`, placed inside `region` (a byte range of `b`) when given.

@@ -91,8 +91,8 @@ fn gps_file(
 
 /// The session id, after checking that the output may be written, and the opened export.
 fn open_export(c: &ImportCommon, export: &Path) -> anyhow::Result<(String, Export)> {
-    let id = session_id(c.session_id.as_ref(), export)?;
-    check_out(&c.out_dir, c.force)?;
+    let id = session_id(c.out.session_id.as_ref(), export)?;
+    check_out(&c.out.out_dir, c.out.force)?;
     Ok((id, Export::open(export, limits(c))?))
 }
 
@@ -108,8 +108,8 @@ fn check_out(out: &Path, force: bool) -> anyhow::Result<()> {
 }
 
 fn phyphox_run(a: &PhyphoxArgs) -> anyhow::Result<()> {
-    let c = &a.common;
-    let (id, mut export) = open_export(c, &a.export)?;
+    let (id, mut export) = open_export(&a.common, &a.export)?;
+    let c = &a.common.out;
     let imp = phyphox::import(&mut export, a.start_time)?;
     let s = &imp.sensors;
     let mut files = vec![SessionFile {
@@ -208,8 +208,8 @@ fn dropped_note(dropped: usize, disordered: usize) -> String {
 }
 
 fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
-    let c = &a.common;
-    let (id, mut export) = open_export(c, &a.export)?;
+    let (id, mut export) = open_export(&a.common, &a.export)?;
+    let c = &a.common.out;
     let forced = a.signs.map(|s| match s {
         SignsArg::Android => Signs::Android,
         SignsArg::Ios => Signs::Ios,
@@ -324,9 +324,10 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
 }
 
 fn gopro_run(a: &GoproArgs) -> anyhow::Result<()> {
+    let o = &a.out;
     let clips = gopro::order_chapters(&a.clips)?;
-    let id = session_id(a.session_id.as_ref(), &clips[0])?;
-    check_out(&a.out_dir, a.force)?;
+    let id = session_id(o.session_id.as_ref(), &clips[0])?;
+    check_out(&o.out_dir, o.force)?;
     let imp = gopro::import(&clips, a.start_time)?;
     let s = &imp.sensors;
     let mut files = vec![SessionFile {
@@ -369,15 +370,15 @@ fn gopro_run(a: &GoproArgs) -> anyhow::Result<()> {
     }
     let gps_written = gps_file(
         imp.gps_csv.as_deref(),
-        a.environment,
+        o.environment,
         &mut files,
         &mut notes,
     );
     let meta = SessionMeta {
         format: FORMAT.into(),
         session_id: id.clone(),
-        scene: a.scene.clone(),
-        environment: a.environment,
+        scene: o.scene.clone(),
+        environment: o.environment,
         // The lens looks along −z of the canonical frame (aigd::import::gopro).
         forward_axis: Some("-z".parse().expect("a valid axis")),
         video: Some(VideoRef {
@@ -398,7 +399,7 @@ fn gopro_run(a: &GoproArgs) -> anyhow::Result<()> {
         start_time_known: None,
     };
     let mut warnings = imp.warnings.clone();
-    write_session_dir_with(&a.out_dir, a.force, &meta, &files, |dir| {
+    write_session_dir_with(&o.out_dir, o.force, &meta, &files, |dir| {
         let clip = dir.join("clip.mp4");
         if clips.len() == 1 {
             std::fs::copy(&clips[0], &clip).map_err(|e| aigd::Error::io(&clips[0], e))?;
@@ -421,10 +422,10 @@ fn gopro_run(a: &GoproArgs) -> anyhow::Result<()> {
     }
     let (rate, gaps) = aigd::import::sampling(&s.t);
     let span = s.t.last().unwrap_or(&0.0) - s.t.first().unwrap_or(&0.0);
-    if a.json {
+    if o.json {
         return super::emit(
             &json!({
-                "session_id": id, "out_dir": a.out_dir, "camera": imp.camera, "rows": s.t.len(),
+                "session_id": id, "out_dir": o.out_dir, "camera": imp.camera, "rows": s.t.len(),
                 "rate_hz": rate, "gaps": gaps, "duration_s": span, "start_time": imp.start_time,
                 "start_source": imp.start_source, "axes_from": imp.axes_from,
                 "magnetometer": s.mag.is_some(), "gps_fixes": imp.gps_fixes,
@@ -446,6 +447,6 @@ fn gopro_run(a: &GoproArgs) -> anyhow::Result<()> {
         } else {
             "not written".into()
         },
-        a.out_dir.display()
+        o.out_dir.display()
     ))
 }
