@@ -100,3 +100,43 @@ fn worklist_csv_for_a_whole_work_dir() {
     let o = run(&["turns", d.path().join("empty-nothing").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
 }
+
+/// `aigd stats` counts turn events by the rule of `aigd turns` (one function): on a dataset
+/// that keeps every frame (`--pad`; the fixtures with video, since a dataset holds only
+/// frames), the totals agree.
+#[test]
+fn stats_counts_the_turn_events_that_aigd_turns_lists() {
+    let t = tempfile::tempdir().unwrap();
+    let work = t.path().join("work");
+    let mut a = vec!["ingest".to_string()];
+    for i in ["synth-12", "synth-13", "synth-14", "synth-15"] {
+        a.push(
+            root()
+                .join("fixtures/sessions")
+                .join(i)
+                .to_str()
+                .unwrap()
+                .to_string(),
+        );
+    }
+    a.extend(["-o".into(), work.to_str().unwrap().to_string()]);
+    let refs: Vec<&str> = a.iter().map(String::as_str).collect();
+    ok(&refs);
+    let dirs: Vec<String> = std::fs::read_dir(&work)
+        .unwrap()
+        .map(|e| e.unwrap().path().to_str().unwrap().to_string())
+        .collect();
+    let mut turns = vec!["turns"];
+    turns.extend(dirs.iter().map(String::as_str));
+    let listed = ok(&turns).lines().count() - 1;
+    let ds = t.path().join("ds");
+    let mut split = vec!["split"];
+    split.extend(dirs.iter().map(String::as_str));
+    split.extend(["-o", ds.to_str().unwrap(), "--pad"]);
+    ok(&split);
+    let s: serde_json::Value =
+        serde_json::from_str(&ok(&["stats", ds.to_str().unwrap(), "--json"])).unwrap();
+    let counted = s["total"]["turn_events"].as_u64().unwrap() as usize;
+    assert!(listed > 5, "{listed} events");
+    assert_eq!(counted, listed, "stats {counted}, turns {listed}");
+}

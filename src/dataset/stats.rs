@@ -4,6 +4,7 @@
 use super::manifest::Manifest;
 use super::*;
 use crate::error::{Error, Location, Result};
+use crate::labels::turns::turn_runs;
 use polars::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -17,7 +18,8 @@ pub struct Row {
     pub examples: u64,
     pub classes: ClassCounts,
     pub relabeled: u64,
-    /// Runs of LEFT or RIGHT examples, merged across one FRONT example (as `aigd turns`).
+    /// Turn events: runs of one direction, merged across one FRONT example, ended by a missing
+    /// frame (the rule of `aigd turns`).
     pub turn_events: u64,
     /// Examples × frame interval.
     pub hours: f64,
@@ -32,21 +34,14 @@ pub struct Stats {
     pub verdicts: std::collections::BTreeMap<String, u64>,
 }
 
-/// Turn events in one session's examples, given (frame_index, is_turn) in frame order.
-pub fn count_turn_events(frames: &[(u32, bool)]) -> u64 {
-    let mut events = 0;
-    let mut last_turn: Option<u32> = None;
-    for &(k, turn) in frames {
-        if turn {
-            // A new event unless the previous turn frame is at most two grid steps back
-            // (one FRONT frame between).
-            if last_turn.is_none_or(|p| k > p + 2) {
-                events += 1;
-            }
-            last_turn = Some(k);
-        }
-    }
-    events
+/// An example's frame index and turn labels (left, right), `None` when neither.
+pub type TurnFrame = (u32, Option<(bool, bool)>);
+
+/// Turn events in one session's examples, given in frame order as (frame_index, turn labels
+/// (left, right); `None` when neither): the runs of `aigd turns` ([`turn_runs`]), a relabelled
+/// LEFT|RIGHT frame being a direction of its own.
+pub fn count_turn_events(frames: &[TurnFrame]) -> u64 {
+    turn_runs(frames).len() as u64
 }
 
 pub fn stats(root: &Path) -> Result<Stats> {
@@ -104,7 +99,7 @@ pub fn stats(root: &Path) -> Result<Stats> {
             .and_then(|c| c.u32().cloned())
             .map_err(|e| bad(e.to_string()))?;
         let mut by_env: BTreeMap<String, Row> = BTreeMap::new();
-        let mut per_session: BTreeMap<(String, String), Vec<(u32, bool)>> = BTreeMap::new();
+        let mut per_session: BTreeMap<(String, String), Vec<TurnFrame>> = BTreeMap::new();
         for i in 0..df.height() {
             let en = env.get(i).unwrap_or("?").to_string();
             let row = by_env.entry(en.clone()).or_insert_with(|| Row {
@@ -123,7 +118,7 @@ pub fn stats(root: &Path) -> Result<Stats> {
             per_session
                 .entry((en, sid.get(i).unwrap_or("").to_string()))
                 .or_default()
-                .push((fi.get(i).unwrap_or(0), li || ri));
+                .push((fi.get(i).unwrap_or(0), (li || ri).then_some((li, ri))));
         }
         for ((en, _), mut frames) in per_session {
             frames.sort();
@@ -284,11 +279,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn turn_events_merge_across_one_front_frame() {
-        let t = |v: &[(u32, bool)]| count_turn_events(v);
-        assert_eq!(t(&[(0, false), (1, true), (2, true), (3, false)]), 1);
-        assert_eq!(t(&[(1, true), (2, false), (3, true)]), 1);
-        assert_eq!(t(&[(1, true), (2, false), (3, false), (4, true)]), 2);
+    fn turn_events_are_counted_as_aigd_turns_counts_them() {
+        let (l, r) = (Some((true, false)), Some((false, true)));
+        let t = |v: &[TurnFrame]| count_turn_events(v);
+        assert_eq!(t(&[(0, None), (1, l), (2, l), (3, None)]), 1);
+        // One FRONT frame between runs of one direction: one event.
+        assert_eq!(t(&[(1, l), (2, None), (3, l)]), 1);
+        assert_eq!(t(&[(1, l), (2, None), (3, None), (4, l)]), 2);
+        // Another direction, or a dropped frame, ends a run.
+        assert_eq!(t(&[(1, l), (2, r)]), 2);
+        assert_eq!(t(&[(1, l), (2, None), (3, r)]), 2);
+        assert_eq!(t(&[(1, l), (3, l)]), 2);
         assert_eq!(t(&[]), 0);
     }
 }

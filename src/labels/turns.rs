@@ -31,34 +31,45 @@ pub struct TurnEvent {
     pub last_frame: u32,
 }
 
-/// Turn events of one session, from its frames in frame order. A missing frame index (a frame
-/// dropped for coverage) ends a run.
+/// The turn runs of one session's frames, given in frame order as (frame index, direction;
+/// `None` for FRONT): index ranges (first, last) into `frames` with their direction. A run is
+/// contiguous frames of one direction; two runs of the same direction split by exactly one
+/// FRONT frame are one. A missing frame index (a frame dropped for coverage) ends a run. The
+/// one rule of `aigd turns` and `aigd stats`.
+pub fn turn_runs<D: PartialEq + Copy>(frames: &[(u32, Option<D>)]) -> Vec<(D, usize, usize)> {
+    let mut runs: Vec<(D, usize, usize)> = Vec::new();
+    for (i, &(k, dir)) in frames.iter().enumerate() {
+        let Some(dir) = dir else {
+            continue;
+        };
+        match runs.last_mut() {
+            Some((d, _, end)) if *d == dir && *end + 1 == i && frames[*end].0 + 1 == k => *end = i,
+            Some((d, _, end))
+                if *d == dir
+                    && *end + 2 == i
+                    && frames[*end + 1].1.is_none()
+                    && frames[*end].0 + 2 == k =>
+            {
+                *end = i
+            }
+            _ => runs.push((dir, i, i)),
+        }
+    }
+    runs
+}
+
+/// Turn events of one session, from its frames in frame order (runs by [`turn_runs`]).
 pub fn turn_events(
     session_id: &str,
     frames: &[LabelledFrame],
     fps: f64,
     window_s: f64,
 ) -> Vec<TurnEvent> {
-    // Runs of one turn direction, as index ranges into `frames`.
-    let mut runs: Vec<(Turn, usize, usize)> = Vec::new();
-    for (i, f) in frames.iter().enumerate() {
-        if f.turn == Turn::Front {
-            continue;
-        }
-        let contiguous = |j: usize| j + 1 == i && frames[j].frame_index + 1 == f.frame_index;
-        match runs.last_mut() {
-            Some((d, _, end)) if *d == f.turn && contiguous(*end) => *end = i,
-            Some((d, _, end))
-                if *d == f.turn
-                    && *end + 2 == i
-                    && frames[*end + 1].turn == Turn::Front
-                    && frames[*end].frame_index + 2 == f.frame_index =>
-            {
-                *end = i
-            }
-            _ => runs.push((f.turn, i, i)),
-        }
-    }
+    let keyed: Vec<(u32, Option<Turn>)> = frames
+        .iter()
+        .map(|f| (f.frame_index, (f.turn != Turn::Front).then_some(f.turn)))
+        .collect();
+    let runs = turn_runs(&keyed);
     let scale = 1.0 / (fps * window_s);
     runs.into_iter()
         .map(|(d, a, b)| TurnEvent {
