@@ -543,7 +543,7 @@ fn validate_catches_an_edited_manifest_count() {
     assert_caught(
         &ds,
         &format!(
-            "test/examples.parquet: has {n} examples; the manifest says {}",
+            "test/examples.parquet: has {n} examples; manifest.json says {}",
             n + 1
         ),
     );

@@ -214,13 +214,13 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
         if bytes != f.bytes {
             sink.file(
                 &f.path,
-                format!("is {bytes} bytes; the manifest says {}", f.bytes),
+                format!("is {bytes} bytes; manifest.json says {}", f.bytes),
             );
         }
         if sha != f.sha256 {
             sink.file(
                 &f.path,
-                format!("sha256 is {sha}; the manifest says {}", f.sha256),
+                format!("sha256 is {sha}; manifest.json says {}", f.sha256),
             );
         }
     }
@@ -304,7 +304,7 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
                             sink.file(
                                 &fp,
                                 format!(
-                                    "has {} frames; the manifest says {}",
+                                    "has {} frames; manifest.json says {}",
                                     df.height(),
                                     want.frames
                                 ),
@@ -672,7 +672,7 @@ fn check_examples(
         sink.file(
             ep,
             format!(
-                "has {} examples; the manifest says {}",
+                "has {} examples; manifest.json says {}",
                 df.height(),
                 want.examples
             ),
@@ -682,7 +682,7 @@ fn check_examples(
         sink.file(
             ep,
             format!(
-                "class counts are {total}; the manifest says {}",
+                "class counts are {total}; manifest.json says {}",
                 want.classes
             ),
         );
@@ -693,7 +693,7 @@ fn check_examples(
         let said = want.by_environment.get(en).cloned().unwrap_or_default();
         if have != said {
             sink.file(ep, format!(
-                "{en}: {} examples in {} sessions, {} relabelled, {}; the manifest says {} examples in {} sessions, {} relabelled, {}",
+                "{en}: {} examples in {} sessions, {} relabelled, {}; manifest.json says {} examples in {} sessions, {} relabelled, {}",
                 have.examples, have.sessions, have.relabeled, have.classes, said.examples, said.sessions, said.relabeled, said.classes
             ));
         }
@@ -703,7 +703,7 @@ fn check_examples(
         sink.file(
             ep,
             format!(
-                "{relabeled} relabelled examples; the manifest says {}",
+                "{relabeled} relabelled examples; manifest.json says {}",
                 want.relabeled
             ),
         );

@@ -69,8 +69,17 @@ pub fn read_orientation(path: &Path) -> Result<Vec<Sample>> {
                 "",
             ));
         }
-        if out.last().is_some_and(|s| v[0] <= s.t) {
-            continue;
+        match out.last() {
+            // A repeated time: the first row stands.
+            Some(s) if v[0] == s.t => continue,
+            Some(s) if v[0] < s.t => {
+                return Err(Error::input(
+                    Location::at(path, line, cols[0] as u64 + 1),
+                    format!("time {} is before the previous row's {}", v[0], s.t),
+                    "orientation.csv rows must be in time order",
+                ))
+            }
+            _ => {}
         }
         out.push(Sample {
             t: v[0],
@@ -101,6 +110,27 @@ pub fn estimate(samples: &[Sample], t0: f64, t1: f64, forward: &Vector3<f64>) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Found by tests/fuzz.rs (orientation.csv, 100 cases, seed 17, case 21): a time mutated
+    /// to 1.7e11 made every later row look repeated and be skipped, and label then blamed
+    /// session.json's video start for the empty heading.
+    #[test]
+    fn a_time_out_of_order_is_refused_at_its_line() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("orientation.csv");
+        std::fs::write(
+            &p,
+            "time,qw,qx,qy,qz\n10.0,1,0,0,0\n10.0,1,0,0,0\n170000000000.5,1,0,0,0\n10.2,1,0,0,0\n",
+        )
+        .unwrap();
+        let e = read_orientation(&p).unwrap_err().to_string();
+        assert!(
+            e.contains(
+                "orientation.csv:5:1: time 10.2 is before the previous row's 170000000000.5"
+            ),
+            "{e}"
+        );
+    }
 
     #[test]
     fn heading_of_the_forward_axis_turns_clockwise() {
