@@ -269,10 +269,30 @@ pub struct IngestArgs {
     /// of decoding time; ingest.json and qa.json then hold no estimate).
     #[arg(long)]
     pub no_sync: bool,
+    /// Which video frames to decode: `needed` decodes only the reference chains of the frames
+    /// the 2 fps grid takes; `all` decodes every frame. Both give the same frames, byte for
+    /// byte (docs/video.md); `all` is the reference, and what `needed` falls back to.
+    #[arg(long, value_enum, default_value_t = DecodeArg::Needed)]
+    pub decode: DecodeArg,
     #[command(flatten)]
     pub params: LabelParamArgs,
     #[command(flatten)]
     pub qa: QaLimitArgs,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DecodeArg {
+    Needed,
+    All,
+}
+
+impl From<DecodeArg> for aigd::video::DecodeMode {
+    fn from(a: DecodeArg) -> Self {
+        match a {
+            DecodeArg::Needed => aigd::video::DecodeMode::Needed,
+            DecodeArg::All => aigd::video::DecodeMode::All,
+        }
+    }
 }
 
 #[derive(Debug, Args)]

@@ -458,6 +458,7 @@ fn write_record(
             "frames_decoded": v.frames_decoded,
             "first_pts_s": v.first_pts_s, "last_pts_s": v.last_pts_s,
             "grid_without_frame": v.grid_without_frame.len(),
+            "decode": v.decode,
         })
     });
     let rec = json!({

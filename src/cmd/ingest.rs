@@ -13,6 +13,7 @@ pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
         checks: a.params.checks(),
         video: SampleOptions {
             fit: if a.crop { Fit::Crop } else { Fit::Squash },
+            decode: a.decode.into(),
             ..SampleOptions::default()
         },
         qa: a.qa.limits(),

@@ -2,7 +2,7 @@ use crate::cli::SyncArgs;
 use aigd::heading::FusedParams;
 use aigd::session::{read_meta, read_session, SensorChecks, SessionMeta, VideoSync};
 use aigd::sync::{estimate, yaw_rates, SyncEstimate, SyncParams};
-use aigd::video::{sample_video, SampleOptions};
+use aigd::video::{sample_video, DecodeMode, SampleOptions};
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -54,8 +54,10 @@ pub fn measure(dir: &Path, p: &SyncParams) -> anyhow::Result<(SessionMeta, SyncE
         allow_inverted: meta.import.is_some(),
     };
     let session = read_session(dir, checks)?;
+    // Every frame: the motion is all this pass is for, and no grid frame is wanted.
     let o = SampleOptions {
         measure_motion: true,
+        decode: DecodeMode::All,
         ..SampleOptions::default()
     };
     let vr = sample_video(&dir.join(&v.path), &o, |_| false, |_, _| Ok(()))?;

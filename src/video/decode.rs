@@ -1,10 +1,18 @@
-//! One streaming pass over a video with ffmpeg-next: decode, pick the frame nearest each grid
-//! time, turn it upright, scale it to a small grayscale square. Memory stays bounded: the loop
-//! holds two decoded frames (by reference, no copies) whatever the video's length.
+//! The decode pass over a video with ffmpeg-next: pick the frame nearest each grid time, turn
+//! it upright, scale it to a small grayscale square. `--decode all` decodes every frame in one
+//! streaming pass; `--decode needed` (the default) first reads the packets, plans which to
+//! decode (`video::plan`), then decodes only those, and falls back to the full pass where the
+//! plan cannot be made or the decoder does not do what it says. Both choose the same frames.
+//! Memory stays bounded: the loop holds two decoded frames (by reference, no copies) and one
+//! small record per packet, whatever the video's length.
 
+use super::motion::MotionMeter;
+use super::nal::{self, Framing};
 use super::picture::{centre_crop, orient, orientation_from_display_matrix, Gray, Orientation};
+use super::plan::{self, Codec, Packet, Plan, Unit};
 use super::sample::{Pick, Sampler};
 use crate::error::{Error, Location, Result};
+use ff::packet::Ref as _;
 use ffmpeg_next as ff;
 use serde::Serialize;
 use std::path::Path;
@@ -31,6 +39,20 @@ pub struct SampleOptions {
     /// Also measure the image motion between successively decoded frames (for the sync
     /// estimate, `crate::sync`) into `VideoReport::motion`. Changes no frame.
     pub measure_motion: bool,
+    /// Which frames to decode. Changes no frame either.
+    pub decode: DecodeMode,
+}
+
+/// Which frames the pass decodes (`aigd ingest --decode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DecodeMode {
+    /// Only the reference chains of the frames the grid takes (docs/video.md, "Decoding only
+    /// the needed frames").
+    #[default]
+    Needed,
+    /// Every frame: the reference.
+    All,
 }
 
 impl Default for SampleOptions {
@@ -41,6 +63,7 @@ impl Default for SampleOptions {
             fit: Fit::Squash,
             max_offset_s: 0.1,
             measure_motion: false,
+            decode: DecodeMode::Needed,
         }
     }
 }
@@ -65,10 +88,34 @@ pub struct VideoReport {
     /// With `measure_motion`: the pan between successively decoded frames.
     #[serde(skip)]
     pub motion: Vec<super::motion::MotionSample>,
+    /// The stream's duration as the container states it.
+    #[serde(skip)]
+    pub duration_s: Option<f64>,
+    pub decode: DecodeReport,
+}
+
+/// How the frames were decoded.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DecodeReport {
+    /// The mode asked for.
+    pub mode: DecodeMode,
+    /// Why `needed` decoded every frame instead; null when it did not fall back.
+    pub fallback: Option<String>,
+    /// Video packets in the file, and those sent to the decoder.
+    pub packets: u64,
+    pub packets_sent: u64,
 }
 
 fn bad(path: &Path, problem: String, fix: &str) -> Error {
     Error::input(Location::file(path), problem, fix)
+}
+
+fn corrupt(path: &Path, e: ff::Error) -> Error {
+    bad(
+        path,
+        format!("corrupt or truncated video data ({e})"),
+        "re-export or re-copy the video; the file is damaged",
+    )
 }
 
 /// Sets how much FFmpeg itself logs to stderr: its warnings with `verbose`, else nothing (every
@@ -82,8 +129,9 @@ pub fn set_ffmpeg_logging(verbose: bool) {
     });
 }
 
-/// Decodes `path` once. For every grid index k (time k / fps from pts 0) that has a frame
-/// within `max_offset_s` and for which `want(k)` holds, calls `sink(k, picture)` in order.
+/// Decodes `path`. For every grid index k (time k / fps from pts 0) that has a frame within
+/// `max_offset_s` and for which `want(k)` holds, calls `sink(k, picture)` in order. Which
+/// frames are decoded (`o.decode`) changes neither the calls nor the pictures.
 pub fn sample_video(
     path: &Path,
     o: &SampleOptions,
@@ -98,173 +146,42 @@ pub fn sample_video(
             "fix video.path in session.json",
         ));
     }
-    let mut ictx = ff::format::input(path).map_err(|e| {
-        bad(
-            path,
-            format!("not a readable video container ({e})"),
-            "check that the file is a complete MP4/MOV/MKV video",
-        )
-    })?;
-    let stream = ictx.streams().best(ff::media::Type::Video).ok_or_else(|| {
-        bad(
-            path,
-            "the file has no video stream".into(),
-            "name a video file in session.json",
-        )
-    })?;
-    let index = stream.index();
-    let tb = stream.time_base();
-    let tb_s = tb.numerator() as f64 / tb.denominator() as f64;
-    let orientation = stream
-        .side_data()
-        .find(|sd| sd.kind() == ff::codec::packet::side_data::Type::DisplayMatrix)
-        .and_then(|sd| {
-            let d = sd.data();
-            (d.len() >= 36).then(|| {
-                let mut m = [0i32; 9];
-                for (i, v) in m.iter_mut().enumerate() {
-                    *v = i32::from_ne_bytes(d[4 * i..4 * i + 4].try_into().unwrap());
-                }
-                orientation_from_display_matrix(&m)
-            })
-        })
-        .unwrap_or_default();
-    let duration_s = (stream.duration() > 0).then(|| stream.duration() as f64 * tb_s);
-    let params = stream.parameters();
-    let codec_id = params.id();
-    if ff::codec::decoder::find(codec_id).is_none() {
-        return Err(bad(
-            path,
-            format!("unsupported video codec {codec_id:?}: this FFmpeg has no decoder for it"),
-            "re-encode the video to H.264 or HEVC",
-        ));
-    }
-    let mut ctx = ff::codec::context::Context::from_parameters(params)
-        .map_err(|e| bad(path, format!("cannot read the codec parameters: {e}"), ""))?;
-    ctx.set_threading(ff::codec::threading::Config {
-        kind: ff::codec::threading::Type::Frame,
-        count: 0,
-        ..Default::default()
-    });
-    let mut dec = ctx.decoder().video().map_err(|e| {
-        bad(
-            path,
-            format!("cannot open the {codec_id:?} decoder: {e}"),
-            "re-encode the video to H.264",
-        )
-    })?;
-
-    let mut report = VideoReport {
-        codec: format!("{codec_id:?}").to_lowercase(),
-        width: dec.width(),
-        height: dec.height(),
-        rotation_cw: orientation.clockwise,
-        hflip: orientation.hflip,
-        frames_decoded: 0,
-        first_pts_s: None,
-        last_pts_s: None,
-        grid_without_frame: Vec::new(),
-        grid_with_frame: Vec::new(),
-        motion: Vec::new(),
-    };
-    let mut meter = o
-        .measure_motion
-        .then(|| super::motion::MotionMeter::new(orientation));
-    let mut sampler = Sampler::new(o.fps, o.max_offset_s);
-    let mut scaler = Scaler::new(o, orientation);
-    let mut prev = ff::frame::Video::empty();
-    let mut cur = ff::frame::Video::empty();
-    let mut prev_t: Option<f64> = None;
-    let mut picks = Vec::new();
-
-    let corrupt = |e: ff::Error| {
-        bad(
-            path,
-            format!("corrupt or truncated video data ({e})"),
-            "re-export or re-copy the video; the file is damaged",
-        )
-    };
-    let mut handle = |dec: &mut ff::decoder::Video,
-                      prev: &mut ff::frame::Video,
-                      cur: &mut ff::frame::Video,
-                      prev_t: &mut Option<f64>,
-                      report: &mut VideoReport|
-     -> Result<()> {
-        loop {
-            match dec.receive_frame(cur) {
-                Ok(()) => {}
-                Err(ff::Error::Eof) => return Ok(()),
-                Err(ff::Error::Other { errno }) if errno == ff::error::EAGAIN => return Ok(()),
-                Err(e) => return Err(corrupt(e)),
-            }
-            let Some(ts) = cur.timestamp().or(cur.pts()) else {
-                continue;
-            };
-            let t = ts as f64 * tb_s;
-            if prev_t.is_some_and(|p| t <= p) {
-                continue;
-            }
-            // Every decoded frame passes here once, in presentation order: per-frame observers
-            // (the motion meter) go here.
-            if let Some(m) = meter.as_mut() {
-                m.push(t, cur);
-            }
-            report.frames_decoded += 1;
-            report.first_pts_s.get_or_insert(t);
-            report.last_pts_s = Some(t);
-            picks.clear();
-            sampler.on_frame(*prev_t, t, &mut picks);
-            for &(k, pick) in &picks {
-                report.grid_with_frame.push(k);
-                if want(k) {
-                    let f = if pick == Pick::Prev { &*prev } else { &*cur };
-                    sink(k, scaler.convert(f, path)?)?;
+    let report = match o.decode {
+        DecodeMode::All => full(path, o, &want, &mut sink, &[], None)?,
+        DecodeMode::Needed => {
+            let (mut src, codec, framing) = Source::open(path)?;
+            let packets = scan(&mut src, path, codec, framing)?;
+            let tb_s = src.tb_s;
+            drop(src);
+            match plan::plan(&packets, codec, tb_s, o.fps, o.max_offset_s, &want) {
+                Err(why) => full(path, o, &want, &mut sink, &[], Some(why))?,
+                Ok(p) => {
+                    let mut emitted = Vec::new();
+                    match needed(path, o, &p, &packets, &mut sink, &mut emitted) {
+                        Ok(r) => r,
+                        Err(Stop::Fail(e)) => return Err(e),
+                        Err(Stop::Diverged(why)) => {
+                            full(path, o, &want, &mut sink, &emitted, Some(why))?
+                        }
+                    }
                 }
             }
-            std::mem::swap(prev, cur);
-            *prev_t = Some(t);
         }
     };
+    finish(path, report)
+}
 
-    loop {
-        // A fresh packet each time: av_read_frame does not release the previous packet's data,
-        // so reusing one would leak every packet of the file.
-        let mut packet = ff::Packet::empty();
-        match packet.read(&mut ictx) {
-            Ok(()) => {}
-            Err(ff::Error::Eof) => break,
-            Err(e) => return Err(corrupt(e)),
-        }
-        if packet.stream() != index {
-            continue;
-        }
-        dec.send_packet(&packet).map_err(corrupt)?;
-        handle(&mut dec, &mut prev, &mut cur, &mut prev_t, &mut report)?;
-    }
-    dec.send_eof().map_err(corrupt)?;
-    handle(&mut dec, &mut prev, &mut cur, &mut prev_t, &mut report)?;
-    picks.clear();
-    sampler.on_end(prev_t, &mut picks);
-    for &(k, _) in &picks {
-        report.grid_with_frame.push(k);
-        if want(k) {
-            sink(k, scaler.convert(&prev, path)?)?;
-        }
-    }
-    report.grid_without_frame = std::mem::take(&mut sampler.missing);
-    if let Some(m) = meter {
-        report.motion = m.samples;
-    }
-
-    if report.frames_decoded == 0 {
+/// The checks on a finished pass.
+fn finish(path: &Path, report: VideoReport) -> Result<VideoReport> {
+    if report.first_pts_s.is_none() {
         return Err(bad(
             path,
             "no frame could be decoded".into(),
             "the video is empty or damaged",
         ));
     }
-    if let (Some(d), Some(last)) = (duration_s, report.last_pts_s) {
-        // The container promises `d` seconds; decoding that stops well short means lost data.
+    if let (Some(d), Some(last)) = (report.duration_s, report.last_pts_s) {
+        // The container promises `d` seconds; frames that stop well short mean lost data.
         if last + 1.0 < d {
             return Err(bad(
                 path,
@@ -274,6 +191,414 @@ pub fn sample_video(
                 "re-copy the complete file",
             ));
         }
+    }
+    Ok(report)
+}
+
+/// Why a pass stopped early.
+enum Stop {
+    Fail(Error),
+    /// The decoder did not output what the plan said (the caller decodes everything instead).
+    Diverged(String),
+}
+
+impl From<Error> for Stop {
+    fn from(e: Error) -> Stop {
+        Stop::Fail(e)
+    }
+}
+
+/// An opened video stream and its decoder.
+struct Source {
+    ictx: ff::format::context::Input,
+    index: usize,
+    tb_s: f64,
+    orientation: Orientation,
+    duration_s: Option<f64>,
+    codec_id: ff::codec::Id,
+    params: ff::codec::Parameters,
+}
+
+impl Source {
+    fn open(path: &Path) -> Result<(Source, Codec, Framing)> {
+        let ictx = ff::format::input(path).map_err(|e| {
+            bad(
+                path,
+                format!("not a readable video container ({e})"),
+                "check that the file is a complete MP4/MOV/MKV video",
+            )
+        })?;
+        let stream = ictx.streams().best(ff::media::Type::Video).ok_or_else(|| {
+            bad(
+                path,
+                "the file has no video stream".into(),
+                "name a video file in session.json",
+            )
+        })?;
+        let index = stream.index();
+        let tb = stream.time_base();
+        let tb_s = tb.numerator() as f64 / tb.denominator() as f64;
+        let orientation = stream
+            .side_data()
+            .find(|sd| sd.kind() == ff::codec::packet::side_data::Type::DisplayMatrix)
+            .and_then(|sd| {
+                let d = sd.data();
+                (d.len() >= 36).then(|| {
+                    let mut m = [0i32; 9];
+                    for (i, v) in m.iter_mut().enumerate() {
+                        let b = [d[4 * i], d[4 * i + 1], d[4 * i + 2], d[4 * i + 3]];
+                        *v = i32::from_ne_bytes(b);
+                    }
+                    orientation_from_display_matrix(&m)
+                })
+            })
+            .unwrap_or_default();
+        let duration_s = (stream.duration() > 0).then(|| stream.duration() as f64 * tb_s);
+        let params = stream.parameters();
+        let codec_id = params.id();
+        if ff::codec::decoder::find(codec_id).is_none() {
+            return Err(bad(
+                path,
+                format!("unsupported video codec {codec_id:?}: this FFmpeg has no decoder for it"),
+                "re-encode the video to H.264 or HEVC",
+            ));
+        }
+        let codec = match codec_id {
+            ff::codec::Id::H264 => Codec::H264,
+            ff::codec::Id::HEVC => Codec::Hevc,
+            ff::codec::Id::MPEG4 | ff::codec::Id::MPEG2VIDEO | ff::codec::Id::MPEG1VIDEO => {
+                Codec::Mpeg
+            }
+            _ => Codec::Other,
+        };
+        // SAFETY: the parameters belong to the open stream; extradata is extradata_size bytes
+        // when not null.
+        let extradata: &[u8] = unsafe {
+            let p = params.as_ptr();
+            if (*p).extradata.is_null() || (*p).extradata_size <= 0 {
+                &[]
+            } else {
+                std::slice::from_raw_parts((*p).extradata, (*p).extradata_size as usize)
+            }
+        };
+        let framing = Framing::of(codec == Codec::Hevc, extradata);
+        let src = Source {
+            ictx,
+            index,
+            tb_s,
+            orientation,
+            duration_s,
+            codec_id,
+            params,
+        };
+        Ok((src, codec, framing))
+    }
+
+    fn decoder(&self, path: &Path) -> Result<ff::decoder::Video> {
+        let codec_id = self.codec_id;
+        let mut ctx = ff::codec::context::Context::from_parameters(self.params.clone())
+            .map_err(|e| bad(path, format!("cannot read the codec parameters: {e}"), ""))?;
+        ctx.set_threading(ff::codec::threading::Config {
+            kind: ff::codec::threading::Type::Frame,
+            count: 0,
+            ..Default::default()
+        });
+        ctx.decoder().video().map_err(|e| {
+            bad(
+                path,
+                format!("cannot open the {codec_id:?} decoder: {e}"),
+                "re-encode the video to H.264",
+            )
+        })
+    }
+
+    fn report(&self, dec: &ff::decoder::Video, mode: DecodeMode) -> VideoReport {
+        VideoReport {
+            codec: format!("{:?}", self.codec_id).to_lowercase(),
+            width: dec.width(),
+            height: dec.height(),
+            rotation_cw: self.orientation.clockwise,
+            hflip: self.orientation.hflip,
+            frames_decoded: 0,
+            first_pts_s: None,
+            last_pts_s: None,
+            grid_without_frame: Vec::new(),
+            grid_with_frame: Vec::new(),
+            motion: Vec::new(),
+            duration_s: self.duration_s,
+            decode: DecodeReport {
+                mode,
+                fallback: None,
+                packets: 0,
+                packets_sent: 0,
+            },
+        }
+    }
+
+    /// The next packet of the video stream; None at the end of the file.
+    fn next(&mut self, path: &Path) -> Result<Option<ff::Packet>> {
+        loop {
+            // A fresh packet each time: av_read_frame does not release the previous packet's
+            // data, so reusing one would leak every packet of the file.
+            let mut packet = ff::Packet::empty();
+            match packet.read(&mut self.ictx) {
+                Ok(()) => {}
+                Err(ff::Error::Eof) => return Ok(None),
+                Err(e) => return Err(corrupt(path, e)),
+            }
+            if packet.stream() == self.index {
+                return Ok(Some(packet));
+            }
+        }
+    }
+}
+
+/// The first pass of `needed`: every video packet's times, flags and NAL unit headers, read
+/// without decoding.
+fn scan(src: &mut Source, path: &Path, codec: Codec, framing: Framing) -> Result<Vec<Packet>> {
+    let mut out = Vec::new();
+    while let Some(p) = src.next(path)? {
+        // SAFETY: a packet just read; the flags field is plain data. ffmpeg-next's Flags drops
+        // AV_PKT_FLAG_DISCARD, which edit lists set.
+        let flags = unsafe { (*p.as_ptr()).flags };
+        let data = p.data().unwrap_or(&[]);
+        let unit = match codec {
+            Codec::H264 => nal::h264(data, framing).map_or(Unit::Unknown, Unit::H264),
+            Codec::Hevc => nal::hevc(data, framing).map_or(Unit::Unknown, Unit::Hevc),
+            _ => Unit::Unknown,
+        };
+        out.push(Packet {
+            pts: p.pts(),
+            key: p.is_key(),
+            discard: flags & ff::ffi::AV_PKT_FLAG_DISCARD != 0,
+            unit,
+        });
+    }
+    Ok(out)
+}
+
+/// Receives every frame the decoder has ready into `cur` and hands each to `seen` with its
+/// presentation timestamp: the one place where every decoded frame passes, in presentation
+/// order, in both modes. Frames without a timestamp are skipped.
+fn receive(
+    dec: &mut ff::decoder::Video,
+    cur: &mut ff::frame::Video,
+    path: &Path,
+    mut seen: impl FnMut(i64, &mut ff::frame::Video) -> std::result::Result<(), Stop>,
+) -> std::result::Result<(), Stop> {
+    loop {
+        match dec.receive_frame(cur) {
+            Ok(()) => {}
+            Err(ff::Error::Eof) => return Ok(()),
+            Err(ff::Error::Other { errno }) if errno == ff::error::EAGAIN => return Ok(()),
+            Err(e) => return Err(Stop::Fail(corrupt(path, e))),
+        }
+        let Some(ts) = cur.timestamp().or(cur.pts()) else {
+            continue;
+        };
+        seen(ts, cur)?;
+    }
+}
+
+/// `--decode all`: one streaming pass over every packet, choosing frames as they stream by.
+/// After a `needed` pass that diverged, `emitted` holds the (grid index, pts) pairs already
+/// given to `sink`: they are checked against this pass's choice, not given again.
+fn full(
+    path: &Path,
+    o: &SampleOptions,
+    want: &dyn Fn(u32) -> bool,
+    sink: &mut dyn FnMut(u32, Gray) -> Result<()>,
+    emitted: &[(u32, i64)],
+    fallback: Option<String>,
+) -> Result<VideoReport> {
+    let (mut src, _, _) = Source::open(path)?;
+    let mut dec = src.decoder(path)?;
+    let mut report = src.report(&dec, o.decode);
+    report.decode.fallback = fallback;
+    let tb_s = src.tb_s;
+    let mut meter = o.measure_motion.then(|| MotionMeter::new(src.orientation));
+    let mut sampler = Sampler::new(o.fps, o.max_offset_s);
+    let mut scaler = Scaler::new(o, src.orientation);
+    let mut prev = ff::frame::Video::empty();
+    let mut cur = ff::frame::Video::empty();
+    let mut prev_ts: Option<i64> = None;
+    let mut picks = Vec::new();
+    let mut give = |k: u32, ts: i64, f: &ff::frame::Video, scaler: &mut Scaler| -> Result<()> {
+        match emitted.iter().find(|e| e.0 == k) {
+            Some(&(_, had)) if had == ts => Ok(()),
+            Some(&(_, had)) => Err(bad(
+                path,
+                format!(
+                    "decoding only the needed frames gave grid frame {k} the frame at pts {had}, \
+                     a full decode the one at pts {ts}"
+                ),
+                "rerun with --decode all",
+            )),
+            None => sink(k, scaler.convert(f, path)?),
+        }
+    };
+
+    let mut seen = |ts: i64, cur: &mut ff::frame::Video| -> std::result::Result<(), Stop> {
+        let t = ts as f64 * tb_s;
+        if prev_ts.is_some_and(|p| ts <= p) {
+            return Ok(());
+        }
+        if let Some(m) = meter.as_mut() {
+            m.push(t, cur);
+        }
+        report.frames_decoded += 1;
+        report.first_pts_s.get_or_insert(t);
+        report.last_pts_s = Some(t);
+        picks.clear();
+        sampler.on_frame(prev_ts.map(|p| p as f64 * tb_s), t, &mut picks);
+        for &(k, pick) in &picks {
+            report.grid_with_frame.push(k);
+            if want(k) {
+                let (f, fts) = match pick {
+                    Pick::Prev => (&prev, prev_ts.unwrap_or(ts)),
+                    Pick::Cur => (&*cur, ts),
+                };
+                give(k, fts, f, &mut scaler)?;
+            }
+        }
+        std::mem::swap(&mut prev, cur);
+        prev_ts = Some(ts);
+        Ok(())
+    };
+    let stop = |s: Stop| match s {
+        Stop::Fail(e) => e,
+        Stop::Diverged(why) => bad(path, why, ""),
+    };
+    while let Some(packet) = src.next(path)? {
+        report_packet(&mut report.decode, true);
+        dec.send_packet(&packet).map_err(|e| corrupt(path, e))?;
+        receive(&mut dec, &mut cur, path, &mut seen).map_err(stop)?;
+    }
+    dec.send_eof().map_err(|e| corrupt(path, e))?;
+    receive(&mut dec, &mut cur, path, &mut seen).map_err(stop)?;
+    picks.clear();
+    let last_t = prev_ts.map(|p| p as f64 * tb_s);
+    sampler.on_end(last_t, &mut picks);
+    for &(k, _) in &picks {
+        report.grid_with_frame.push(k);
+        if want(k) {
+            give(k, prev_ts.unwrap_or(0), &prev, &mut scaler)?;
+        }
+    }
+    report.grid_without_frame = std::mem::take(&mut sampler.missing);
+    if let Some(m) = meter {
+        report.motion = m.samples;
+    }
+    Ok(report)
+}
+
+fn report_packet(d: &mut DecodeReport, sent: bool) {
+    d.packets += 1;
+    d.packets_sent += sent as u64;
+}
+
+/// `--decode needed`: sends the packets the plan says, run by run, draining and flushing the
+/// decoder after each run, and checks that each run outputs exactly the frames planned. The
+/// grid's pictures go to `sink` as their frames come out; `emitted` records them, for the full
+/// pass that follows a divergence.
+fn needed(
+    path: &Path,
+    o: &SampleOptions,
+    plan: &Plan,
+    packets: &[Packet],
+    sink: &mut dyn FnMut(u32, Gray) -> Result<()>,
+    emitted: &mut Vec<(u32, i64)>,
+) -> std::result::Result<VideoReport, Stop> {
+    let (mut src, _, _) = Source::open(path)?;
+    let mut dec = src.decoder(path)?;
+    let mut report = src.report(&dec, DecodeMode::Needed);
+    let tb_s = src.tb_s;
+    let mut meter = o.measure_motion.then(|| MotionMeter::new(src.orientation));
+    let mut scaler = Scaler::new(o, src.orientation);
+    let mut cur = ff::frame::Video::empty();
+    let (mut run, mut pos, mut next_pick) = (0usize, 0usize, 0usize);
+    let mut last_shown: Option<usize> = None;
+
+    let mut i = 0usize;
+    while run < plan.runs.len() {
+        let Some(packet) = src.next(path)? else {
+            return Err(Stop::Diverged(format!(
+                "the file ended at packet {i}, before the planned packet {}",
+                plan.runs[run].packets.end - 1
+            )));
+        };
+        if packets.get(i).map(|p| p.pts) != Some(packet.pts()) {
+            return Err(Stop::Diverged(format!(
+                "packet {i} differs between the two reads of the file"
+            )));
+        }
+        let r = &plan.runs[run];
+        let mut seen = |ts: i64, f: &mut ff::frame::Video| -> std::result::Result<(), Stop> {
+            let Some(&d) = r.frames.get(pos).filter(|&&d| plan.frames[d] == ts) else {
+                return Err(Stop::Diverged(format!(
+                    "the decoder output the frame at pts {ts} where the plan expected {:?}",
+                    r.frames.get(pos).map(|&d| plan.frames[d])
+                )));
+            };
+            pos += 1;
+            let t = ts as f64 * tb_s;
+            if let Some(m) = meter.as_mut() {
+                if last_shown.map(|l| l + 1) != Some(d) {
+                    m.gap();
+                }
+                m.push(t, f);
+            }
+            last_shown = Some(d);
+            report.frames_decoded += 1;
+            while let Some(&(k, pd)) = plan.picks.get(next_pick) {
+                if pd > d {
+                    break;
+                }
+                if pd < d {
+                    return Err(Stop::Diverged(format!(
+                        "grid frame {k}'s frame was not output"
+                    )));
+                }
+                sink(k, scaler.convert(f, path)?)?;
+                emitted.push((k, ts));
+                next_pick += 1;
+            }
+            Ok(())
+        };
+        let send = r.packets.contains(&i) && plan.send[i];
+        report_packet(&mut report.decode, send);
+        if send {
+            dec.send_packet(&packet).map_err(|e| corrupt(path, e))?;
+            receive(&mut dec, &mut cur, path, &mut seen)?;
+        }
+        if i + 1 == r.packets.end {
+            // The end of a run: drain the frames the decoder still holds (reordering, frame
+            // threads), then reset it for the next entry point.
+            dec.send_eof().map_err(|e| corrupt(path, e))?;
+            receive(&mut dec, &mut cur, path, &mut seen)?;
+            if pos != r.frames.len() {
+                return Err(Stop::Diverged(format!(
+                    "run {run} output {pos} of its {} planned frames",
+                    r.frames.len()
+                )));
+            }
+            dec.flush();
+            run += 1;
+            pos = 0;
+        }
+        i += 1;
+    }
+    if next_pick != plan.picks.len() {
+        return Err(Stop::Diverged("not every grid frame was output".into()));
+    }
+    // The rest of the file is not read: its packets were counted by the first pass.
+    report.decode.packets = packets.len() as u64;
+    report.first_pts_s = plan.frames.first().map(|&p| p as f64 * tb_s);
+    report.last_pts_s = plan.frames.last().map(|&p| p as f64 * tb_s);
+    report.grid_with_frame = plan.grid_with_frame.clone();
+    report.grid_without_frame = plan.grid_without_frame.clone();
+    if let Some(m) = meter {
+        report.motion = m.samples;
     }
     Ok(report)
 }

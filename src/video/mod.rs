@@ -2,7 +2,11 @@
 
 pub mod decode;
 pub mod motion;
+pub mod nal;
 pub mod picture;
+pub mod plan;
 pub mod sample;
 
-pub use decode::{sample_video, set_ffmpeg_logging, Fit, SampleOptions, VideoReport};
+pub use decode::{
+    sample_video, set_ffmpeg_logging, DecodeMode, DecodeReport, Fit, SampleOptions, VideoReport,
+};

@@ -11,8 +11,9 @@
 //!   the normalised cross-correlation of their gradients (insensitive to exposure changes),
 //!   refined to a fraction of a column by a parabola through the peak.
 //!
-//! Successive means successively decoded: a decoder that skips frames leaves pairs further
-//! apart in time, and each sample keeps both times.
+//! Successive means successively decoded and next to each other in presentation order: where
+//! `--decode needed` skips frames, the pass calls [`MotionMeter::gap`] and no sample spans the
+//! skipped frames, so every sample is one a full decode also gives. Each sample keeps both times.
 
 use super::picture::Orientation;
 use ffmpeg_next as ff;
@@ -57,6 +58,12 @@ impl MotionMeter {
             samples: Vec::new(),
             unsupported_frames: 0,
         }
+    }
+
+    /// The next frame pushed does not follow the last one in presentation order (the decoder
+    /// skipped frames between them): no sample spans the gap.
+    pub fn gap(&mut self) {
+        self.prev = None;
     }
 
     /// A frame decoded at `t` seconds, after the one before it in decoding order.
