@@ -26,10 +26,11 @@ install:
 test: lint
     cargo test --no-fail-fast
 
-# Benchmarks: video ingest against ffmpeg, and dataset assembly on 1 h and 3 h corpora (time,
-# peak memory); see docs/performance.md
+# Benchmarks: video ingest against ffmpeg, decoding only the needed frames on four clips, and
+# dataset assembly on 1 h and 3 h corpora (time, peak memory); see docs/performance.md
 bench runs="5": build
     bench/video.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
+    bench/decode.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
     bench/split.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
 
 # Print the label accuracy figures on synthetic sessions and the real hallway walk
