@@ -356,3 +356,38 @@ fn the_real_gopro_clip() {
     let dec = same_frames(d.path(), &sd, &[], 22);
     assert_skipped(&dec, 0.5);
 }
+
+#[test]
+fn a_file_without_presentation_times_is_decoded_in_full() {
+    // AVI stores decoding times only: the packets cannot be planned from, so every frame is
+    // decoded (the fallback per file), and says why.
+    let d = tempfile::tempdir().unwrap();
+    let clip = d.path().join("c.avi");
+    encode(
+        &clip,
+        "30",
+        "5",
+        "",
+        &["-c:v", "libx264", "-g", "30", "-bf", "0"],
+    );
+    let sd = session_with(d.path(), 59, 5.0, &clip);
+    let dec = same_frames(d.path(), &sd, &[], 8);
+    let why = dec["fallback"].as_str().unwrap_or_default();
+    assert!(why.contains("no presentation time"), "{dec}");
+    assert_eq!(dec["packets_sent"], dec["packets"], "{dec}");
+}
+
+#[test]
+fn another_codec_is_decoded_from_the_start_through_the_last_needed_frame() {
+    // Motion JPEG: no entry point but packet 0 is assumed, and the tail is left out.
+    let d = tempfile::tempdir().unwrap();
+    let clip = d.path().join("c.mov");
+    encode(&clip, "30", "5", "", &["-c:v", "mjpeg"]);
+    let sd = session_with(d.path(), 60, 3.5, &clip);
+    let dec = same_frames(d.path(), &sd, &[], 6);
+    assert!(dec["fallback"].is_null(), "{dec}");
+    assert!(
+        dec["packets_sent"].as_u64() < dec["packets"].as_u64(),
+        "{dec}"
+    );
+}
