@@ -31,10 +31,11 @@ test: lint
 fuzz cases="500" seed="17":
     AIGD_FUZZ_CASES={{cases}} AIGD_FUZZ_SEED={{seed}} cargo test --test fuzz -- --nocapture
 
-# Benchmarks: video ingest against ffmpeg, and dataset assembly on 1 h and 3 h corpora (time,
-# peak memory); see docs/performance.md
+# Benchmarks: video ingest against ffmpeg, decoding only the needed frames on four clips, and
+# dataset assembly on 1 h and 3 h corpora (time, peak memory); see docs/performance.md
 bench runs="5": build
     bench/video.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
+    bench/decode.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
     bench/split.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
 
 # Print the label accuracy figures on synthetic sessions and the real hallway walk
