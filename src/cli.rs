@@ -269,10 +269,27 @@ pub struct IngestArgs {
     /// of decoding time; ingest.json and qa.json then hold no estimate).
     #[arg(long)]
     pub no_sync: bool,
+    /// Take only shard K of N (K from 0): the sessions whose session_id hashes to K, the
+    /// SHA-256 hash of docs/distributed.md; one job of N each, into one work dir or several.
+    #[arg(long, value_name = "K/N", value_parser = parse_shard, conflicts_with = "shard_from_env")]
+    pub shard: Option<aigd::shard::Shard>,
+    /// Take this job array task's shard: K = SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN of
+    /// N = SLURM_ARRAY_TASK_COUNT (sbatch --array), or K = JOB_COMPLETION_INDEX of N =
+    /// --shard-count (a Kubernetes Indexed Job).
+    #[arg(long)]
+    pub shard_from_env: bool,
+    /// The number of shards N for --shard-from-env: the Indexed Job's completions (with
+    /// Slurm, when given, it must equal SLURM_ARRAY_TASK_COUNT).
+    #[arg(long, value_name = "N", requires = "shard_from_env", value_parser = clap::value_parser!(u32).range(1..))]
+    pub shard_count: Option<u32>,
     #[command(flatten)]
     pub params: LabelParamArgs,
     #[command(flatten)]
     pub qa: QaLimitArgs,
+}
+
+fn parse_shard(s: &str) -> Result<aigd::shard::Shard, String> {
+    aigd::shard::Shard::parse(s).map_err(|e| e.to_string())
 }
 
 #[derive(Debug, Args)]

@@ -31,6 +31,18 @@ pub struct IngestOptions {
     pub sync: crate::sync::SyncParams,
     /// Do not measure the offset during the decode pass (`--no-sync`).
     pub no_sync: bool,
+    /// The shard this run took (`--shard`, `--shard-from-env`); recorded in ingest.json
+    /// outside `params`, so that a rerun with another shard count finds the work dir up to date.
+    pub shard: Option<crate::shard::Shard>,
+}
+
+/// Whether the session in `dir` belongs to `shard` (all do without one). A session whose
+/// session.json cannot be read belongs to every shard, so that each reports its error.
+pub fn in_shard(dir: &Path, shard: Option<&crate::shard::Shard>) -> bool {
+    match (shard, read_meta(dir)) {
+        (Some(s), Ok(meta)) => s.takes(&meta.session_id),
+        _ => true,
+    }
 }
 
 /// What happened to one session.
@@ -55,6 +67,10 @@ pub struct IngestReport {
     /// Warnings of the labelling, for the command to print (`warning: <id>: …`); none when
     /// skipped.
     pub warnings: Vec<String>,
+    /// When another process was writing this session's work dir: what its lock file said
+    /// (pid and host). This run waited for it, then found the work dir up to date or rebuilt it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub waited_for: Option<String>,
 }
 
 pub use crate::work::Params;
@@ -266,7 +282,12 @@ pub fn ingest_session(
         label_seconds: 0.0,
         video_seconds: 0.0,
         warnings: Vec::new(),
+        waited_for: None,
     };
+    // Writers of one session take turns (ingest runs sharing a work dir); the one that waited
+    // then finds the other's outputs up to date.
+    let (_lock, waited_for) = crate::write::atomic::lock_dest(&out)?;
+    report.waited_for = waited_for;
     if out.exists() && !force {
         match up_to_date(dir, &meta, &out, &params, o.video_start_correction_s) {
             Ok(rec) => {
@@ -379,6 +400,7 @@ pub fn ingest_session(
         report: video.as_ref(),
         sync: sync.as_ref(),
         start_correction_s: o.video_start_correction_s,
+        shard: o.shard,
     };
     write_record(&tmp, &meta, &params, &report, &label_report, v)?;
     let p = tmp.join(QA_FILE);
@@ -439,6 +461,7 @@ struct VideoRecord<'a> {
     report: Option<&'a VideoReport>,
     sync: Option<&'a crate::sync::SyncEstimate>,
     start_correction_s: f64,
+    shard: Option<crate::shard::Shard>,
 }
 
 fn write_record(
@@ -477,6 +500,8 @@ fn write_record(
         "video_start_correction_s": correction,
         "inputs": inputs,
         "sync": sync,
+        // Which run made it; not a parameter (split never compares it).
+        "shard": v.shard,
     });
     let mut text = serde_json::to_string_pretty(&rec).expect("record serialises");
     text.push('\n');

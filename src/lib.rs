@@ -14,6 +14,7 @@ pub mod quality;
 pub mod review;
 pub mod sensors;
 pub mod session;
+pub mod shard;
 pub mod sync;
 pub mod synth;
 pub mod video;

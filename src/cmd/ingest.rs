@@ -1,13 +1,41 @@
 use crate::cli::IngestArgs;
-use aigd::ingest::{ingest_session, IngestOptions, IngestReport};
+use aigd::ingest::{in_shard, ingest_session, IngestOptions, IngestReport};
+use aigd::shard::Shard;
 use aigd::video::{Fit, SampleOptions};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
+    let shard = match (a.shard, a.shard_from_env) {
+        (Some(s), _) => Some(s),
+        (None, true) => Some(
+            Shard::from_env(|k| std::env::var(k).ok(), a.shard_count)
+                .map_err(|e| anyhow::anyhow!("--shard-from-env: {e}"))?,
+        ),
+        (None, false) => None,
+    };
+    let sessions: Vec<PathBuf> = match &shard {
+        None => a.sessions.clone(),
+        Some(s) => {
+            let taken: Vec<PathBuf> = a
+                .sessions
+                .iter()
+                .filter(|d| in_shard(d, Some(s)))
+                .cloned()
+                .collect();
+            eprintln!(
+                "aigd ingest: {}: {} of {} sessions",
+                s.describe(),
+                taken.len(),
+                a.sessions.len()
+            );
+            taken
+        }
+    };
     let opts = IngestOptions {
         label: a.params.options(),
         checks: a.params.checks(),
@@ -18,6 +46,7 @@ pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
         qa: a.qa.limits(),
         video_start_correction_s: a.video_start_correction.unwrap_or(0.0),
         no_sync: a.no_sync,
+        shard,
         ..IngestOptions::default()
     };
     if a.video_start_correction.is_some() && a.sessions.len() != 1 {
@@ -32,7 +61,7 @@ pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
             .unwrap_or(1)
     });
     let bar = if std::io::stderr().is_terminal() {
-        ProgressBar::with_draw_target(Some(a.sessions.len() as u64), ProgressDrawTarget::stderr())
+        ProgressBar::with_draw_target(Some(sessions.len() as u64), ProgressDrawTarget::stderr())
     } else {
         ProgressBar::hidden()
     };
@@ -42,12 +71,12 @@ pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
 
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Result<IngestReport, String>>>> =
-        Mutex::new(vec![None; a.sessions.len()]);
+        Mutex::new(vec![None; sessions.len()]);
     std::thread::scope(|s| {
-        for _ in 0..jobs.min(a.sessions.len()).max(1) {
+        for _ in 0..jobs.min(sessions.len()).max(1) {
             s.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::SeqCst);
-                let Some(dir) = a.sessions.get(i) else { break };
+                let Some(dir) = sessions.get(i) else { break };
                 bar.set_message(dir.display().to_string());
                 let r = ingest_session(dir, &a.out_dir, &opts, a.force).map_err(|e| e.to_string());
                 bar.suspend(|| match &r {
@@ -73,15 +102,15 @@ pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
         .collect();
     let failed = results.iter().filter(|r| r.is_err()).count();
     if a.json {
-        let sessions: Vec<_> = results
+        let reports: Vec<_> = results
             .iter()
-            .zip(&a.sessions)
+            .zip(&sessions)
             .map(|(r, dir)| match r {
                 Ok(rep) => serde_json::to_value(rep).unwrap(),
                 Err(e) => json!({ "session_dir": dir, "status": "error", "error": e }),
             })
             .collect();
-        super::emit(&json!({ "sessions": sessions, "failed": failed }).to_string())?;
+        super::emit(&json!({ "sessions": reports, "failed": failed, "shard": shard, "given": a.sessions.len() }).to_string())?;
     } else {
         for r in results.iter().flatten() {
             super::emit(&format!(

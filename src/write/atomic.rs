@@ -75,12 +75,12 @@ where
     F: FnOnce(&mut BufWriter<File>) -> Result<()>,
 {
     parent_of(path)?;
+    let (tmp, file) = create_unique(path, "tmp")?;
     let staged = StagedFile {
-        tmp: path.with_file_name(format!(".{}.tmp-{}", file_name(path), std::process::id())),
+        tmp,
         dest: path.to_path_buf(),
     };
     let tmp = &staged.tmp;
-    let file = File::create(tmp).map_err(|e| Error::io(tmp, e))?;
     let mut w = BufWriter::new(file);
     fill(&mut w)?;
     w.flush().map_err(|e| Error::io(tmp, e))?;
@@ -102,13 +102,10 @@ pub fn commit_files(files: Vec<StagedFile>, force: bool) -> Result<()> {
     let mut done: Vec<(&StagedFile, Option<PathBuf>)> = Vec::new();
     let mut failed = None;
     for f in &files {
-        let old = f.dest.with_file_name(format!(
-            ".{}.old-{}",
-            file_name(&f.dest),
-            std::process::id()
-        ));
+        let old = f
+            .dest
+            .with_file_name(format!(".{}.old-{}", file_name(&f.dest), unique_tag()));
         let old = if keep_old && f.dest.is_file() {
-            let _ = std::fs::remove_file(&old);
             if let Err(e) = std::fs::hard_link(&f.dest, &old) {
                 failed = Some(Error::io(&f.dest, e));
                 break;
@@ -143,6 +140,60 @@ pub fn commit_files(files: Vec<StagedFile>, force: bool) -> Result<()> {
         sync_dir(&parent_of(&f.dest)?)?;
     }
     Ok(())
+}
+
+/// `<host>-<pid>-<random>`: a name part that no other process, on this host or another one
+/// sharing the file system, picks at the same time (the host alone may repeat a pid, and a
+/// pid alone repeats across hosts).
+pub fn unique_tag() -> String {
+    use std::hash::{BuildHasher, Hasher};
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNT: AtomicU64 = AtomicU64::new(0);
+    // RandomState's keys come from the OS's randomness.
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u64(COUNT.fetch_add(1, Ordering::Relaxed));
+    h.write_u128(
+        SystemTime::now()
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos()),
+    );
+    format!(
+        "{}-{}-{:012x}",
+        host_tag(),
+        std::process::id(),
+        h.finish() & 0xffff_ffff_ffff
+    )
+}
+
+/// The host name, made safe for a file name.
+fn host_tag() -> String {
+    let h: String = host()
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if h.is_empty() {
+        "nohost".into()
+    } else {
+        h
+    }
+}
+
+/// Creates `.<name>.<kind>-<unique_tag>` beside `path`, never an existing file.
+fn create_unique(path: &Path, kind: &str) -> Result<(PathBuf, File)> {
+    loop {
+        let tmp = path.with_file_name(format!(".{}.{kind}-{}", file_name(path), unique_tag()));
+        match File::options().write(true).create_new(true).open(&tmp) {
+            Ok(f) => return Ok((tmp, f)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(Error::io(&tmp, e)),
+        }
+    }
 }
 
 /// Writes `path` through `fill`, atomically. On any error the temporary file is removed and the
@@ -184,9 +235,10 @@ impl DirWriter {
         let parent = parent_of(dest)?;
         let prefix = temp_prefix(dest);
         remove_stale(&parent, &prefix);
-        // The suffix keeps a new name from looking like the old `.<name>.tmp-<pid>`.
+        // Host and pid, then tempfile's random part: unique across the hosts of a shared file
+        // system. The suffix keeps a new name from looking like the old `.<name>.tmp-<pid>`.
         let staging = tempfile::Builder::new()
-            .prefix(&prefix)
+            .prefix(&format!("{prefix}{}-{}-", host_tag(), std::process::id()))
             .suffix(".aigd")
             .tempdir_in(&parent)
             .map_err(|e| Error::io(&parent.join(format!("{prefix}XXXXXX.aigd")), e))?;
@@ -232,6 +284,58 @@ impl DirWriter {
     }
 }
 
+/// A lock on writing one target: `.<name>.lock` beside it, held (`flock`) for as long as this
+/// value lives, so that writers of the same target take turns: `aigd ingest` runs sharing a
+/// work dir, on one host or on several over a shared file system whose locks reach every host
+/// (NFS, and Lustre or BeeGFS mounted with global locks). The file records the holder's pid
+/// and host, and stays when released: removing it while another process waits on it would let
+/// a third one take a second lock on a new file of the same name.
+#[derive(Debug)]
+pub struct DestLock {
+    // None where the file system has no locks: the writers then rely on DirWriter's renames
+    // alone (the second to commit finds the target there).
+    _file: Option<File>,
+}
+
+/// The lock file of `dest`.
+pub fn lock_path(dest: &Path) -> PathBuf {
+    dest.with_file_name(format!(".{}.lock", file_name(dest)))
+}
+
+/// Takes the lock of `dest` ([`DestLock`]), waiting while another process holds it. Returns
+/// the lock and, when it had to wait, what the holder's lock file said (`pid N`, `host H`).
+pub fn lock_dest(dest: &Path) -> Result<(DestLock, Option<String>)> {
+    parent_of(dest)?;
+    let path = lock_path(dest);
+    let mut f = File::options()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        .map_err(|e| Error::io(&path, e))?;
+    let waited = match f.try_lock() {
+        Ok(()) => None,
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let holder = std::fs::read_to_string(&path).unwrap_or_default();
+            f.lock().map_err(|e| Error::io(&path, e))?;
+            Some(holder.trim().replace('\n', ", "))
+        }
+        Err(std::fs::TryLockError::Error(e)) if e.kind() == std::io::ErrorKind::Unsupported => {
+            return Ok((DestLock { _file: None }, None))
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(Error::io(&path, e)),
+    };
+    f.set_len(0)
+        .and_then(|_| {
+            use std::io::Seek;
+            f.rewind()?;
+            writeln!(f, "pid {}\nhost {}", std::process::id(), host())
+        })
+        .map_err(|e| Error::io(&path, e))?;
+    Ok((DestLock { _file: Some(f) }, waited))
+}
+
 /// `.<name>.tmp-`: the start of every temporary directory name for `dest`.
 fn temp_prefix(dest: &Path) -> String {
     format!(".{}.tmp-", file_name(dest))
@@ -261,14 +365,21 @@ fn host() -> String {
         .unwrap_or_default()
 }
 
+/// The `host` line of `owner` text.
+fn owner_field(text: &str, k: &str) -> Option<String> {
+    text.lines()
+        .find_map(|l| l.strip_prefix(k).map(|v| v.trim().to_string()))
+}
+
+/// Whether `owner` text names this host.
+fn owned_here(text: &str) -> bool {
+    owner_field(text, "host ").is_some_and(|h| h == host())
+}
+
 /// Whether the process that wrote `owner` text (`pid N`, `host H`) is gone. Only a process of
 /// this host can be known to be gone; on other systems than Linux, none is.
 fn owner_gone(text: &str) -> bool {
-    let field = |k: &str| {
-        text.lines()
-            .find_map(|l| l.strip_prefix(k).map(|v| v.trim().to_string()))
-    };
-    match (field("pid "), field("host ")) {
+    match (owner_field(text, "pid "), owner_field(text, "host ")) {
         (Some(pid), Some(h)) if h == host() => !pid_alive(&pid),
         _ => false,
     }
@@ -304,16 +415,19 @@ pub fn remove_stale(parent: &Path, prefix: &str) -> usize {
         let dir = e.path();
         // Held until the directory is gone, so that two runs never both remove it.
         let mut _lock = None;
+        let owner_text = || std::fs::read_to_string(dir.join(OWNER)).unwrap_or_default();
         let stale = match File::open(dir.join(OWNER)) {
+            // Only a process of the owner's host judges it: a lock taken over a shared file
+            // system may be one that the owner's host still thinks it holds (a host cut off,
+            // a file system that keeps locks per host).
             Ok(f) => match f.try_lock() {
-                Ok(()) => {
+                Ok(()) if owned_here(&owner_text()) => {
                     _lock = Some(f);
                     true
                 }
+                Ok(()) => false,
                 Err(std::fs::TryLockError::WouldBlock) => false,
-                Err(std::fs::TryLockError::Error(_)) => {
-                    std::fs::read_to_string(dir.join(OWNER)).is_ok_and(|t| owner_gone(&t))
-                }
+                Err(std::fs::TryLockError::Error(_)) => owner_gone(&owner_text()),
             },
             // `.<name>.tmp-<pid>`: the layout of aigd before owner files.
             Err(_) if !suffix.is_empty() && suffix.bytes().all(|b| b.is_ascii_digit()) => {
@@ -511,7 +625,7 @@ mod tests {
         let d = abandoned(
             root.path(),
             ".ds.tmp-Zz9yX8.aigd",
-            "pid 1\nhost elsewhere\n",
+            &format!("pid 1\nhost {}\n", host()),
         );
         let mut holder = std::process::Command::new("sh")
             .args(["-c", "exec 9<\"$0\" && flock -x 9 && exec sleep 60"])
@@ -539,6 +653,82 @@ mod tests {
             names(root.path()),
             [legacy.file_name().unwrap().to_str().unwrap()]
         );
+    }
+
+    #[test]
+    fn another_hosts_temporary_dir_is_left_to_that_host() {
+        let root = tempfile::tempdir().unwrap();
+        // Unlocked and its pid dead here, but written on another host of a shared file
+        // system: only that host can tell whether its writer is gone.
+        let other = format!("pid {}\nhost not-{}\n", dead_pid(), host());
+        let d = abandoned(root.path(), ".ds.tmp-otherhost-7-Ab3dE9.aigd", &other);
+        assert_eq!(remove_stale(root.path(), ".ds.tmp-"), 0);
+        assert!(d.is_dir());
+        let mine = format!("pid {}\nhost {}\n", dead_pid(), host());
+        abandoned(root.path(), ".ds.tmp-myhost-7-Ab3dE9.aigd", &mine);
+        assert_eq!(remove_stale(root.path(), ".ds.tmp-"), 1);
+        assert!(d.is_dir());
+    }
+
+    #[test]
+    fn temporary_names_carry_host_pid_and_a_random_part() {
+        let root = tempfile::tempdir().unwrap();
+        let dest = root.path().join("ds");
+        let w = DirWriter::create(&dest, false).unwrap();
+        let name = w
+            .staging
+            .path()
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        let want = format!(".ds.tmp-{}-{}-", host_tag(), std::process::id());
+        assert!(
+            name.starts_with(&want) && name.len() > want.len() + 5,
+            "{name}"
+        );
+        let f = root.path().join("f.txt");
+        let staged = stage_file(&f, |w| w.write_all(b"x").map_err(|e| Error::io(&f, e))).unwrap();
+        let tmp = staged
+            .tmp
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        assert!(
+            tmp.starts_with(&format!(
+                ".f.txt.tmp-{}-{}-",
+                host_tag(),
+                std::process::id()
+            )),
+            "{tmp}"
+        );
+        assert_ne!(unique_tag(), unique_tag());
+        drop(staged);
+        assert!(!root.path().join(&tmp).exists());
+    }
+
+    #[test]
+    fn a_destination_lock_makes_writers_take_turns() {
+        let root = tempfile::tempdir().unwrap();
+        let dest = root.path().join("s1");
+        let (first, waited) = lock_dest(&dest).unwrap();
+        assert!(waited.is_none());
+        let text = std::fs::read_to_string(lock_path(&dest)).unwrap();
+        assert!(owned_here(&text) && text.contains(&format!("pid {}", std::process::id())));
+        let order = std::sync::Mutex::new(Vec::new());
+        std::thread::scope(|s| {
+            s.spawn(|| {
+                // flock is per open file: this second open waits for the first.
+                let (_second, waited) = lock_dest(&dest).unwrap();
+                order.lock().unwrap().push("second");
+                assert!(waited.unwrap().contains("host "));
+            });
+            std::thread::sleep(Duration::from_millis(200));
+            order.lock().unwrap().push("first released");
+            drop(first);
+        });
+        assert_eq!(*order.lock().unwrap(), ["first released", "second"]);
     }
 
     #[test]
