@@ -618,3 +618,57 @@ fn ray_cluster_with_a_killed_worker_gives_the_one_box_bytes() {
         .collect();
     assert!(left.is_empty(), "{left:?}");
 }
+
+#[test]
+fn slurm_array_script_from_the_docs_gives_the_one_box_bytes() {
+    let c = corpus();
+    let t = tempfile::tempdir().unwrap();
+    let work = t.path().join("work");
+    let logs = t.path().join("slurm");
+    std::fs::create_dir(&logs).unwrap();
+    let sessions = c.sessions[0].parent().unwrap();
+    // A one-node Slurm cluster in its own network and PID namespace (tests/tools/slurm_cluster.sh).
+    let mut cmd = Command::new("unshare");
+    cmd.args(["-n", "-p", "-f", "--mount-proc"])
+        .arg(root().join("tests/tools/slurm_cluster.sh"))
+        .args([s(&logs), env!("CARGO_BIN_EXE_aigd"), s(sessions), s(&work)]);
+    for v in SLURM_VARS {
+        cmd.env_remove(v);
+    }
+    let o = output_within(cmd, 300);
+    let log = |name: &str| std::fs::read_to_string(logs.join(name)).unwrap_or_default();
+    let tasks: BTreeMap<String, String> = std::fs::read_dir(&logs)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("aigd-ingest-"))
+        .map(|n| (n.clone(), log(&n)))
+        .collect();
+    let report = || {
+        format!(
+            "{}\n--- sinfo\n{}--- sbatch\n{}--- tasks\n{tasks:?}\n--- slurmctld\n{}",
+            stderr(&o),
+            log("sinfo.log"),
+            log("sbatch.log"),
+            log("slurmctld.log")
+        )
+    };
+    assert!(
+        o.status.success() && stdout(&o).contains("sbatch 0"),
+        "the Slurm array failed (it needs root for unshare, and slurm-wlm from ./dev): {}",
+        report()
+    );
+    // Four array tasks, each one shard, as resolved from Slurm's variables.
+    assert_eq!(tasks.len(), 4, "{}", report());
+    for k in 0..4 {
+        assert!(
+            tasks.values().any(|l| l.contains(&format!(
+                "shard {k}/4 (from SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN"
+            ))),
+            "no task took shard {k}: {}",
+            report()
+        );
+    }
+    let ds = t.path().join("dataset");
+    ok(&["split", s(&work), "-o", s(&ds)]);
+    assert_same_dataset(&ds, &c.dataset, "the Slurm array");
+}
