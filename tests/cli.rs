@@ -312,8 +312,21 @@ fn abandoned_temp_dir(parent: &Path, name: &str) -> std::path::PathBuf {
     let d = parent.join(name);
     std::fs::create_dir_all(d.join("out")).unwrap();
     std::fs::write(d.join("out").join("sensors.csv"), b"time,ax\n1,").unwrap();
-    std::fs::write(d.join("owner"), "pid 4194303\nhost gone\n").unwrap();
+    std::fs::write(
+        d.join("owner"),
+        format!("pid 4194303\nhost {}\n", hostname()),
+    )
+    .unwrap();
     d
+}
+
+/// This host's name, as the writer records it in `owner`: only a process of the owner's host
+/// judges whether its writer is gone.
+fn hostname() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .unwrap()
+        .trim()
+        .to_string()
 }
 
 #[test]
@@ -321,6 +334,9 @@ fn a_killed_runs_temporary_dir_is_removed_by_the_next_run_unless_its_owner_lives
     let dir = tempfile::tempdir().unwrap();
     let stale = abandoned_temp_dir(dir.path(), ".synth-7.tmp-k1LLed.aigd");
     let live = abandoned_temp_dir(dir.path(), ".synth-7.tmp-L1ving.aigd");
+    // Another host's, unlocked: left to that host (a shared file system).
+    let other = abandoned_temp_dir(dir.path(), ".synth-7.tmp-elsewhere-9-0th3r.aigd");
+    std::fs::write(other.join("owner"), "pid 4194303\nhost not-this-one\n").unwrap();
     // The live writer: a shell that locks `owner` on descriptor 9 and becomes `sleep`.
     let mut holder = std::process::Command::new("sh")
         .args(["-c", "exec 9<\"$0\" && flock -x 9 && exec sleep 60"])
@@ -338,7 +354,14 @@ fn a_killed_runs_temporary_dir_is_removed_by_the_next_run_unless_its_owner_lives
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, [".synth-7.tmp-L1ving.aigd", "synth-7"]);
+    assert_eq!(
+        names,
+        [
+            ".synth-7.tmp-L1ving.aigd",
+            ".synth-7.tmp-elsewhere-9-0th3r.aigd",
+            "synth-7"
+        ]
+    );
     assert!(!stale.exists());
     assert!(live.join("out").join("sensors.csv").is_file());
     // The new session is whole: it reads and labels.

@@ -428,17 +428,14 @@ fn two_ingests_into_one_work_dir_at_once_take_turns_per_session() {
             "{id}: {pair:?}: each session is built once"
         );
     }
-    // Nothing half-written or left behind but the lock files, and the same bytes as one run.
+    // Nothing half-written or left behind, not even a lock file, and the same bytes as one run.
     let mut names: Vec<String> = std::fs::read_dir(&work)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
     let ids: Vec<String> = sessions.iter().map(|d| session_id(d)).collect();
-    let mut want: Vec<String> = ids
-        .iter()
-        .flat_map(|i| [i.clone(), format!(".{i}.lock")])
-        .collect();
+    let mut want = ids.clone();
     want.sort();
     assert_eq!(names, want);
     for id in &ids {
@@ -610,11 +607,11 @@ fn ray_cluster_with_a_killed_worker_gives_the_one_box_bytes() {
     );
     assert!(log("stop.log").contains("Stopped"), "{}", all_logs());
     assert_same_dataset(&ds, &c.dataset, "the Ray run");
-    // The killed run's temporary directory was removed by the retry.
+    // The killed run's temporary directory and lock file were removed by the retry.
     let left: Vec<String> = std::fs::read_dir(&work)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.contains(".tmp-"))
+        .filter(|n| n.contains(".tmp-") || n.ends_with(".lock"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
 }

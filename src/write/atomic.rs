@@ -288,13 +288,23 @@ impl DirWriter {
 /// value lives, so that writers of the same target take turns: `aigd ingest` runs sharing a
 /// work dir, on one host or on several over a shared file system whose locks reach every host
 /// (NFS, and Lustre or BeeGFS mounted with global locks). The file records the holder's pid
-/// and host, and stays when released: removing it while another process waits on it would let
-/// a third one take a second lock on a new file of the same name.
+/// and host. The holder removes it before it lets go; a waiter that then gets the lock of the
+/// removed file sees that the name no longer leads to it, and starts again on a new one.
 #[derive(Debug)]
 pub struct DestLock {
+    path: PathBuf,
     // None where the file system has no locks: the writers then rely on DirWriter's renames
     // alone (the second to commit finds the target there).
-    _file: Option<File>,
+    file: Option<File>,
+}
+
+impl Drop for DestLock {
+    fn drop(&mut self) {
+        if self.file.is_some() {
+            // Still locked: no one else holds this file, and who waits on it will look again.
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
 }
 
 /// The lock file of `dest`.
@@ -303,37 +313,57 @@ pub fn lock_path(dest: &Path) -> PathBuf {
 }
 
 /// Takes the lock of `dest` ([`DestLock`]), waiting while another process holds it. Returns
-/// the lock and, when it had to wait, what the holder's lock file said (`pid N`, `host H`).
+/// the lock and, when it had to wait, what the holder's lock file said (`pid N, host H`).
 pub fn lock_dest(dest: &Path) -> Result<(DestLock, Option<String>)> {
+    use std::os::unix::fs::MetadataExt;
     parent_of(dest)?;
     let path = lock_path(dest);
-    let mut f = File::options()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(&path)
-        .map_err(|e| Error::io(&path, e))?;
-    let waited = match f.try_lock() {
-        Ok(()) => None,
-        Err(std::fs::TryLockError::WouldBlock) => {
-            let holder = std::fs::read_to_string(&path).unwrap_or_default();
-            f.lock().map_err(|e| Error::io(&path, e))?;
-            Some(holder.trim().replace('\n', ", "))
+    let mut waited = None;
+    loop {
+        let mut f = File::options()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(|e| Error::io(&path, e))?;
+        match f.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                if waited.is_none() && !holder.trim().is_empty() {
+                    waited = Some(holder.trim().replace('\n', ", "));
+                }
+                f.lock().map_err(|e| Error::io(&path, e))?;
+            }
+            Err(std::fs::TryLockError::Error(e)) if e.kind() == std::io::ErrorKind::Unsupported => {
+                return Ok((DestLock { path, file: None }, None))
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(Error::io(&path, e)),
         }
-        Err(std::fs::TryLockError::Error(e)) if e.kind() == std::io::ErrorKind::Unsupported => {
-            return Ok((DestLock { _file: None }, None))
+        // Locked; but the holder before may have removed the file meanwhile.
+        let same = match (f.metadata(), std::fs::metadata(&path)) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        };
+        if !same {
+            continue;
         }
-        Err(std::fs::TryLockError::Error(e)) => return Err(Error::io(&path, e)),
-    };
-    f.set_len(0)
-        .and_then(|_| {
-            use std::io::Seek;
-            f.rewind()?;
-            writeln!(f, "pid {}\nhost {}", std::process::id(), host())
-        })
-        .map_err(|e| Error::io(&path, e))?;
-    Ok((DestLock { _file: Some(f) }, waited))
+        f.set_len(0)
+            .and_then(|_| {
+                use std::io::Seek;
+                f.rewind()?;
+                writeln!(f, "pid {}\nhost {}", std::process::id(), host())
+            })
+            .map_err(|e| Error::io(&path, e))?;
+        return Ok((
+            DestLock {
+                path,
+                file: Some(f),
+            },
+            waited,
+        ));
+    }
 }
 
 /// `.<name>.tmp-`: the start of every temporary directory name for `dest`.
@@ -718,17 +748,28 @@ mod tests {
         assert!(owned_here(&text) && text.contains(&format!("pid {}", std::process::id())));
         let order = std::sync::Mutex::new(Vec::new());
         std::thread::scope(|s| {
-            s.spawn(|| {
-                // flock is per open file: this second open waits for the first.
-                let (_second, waited) = lock_dest(&dest).unwrap();
-                order.lock().unwrap().push("second");
-                assert!(waited.unwrap().contains("host "));
-            });
+            for _ in 0..3 {
+                s.spawn(|| {
+                    // flock is per open file: these opens wait for the first, and for each
+                    // other, also across the removal and re-creation of the file.
+                    let (held, waited) = lock_dest(&dest).unwrap();
+                    assert!(waited.unwrap().contains("host "));
+                    order.lock().unwrap().push("in");
+                    std::thread::sleep(Duration::from_millis(50));
+                    order.lock().unwrap().push("out");
+                    drop(held);
+                });
+            }
             std::thread::sleep(Duration::from_millis(200));
             order.lock().unwrap().push("first released");
             drop(first);
         });
-        assert_eq!(*order.lock().unwrap(), ["first released", "second"]);
+        assert_eq!(
+            *order.lock().unwrap(),
+            ["first released", "in", "out", "in", "out", "in", "out"]
+        );
+        // The last one out removed the file.
+        assert!(!lock_path(&dest).exists());
     }
 
     #[test]
