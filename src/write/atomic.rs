@@ -76,12 +76,12 @@ where
 {
     let dir = parent_of(path)?;
     recover(&dir);
+    let (tmp, file) = create_unique(path, "tmp")?;
     let staged = StagedFile {
-        tmp: path.with_file_name(format!(".{}.tmp-{}", file_name(path), std::process::id())),
+        tmp,
         dest: path.to_path_buf(),
     };
     let tmp = &staged.tmp;
-    let file = File::create(tmp).map_err(|e| Error::io(tmp, e))?;
     let mut w = BufWriter::new(file);
     fill(&mut w)?;
     w.flush().map_err(|e| Error::io(tmp, e))?;
@@ -109,13 +109,10 @@ pub fn commit_files(files: Vec<StagedFile>, force: bool) -> Result<()> {
     let mut done: Vec<(&StagedFile, Option<PathBuf>)> = Vec::new();
     let mut failed = None;
     for f in &files {
-        let old = f.dest.with_file_name(format!(
-            ".{}.old-{}",
-            file_name(&f.dest),
-            std::process::id()
-        ));
+        let old = f
+            .dest
+            .with_file_name(format!(".{}.old-{}", file_name(&f.dest), unique_tag()));
         let old = if keep_old && f.dest.is_file() {
-            let _ = std::fs::remove_file(&old);
             if let Err(e) = std::fs::hard_link(&f.dest, &old) {
                 failed = Some(Error::io(&f.dest, e));
                 break;
@@ -159,14 +156,14 @@ pub fn commit_files(files: Vec<StagedFile>, force: bool) -> Result<()> {
     Ok(())
 }
 
-/// Name prefix of a multi-file commit's journal: `.aigd-commit-<pid>`.
+/// Name prefix of a multi-file commit's journal: `.aigd-commit-<host>-<pid>-<random>`.
 const JOURNAL: &str = ".aigd-commit-";
 
 /// Writes the journal of a commit of `files` (all staged and synced) beside the first: this
 /// process's pid and host, then `tmp<TAB>dest` per file.
 fn write_journal(files: &[StagedFile]) -> Result<PathBuf> {
     let dir = parent_of(&files[0].dest)?;
-    let path = dir.join(format!("{JOURNAL}{}", std::process::id()));
+    let path = dir.join(format!("{JOURNAL}{}", unique_tag()));
     let mut text = format!("pid {}\nhost {}\n", std::process::id(), host());
     for f in files {
         text.push_str(&format!("{}\t{}\n", f.tmp.display(), f.dest.display()));
@@ -214,21 +211,90 @@ pub fn recover(dir: &Path) -> usize {
         }
     }
     for n in &names {
-        let pid = n
+        let tag = n
             .rsplit_once(".tmp-")
             .or_else(|| n.rsplit_once(".old-"))
             .filter(|_| n.starts_with('.') && !n.starts_with(JOURNAL))
-            .map(|(_, pid)| pid);
-        let Some(pid) = pid.filter(|p| !p.is_empty() && p.bytes().all(|b| b.is_ascii_digit()))
-        else {
+            .map(|(_, tag)| tag);
+        let Some(tag) = tag else {
             continue;
         };
         let p = dir.join(n);
-        if !pid_alive(pid) && p.is_file() && std::fs::remove_file(&p).is_ok() {
+        if tag_gone(tag) && p.is_file() && std::fs::remove_file(&p).is_ok() {
             acted += 1;
         }
     }
     acted
+}
+
+/// Whether the writer named by a staged file's tag is gone: `<host>-<pid>-<random>` (a process
+/// of this host that has ended), or the older bare `<pid>`. Another host's are never judged.
+fn tag_gone(tag: &str) -> bool {
+    if !tag.is_empty() && tag.bytes().all(|b| b.is_ascii_digit()) {
+        return !pid_alive(tag);
+    }
+    let mut parts = tag.rsplitn(3, '-');
+    let (Some(_random), Some(pid), Some(host)) = (parts.next(), parts.next(), parts.next()) else {
+        return false;
+    };
+    host == host_tag()
+        && !pid.is_empty()
+        && pid.bytes().all(|b| b.is_ascii_digit())
+        && !pid_alive(pid)
+}
+
+/// `<host>-<pid>-<random>`: a name part that no other process, on this host or another one
+/// sharing the file system, picks at the same time (the host alone may repeat a pid, and a
+/// pid alone repeats across hosts).
+pub fn unique_tag() -> String {
+    use std::hash::{BuildHasher, Hasher};
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNT: AtomicU64 = AtomicU64::new(0);
+    // RandomState's keys come from the OS's randomness.
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u64(COUNT.fetch_add(1, Ordering::Relaxed));
+    h.write_u128(
+        SystemTime::now()
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos()),
+    );
+    format!(
+        "{}-{}-{:012x}",
+        host_tag(),
+        std::process::id(),
+        h.finish() & 0xffff_ffff_ffff
+    )
+}
+
+/// The host name, made safe for a file name.
+fn host_tag() -> String {
+    let h: String = host()
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if h.is_empty() {
+        "nohost".into()
+    } else {
+        h
+    }
+}
+
+/// Creates `.<name>.<kind>-<unique_tag>` beside `path`, never an existing file.
+fn create_unique(path: &Path, kind: &str) -> Result<(PathBuf, File)> {
+    loop {
+        let tmp = path.with_file_name(format!(".{}.{kind}-{}", file_name(path), unique_tag()));
+        match File::options().write(true).create_new(true).open(&tmp) {
+            Ok(f) => return Ok((tmp, f)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(Error::io(&tmp, e)),
+        }
+    }
 }
 
 /// Writes `path` through `fill`, atomically. On any error the temporary file is removed and the
@@ -270,9 +336,10 @@ impl DirWriter {
         let parent = parent_of(dest)?;
         let prefix = temp_prefix(dest);
         remove_stale(&parent, &prefix);
-        // The suffix keeps a new name from looking like the old `.<name>.tmp-<pid>`.
+        // Host and pid, then tempfile's random part: unique across the hosts of a shared file
+        // system. The suffix keeps a new name from looking like the old `.<name>.tmp-<pid>`.
         let staging = tempfile::Builder::new()
-            .prefix(&prefix)
+            .prefix(&format!("{prefix}{}-{}-", host_tag(), std::process::id()))
             .suffix(".aigd")
             .tempdir_in(&parent)
             .map_err(|e| Error::io(&parent.join(format!("{prefix}XXXXXX.aigd")), e))?;
@@ -328,6 +395,88 @@ impl DirWriter {
     }
 }
 
+/// A lock on writing one target: `.<name>.lock` beside it, held (`flock`) for as long as this
+/// value lives, so that writers of the same target take turns: `aigd ingest` runs sharing a
+/// work dir, on one host or on several over a shared file system whose locks reach every host
+/// (NFS, and Lustre or BeeGFS mounted with global locks). The file records the holder's pid
+/// and host. The holder removes it before it lets go; a waiter that then gets the lock of the
+/// removed file sees that the name no longer leads to it, and starts again on a new one.
+#[derive(Debug)]
+pub struct DestLock {
+    path: PathBuf,
+    // None where the file system has no locks: the writers then rely on DirWriter's renames
+    // alone (the second to commit finds the target there).
+    file: Option<File>,
+}
+
+impl Drop for DestLock {
+    fn drop(&mut self) {
+        if self.file.is_some() {
+            // Still locked: no one else holds this file, and who waits on it will look again.
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// The lock file of `dest`.
+pub fn lock_path(dest: &Path) -> PathBuf {
+    dest.with_file_name(format!(".{}.lock", file_name(dest)))
+}
+
+/// Takes the lock of `dest` ([`DestLock`]), waiting while another process holds it. Returns
+/// the lock and, when it had to wait, what the holder's lock file said (`pid N, host H`).
+pub fn lock_dest(dest: &Path) -> Result<(DestLock, Option<String>)> {
+    use std::os::unix::fs::MetadataExt;
+    parent_of(dest)?;
+    let path = lock_path(dest);
+    let mut waited = None;
+    loop {
+        let mut f = File::options()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(|e| Error::io(&path, e))?;
+        match f.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                if waited.is_none() && !holder.trim().is_empty() {
+                    waited = Some(holder.trim().replace('\n', ", "));
+                }
+                f.lock().map_err(|e| Error::io(&path, e))?;
+            }
+            Err(std::fs::TryLockError::Error(e)) if e.kind() == std::io::ErrorKind::Unsupported => {
+                return Ok((DestLock { path, file: None }, None))
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(Error::io(&path, e)),
+        }
+        // Locked; but the holder before may have removed the file meanwhile.
+        let same = match (f.metadata(), std::fs::metadata(&path)) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        };
+        if !same {
+            continue;
+        }
+        f.set_len(0)
+            .and_then(|_| {
+                use std::io::Seek;
+                f.rewind()?;
+                writeln!(f, "pid {}\nhost {}", std::process::id(), host())
+            })
+            .map_err(|e| Error::io(&path, e))?;
+        return Ok((
+            DestLock {
+                path,
+                file: Some(f),
+            },
+            waited,
+        ));
+    }
+}
+
 /// `.<name>.tmp-`: the start of every temporary directory name for `dest`.
 fn temp_prefix(dest: &Path) -> String {
     format!(".{}.tmp-", file_name(dest))
@@ -357,14 +506,21 @@ fn host() -> String {
         .unwrap_or_default()
 }
 
+/// The `host` line of `owner` text.
+fn owner_field(text: &str, k: &str) -> Option<String> {
+    text.lines()
+        .find_map(|l| l.strip_prefix(k).map(|v| v.trim().to_string()))
+}
+
+/// Whether `owner` text names this host.
+fn owned_here(text: &str) -> bool {
+    owner_field(text, "host ").is_some_and(|h| h == host())
+}
+
 /// Whether the process that wrote `owner` text (`pid N`, `host H`) is gone. Only a process of
 /// this host can be known to be gone; on other systems than Linux, none is.
 fn owner_gone(text: &str) -> bool {
-    let field = |k: &str| {
-        text.lines()
-            .find_map(|l| l.strip_prefix(k).map(|v| v.trim().to_string()))
-    };
-    match (field("pid "), field("host ")) {
+    match (owner_field(text, "pid "), owner_field(text, "host ")) {
         (Some(pid), Some(h)) if h == host() => !pid_alive(&pid),
         _ => false,
     }
@@ -400,16 +556,19 @@ pub fn remove_stale(parent: &Path, prefix: &str) -> usize {
         let dir = e.path();
         // Held until the directory is gone, so that two runs never both remove it.
         let mut _lock = None;
+        let owner_text = || std::fs::read_to_string(dir.join(OWNER)).unwrap_or_default();
         let stale = match File::open(dir.join(OWNER)) {
+            // Only a process of the owner's host judges it: a lock taken over a shared file
+            // system may be one that the owner's host still thinks it holds (a host cut off,
+            // a file system that keeps locks per host).
             Ok(f) => match f.try_lock() {
-                Ok(()) => {
+                Ok(()) if owned_here(&owner_text()) => {
                     _lock = Some(f);
                     true
                 }
+                Ok(()) => false,
                 Err(std::fs::TryLockError::WouldBlock) => false,
-                Err(std::fs::TryLockError::Error(_)) => {
-                    std::fs::read_to_string(dir.join(OWNER)).is_ok_and(|t| owner_gone(&t))
-                }
+                Err(std::fs::TryLockError::Error(_)) => owner_gone(&owner_text()),
             },
             // `.<name>.tmp-<pid>`: the layout of aigd before owner files.
             Err(_) if !suffix.is_empty() && suffix.bytes().all(|b| b.is_ascii_digit()) => {
@@ -607,7 +766,7 @@ mod tests {
         let d = abandoned(
             root.path(),
             ".ds.tmp-Zz9yX8.aigd",
-            "pid 1\nhost elsewhere\n",
+            &format!("pid 1\nhost {}\n", host()),
         );
         let mut holder = std::process::Command::new("sh")
             .args(["-c", "exec 9<\"$0\" && flock -x 9 && exec sleep 60"])
@@ -635,6 +794,93 @@ mod tests {
             names(root.path()),
             [legacy.file_name().unwrap().to_str().unwrap()]
         );
+    }
+
+    #[test]
+    fn another_hosts_temporary_dir_is_left_to_that_host() {
+        let root = tempfile::tempdir().unwrap();
+        // Unlocked and its pid dead here, but written on another host of a shared file
+        // system: only that host can tell whether its writer is gone.
+        let other = format!("pid {}\nhost not-{}\n", dead_pid(), host());
+        let d = abandoned(root.path(), ".ds.tmp-otherhost-7-Ab3dE9.aigd", &other);
+        assert_eq!(remove_stale(root.path(), ".ds.tmp-"), 0);
+        assert!(d.is_dir());
+        let mine = format!("pid {}\nhost {}\n", dead_pid(), host());
+        abandoned(root.path(), ".ds.tmp-myhost-7-Ab3dE9.aigd", &mine);
+        assert_eq!(remove_stale(root.path(), ".ds.tmp-"), 1);
+        assert!(d.is_dir());
+    }
+
+    #[test]
+    fn temporary_names_carry_host_pid_and_a_random_part() {
+        let root = tempfile::tempdir().unwrap();
+        let dest = root.path().join("ds");
+        let w = DirWriter::create(&dest, false).unwrap();
+        let name = w
+            .staging
+            .path()
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        let want = format!(".ds.tmp-{}-{}-", host_tag(), std::process::id());
+        assert!(
+            name.starts_with(&want) && name.len() > want.len() + 5,
+            "{name}"
+        );
+        let f = root.path().join("f.txt");
+        let staged = stage_file(&f, |w| w.write_all(b"x").map_err(|e| Error::io(&f, e))).unwrap();
+        let tmp = staged
+            .tmp
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        assert!(
+            tmp.starts_with(&format!(
+                ".f.txt.tmp-{}-{}-",
+                host_tag(),
+                std::process::id()
+            )),
+            "{tmp}"
+        );
+        assert_ne!(unique_tag(), unique_tag());
+        drop(staged);
+        assert!(!root.path().join(&tmp).exists());
+    }
+
+    #[test]
+    fn a_destination_lock_makes_writers_take_turns() {
+        let root = tempfile::tempdir().unwrap();
+        let dest = root.path().join("s1");
+        let (first, waited) = lock_dest(&dest).unwrap();
+        assert!(waited.is_none());
+        let text = std::fs::read_to_string(lock_path(&dest)).unwrap();
+        assert!(owned_here(&text) && text.contains(&format!("pid {}", std::process::id())));
+        let order = std::sync::Mutex::new(Vec::new());
+        std::thread::scope(|s| {
+            for _ in 0..3 {
+                s.spawn(|| {
+                    // flock is per open file: these opens wait for the first, and for each
+                    // other, also across the removal and re-creation of the file.
+                    let (held, waited) = lock_dest(&dest).unwrap();
+                    assert!(waited.unwrap().contains("host "));
+                    order.lock().unwrap().push("in");
+                    std::thread::sleep(Duration::from_millis(50));
+                    order.lock().unwrap().push("out");
+                    drop(held);
+                });
+            }
+            std::thread::sleep(Duration::from_millis(200));
+            order.lock().unwrap().push("first released");
+            drop(first);
+        });
+        assert_eq!(
+            *order.lock().unwrap(),
+            ["first released", "in", "out", "in", "out", "in", "out"]
+        );
+        // The last one out removed the file.
+        assert!(!lock_path(&dest).exists());
     }
 
     #[test]
@@ -669,16 +915,17 @@ mod tests {
         std::fs::write(&a, "old labels").unwrap();
         std::fs::write(&b, "old audit").unwrap();
         let pid = dead_pid();
+        let tag = format!("{}-{pid}-0123456789ab", host_tag());
         // Staged both, renamed the first, then killed: new labels beside the old audit.
         let (ta, tb) = (
-            d.path().join(format!(".labels.parquet.tmp-{pid}")),
-            d.path().join(format!(".audit.jsonl.tmp-{pid}")),
+            d.path().join(format!(".labels.parquet.tmp-{tag}")),
+            d.path().join(format!(".audit.jsonl.tmp-{tag}")),
         );
         std::fs::write(&ta, "new labels").unwrap();
         std::fs::write(&tb, "new audit").unwrap();
-        std::fs::hard_link(&a, d.path().join(format!(".labels.parquet.old-{pid}"))).unwrap();
+        std::fs::hard_link(&a, d.path().join(format!(".labels.parquet.old-{tag}"))).unwrap();
         std::fs::write(
-            d.path().join(format!("{JOURNAL}{pid}")),
+            d.path().join(format!("{JOURNAL}{tag}")),
             format!(
                 "pid {pid}\nhost {}\n{}\t{}\n{}\t{}\n",
                 host(),
@@ -690,11 +937,19 @@ mod tests {
         )
         .unwrap();
         std::fs::rename(&ta, &a).unwrap();
-        // A stray staged file of another dead writer, and a live one's.
+        // Stray staged files of dead writers (the bare-pid layout of older aigd too), another
+        // host's (never judged here), and a live one's.
         std::fs::write(d.path().join(format!(".qa.json.tmp-{pid}")), "x").unwrap();
-        let live = d
+        std::fs::write(d.path().join(format!(".gps.csv.tmp-{tag}")), "x").unwrap();
+        let other = d
             .path()
-            .join(format!(".qa.json.tmp-{}", std::process::id()));
+            .join(format!(".gps.csv.tmp-elsewhere-{pid}-0123456789ab"));
+        std::fs::write(&other, "theirs").unwrap();
+        let live = d.path().join(format!(
+            ".qa.json.tmp-{}-{}-0123456789ab",
+            host_tag(),
+            std::process::id()
+        ));
         std::fs::write(&live, "mine").unwrap();
         assert!(recover(d.path()) >= 3);
         assert_eq!(std::fs::read_to_string(&a).unwrap(), "new labels");
@@ -704,10 +959,17 @@ mod tests {
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
         left.sort();
-        let live_name = live.file_name().unwrap().to_string_lossy().into_owned();
-        assert_eq!(left, [live_name.as_str(), "audit.jsonl", "labels.parquet"]);
+        let name = |p: &Path| p.file_name().unwrap().to_string_lossy().into_owned();
+        let mut want = vec![
+            name(&other),
+            name(&live),
+            "audit.jsonl".into(),
+            "labels.parquet".into(),
+        ];
+        want.sort();
+        assert_eq!(left, want);
         // A journal of a live process is left alone.
-        let j = d.path().join(format!("{JOURNAL}{}", std::process::id()));
+        let j = d.path().join(format!("{JOURNAL}{}", unique_tag()));
         std::fs::write(&j, format!("pid {}\nhost {}\n", std::process::id(), host())).unwrap();
         recover(d.path());
         assert!(j.exists());
