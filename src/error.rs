@@ -99,3 +99,25 @@ impl Error {
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Runs `f`, a call into a dependency that may panic on malformed input (polars' Parquet
+/// reader), returning the panic's message as `Err` instead of unwinding through aigd. The
+/// caller turns it into a typed error that names the file.
+pub fn catch_panic<T>(f: impl FnOnce() -> T) -> std::result::Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|p| {
+        p.downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic without a message".into())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_panic_in_a_dependency_becomes_its_message() {
+        assert_eq!(super::catch_panic(|| 7), Ok(7));
+        let r: std::result::Result<(), String> = super::catch_panic(|| panic!("bad page {}", 3));
+        assert_eq!(r, Err("bad page 3".to_string()));
+    }
+}

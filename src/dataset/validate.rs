@@ -99,7 +99,9 @@ fn schema_problems(df: &DataFrame, want: &Schema) -> Vec<String> {
 
 fn read_parquet(path: &Path) -> std::result::Result<DataFrame, String> {
     let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
-    ParquetReader::new(f).finish().map_err(|e| e.to_string())
+    crate::error::catch_panic(|| ParquetReader::new(f).finish())
+        .map_err(|p| format!("the Parquet reader failed on it: {p}"))?
+        .map_err(|e| e.to_string())
 }
 
 /// The dimensions in a PNG's IHDR, if `b` starts like a PNG.

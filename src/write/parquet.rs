@@ -306,8 +306,8 @@ pub fn read_labels(
     let mut reader = ParquetReader::new(file);
     let meta = aigd_metadata(&mut reader)
         .ok_or_else(|| bad("no aigd metadata: not written by aigd".into()))?;
-    let df = reader
-        .finish()
+    let df = crate::error::catch_panic(|| reader.finish())
+        .map_err(|p| bad(format!("the Parquet reader failed on it: {p}")))?
         .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
     let col = |n: &str| column(&df, n, &bad);
     let (fi, t, h, d, l, r) = (
@@ -353,8 +353,8 @@ pub fn read_frame_pngs(path: &Path) -> Result<Vec<(u32, Vec<u8>)>> {
         )
     };
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let df = ParquetReader::new(file)
-        .finish()
+    let df = crate::error::catch_panic(|| ParquetReader::new(file).finish())
+        .map_err(|p| bad(format!("the Parquet reader failed on it: {p}")))?
         .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
     let fi = df
         .column("frame_index")
@@ -386,10 +386,13 @@ pub fn read_qa_series(path: &Path) -> Result<crate::quality::report::Series> {
     let (_, frames, _) = read_labels(path)?;
     let bad = not_labels(path);
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let df = ParquetReader::new(file)
-        .with_columns(Some(vec!["gps_lat".into(), "gps_lon".into()]))
-        .finish()
-        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
+    let df = crate::error::catch_panic(|| {
+        ParquetReader::new(file)
+            .with_columns(Some(vec!["gps_lat".into(), "gps_lon".into()]))
+            .finish()
+    })
+    .map_err(|p| bad(format!("the Parquet reader failed on it: {p}")))?
+    .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
     let col = |n: &str| column(&df, n, &bad);
     let (lat, lon) = (col("gps_lat")?, col("gps_lon")?);
     let typed = |e: PolarsError| bad(format!("unexpected column type: {e}"));
