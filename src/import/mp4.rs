@@ -222,7 +222,7 @@ pub fn tracks(moov: &[u8], path: &Path) -> Result<Vec<Track>> {
         .filter(|c| &c.kind == b"trak")
         .enumerate()
     {
-        if let Some(track) = track(moov, t) {
+        if let Some(track) = parse_track(moov, t) {
             out.push(track);
         } else {
             return Err(bad(
@@ -234,7 +234,9 @@ pub fn tracks(moov: &[u8], path: &Path) -> Result<Vec<Track>> {
     Ok(out)
 }
 
-fn track(b: &[u8], t: Box4) -> Option<Track> {
+/// One `trak` box of `b` read, or `None` when its tables are malformed or missing (readers
+/// that look for one track skip the others' problems; [`tracks`] refuses them).
+pub fn parse_track(b: &[u8], t: Box4) -> Option<Track> {
     let trak = children(b, t.start, t.end);
     let mdia = find(&trak, b"mdia")?;
     let mdia = children(b, mdia.start, mdia.end);

@@ -7,7 +7,7 @@
 //! The track is found with [`super::mp4`]: handler `meta`, sample entry `mebx`, whose keys
 //! name the epoch key. Edit lists are not applied (the app writes none).
 
-use super::mp4::{be32, children, find, read_movie, tracks};
+use super::mp4::{be32, children, find, parse_track, read_movie};
 use std::path::Path;
 
 /// The key whose samples carry the epoch time.
@@ -78,7 +78,12 @@ fn epoch_key(entry: &[u8]) -> Option<(u32, u32)> {
 /// Reads the epoch track of an MP4 held in `b`, if it has one.
 pub fn read_epoch_track(b: &[u8]) -> Option<EpochTrack> {
     let movie = read_movie(&mut std::io::Cursor::new(b), Path::new("")).ok()?;
-    for track in tracks(&movie.moov, Path::new("")).ok()? {
+    // A malformed track other than the timed-metadata one does not hide it.
+    let traks = children(&movie.moov, 0, movie.moov.len());
+    for t in traks.into_iter().filter(|c| &c.kind == b"trak") {
+        let Some(track) = parse_track(&movie.moov, t) else {
+            continue;
+        };
         if &track.handler != b"meta" || &track.format != b"mebx" {
             continue;
         }
