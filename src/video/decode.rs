@@ -498,7 +498,9 @@ fn report_packet(d: &mut DecodeReport, sent: bool) {
 }
 
 /// `--decode needed`: sends the packets the plan says, run by run, draining and flushing the
-/// decoder after each run, and checks that each run outputs exactly the frames planned. The
+/// decoder after each run that the plan says to ([`plan::Run::drain`]; across a clean cut the frames
+/// of one run come out while the next is sent), and checks that the runs between two drains
+/// output exactly the frames planned, in order. The
 /// grid's pictures go to `sink` as their frames come out; `emitted` records them, for the full
 /// pass that follows a divergence.
 fn needed(
@@ -518,6 +520,12 @@ fn needed(
     let mut cur = ff::frame::Video::empty();
     let (mut run, mut pos, mut next_pick) = (0usize, 0usize, 0usize);
     let mut last_shown: Option<usize> = None;
+    // The frames planned since the last drain: those of the runs chained across clean cuts.
+    let mut expect: Vec<usize> = plan
+        .runs
+        .first()
+        .map(|r| r.frames.clone())
+        .unwrap_or_default();
 
     let mut i = 0usize;
     while run < plan.runs.len() {
@@ -534,10 +542,10 @@ fn needed(
         }
         let r = &plan.runs[run];
         let mut seen = |ts: i64, f: &mut ff::frame::Video| -> std::result::Result<(), Stop> {
-            let Some(&d) = r.frames.get(pos).filter(|&&d| plan.frames[d] == ts) else {
+            let Some(&d) = expect.get(pos).filter(|&&d| plan.frames[d] == ts) else {
                 return Err(Stop::Diverged(format!(
                     "the decoder output the frame at pts {ts} where the plan expected {:?}",
-                    r.frames.get(pos).map(|&d| plan.frames[d])
+                    expect.get(pos).map(|&d| plan.frames[d])
                 )));
             };
             pos += 1;
@@ -572,19 +580,25 @@ fn needed(
             receive(&mut dec, &mut cur, path, &mut seen)?;
         }
         if i + 1 == r.packets.end {
-            // The end of a run: drain the frames the decoder still holds (reordering, frame
-            // threads), then reset it for the next entry point.
-            dec.send_eof().map_err(|e| corrupt(path, e))?;
-            receive(&mut dec, &mut cur, path, &mut seen)?;
-            if pos != r.frames.len() {
-                return Err(Stop::Diverged(format!(
-                    "run {run} output {pos} of its {} planned frames",
-                    r.frames.len()
-                )));
+            if r.drain {
+                // Drain the frames the decoder still holds (reordering, frame threads), then
+                // reset it for the next entry point.
+                dec.send_eof().map_err(|e| corrupt(path, e))?;
+                receive(&mut dec, &mut cur, path, &mut seen)?;
+                if pos != expect.len() {
+                    return Err(Stop::Diverged(format!(
+                        "the runs through {run} output {pos} of their {} planned frames",
+                        expect.len()
+                    )));
+                }
+                dec.flush();
+                expect.clear();
+                pos = 0;
             }
-            dec.flush();
             run += 1;
-            pos = 0;
+            if let Some(next) = plan.runs.get(run) {
+                expect.extend_from_slice(&next.frames);
+            }
         }
         i += 1;
     }

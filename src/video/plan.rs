@@ -7,7 +7,19 @@
 //!   later picture referencing one before (an H.264 IDR, an HEVC IRAP, an MPEG-1/2/4 Part 2
 //!   intra picture), and at packet 0, where a full decode starts too.
 //! - **A run** decodes a segment from its entry through its last needed packet in decoding
-//!   order, then drains and flushes the decoder; nothing is sent until the next run.
+//!   order; nothing is sent until the next run. Between runs the decoder is drained and
+//!   flushed, except where the next run starts a clean cut ([`Run::drain`]).
+//! - **A clean cut** is an H.264 IDR or an HEVC IDR (IDR_W_RADL, IDR_N_LP) that starts the
+//!   next run, when every frame of the run before precedes every frame of the next in
+//!   presentation order. An IDR empties the reference lists itself, and no picture after it
+//!   in decoding order references one before it, so the decoder takes it after the skipped
+//!   packets as it takes a stream cut there: the pictures it outputs do not depend on what it
+//!   decoded before. Not flushing keeps the decoder's frame threads busy across the cut instead
+//!   of idling while they empty. A CRA or BLA (whose RASL pictures reference the previous
+//!   GOP), an MPEG intra picture and anything else are drained and flushed as before. If the
+//!   decoder still outputs other frames than planned (for example an IDR whose
+//!   no_output_of_prior_pics_flag drops frames still waiting for output), the decode pass
+//!   notices and decodes the whole file instead.
 //! - **Leading pictures** (later in decoding order than the entry, earlier in presentation
 //!   order): HEVC RASL are not decodable from their CRA and are never referenced by trailing
 //!   pictures, so a fresh entry does not send them; RADL are decodable. Any other leading
@@ -66,6 +78,9 @@ pub struct Run {
     pub packets: Range<usize>,
     /// The frames the run outputs, as indices into [`Plan::frames`], in presentation order.
     pub frames: Vec<usize>,
+    /// Drain and flush the decoder after the run: false only when the next run starts at a
+    /// clean cut (an IDR, with every frame of this run before every frame of the next).
+    pub drain: bool,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -235,6 +250,7 @@ pub fn plan(
             _ => runs.push(Run {
                 packets: starts[s]..last + 1,
                 frames: Vec::new(),
+                drain: true,
             }),
         }
     }
@@ -246,6 +262,20 @@ pub fn plan(
             .filter_map(|i| display[i])
             .collect();
         r.frames.sort_unstable();
+    }
+    let idr = |i: usize| match packets[i].unit {
+        Unit::H264(u) if codec == Codec::H264 => u.idr,
+        Unit::Hevc(u) if codec == Codec::Hevc => matches!(u.nal_type, 19 | 20),
+        _ => false,
+    };
+    for k in 1..runs.len() {
+        let (before, after) = runs.split_at_mut(k);
+        let (prev, next) = (&mut before[k - 1], &after[0]);
+        let ordered = match (prev.frames.last(), next.frames.first()) {
+            (Some(a), Some(b)) => a < b,
+            _ => false,
+        };
+        prev.drain = !(ordered && idr(next.packets.start));
     }
     Ok(Plan {
         send,
@@ -587,5 +617,41 @@ mod tests {
         let mpeg = plan(&p, Codec::Mpeg, 1.0 / 30.0, 2.0, 0.1, |k| k <= 2).unwrap();
         let runs: Vec<Range<usize>> = mpeg.runs.iter().map(|r| r.packets.clone()).collect();
         assert_eq!(runs, vec![0..16, 30..31]);
+    }
+
+    #[test]
+    fn runs_chain_across_an_idr_and_drain_before_a_cra_or_a_non_idr_key() {
+        // 10-frame IDR GOPs of I/P (a GoPro's): every run but the last chains into the next.
+        let p: Vec<Packet> = (0..60)
+            .map(|i| h264(if i % 10 == 0 { 'I' } else { 'P' }, i))
+            .collect();
+        let idr = plan30(&p, Codec::H264);
+        assert!(idr.runs.len() > 2);
+        let drains: Vec<bool> = idr.runs.iter().map(|r| r.drain).collect();
+        let mut want = vec![false; idr.runs.len()];
+        *want.last_mut().unwrap() = true;
+        assert_eq!(drains, want);
+        // The chained runs' frames follow each other in presentation order.
+        let chained: Vec<usize> = idr.runs.iter().flat_map(|r| r.frames.clone()).collect();
+        assert!(chained.windows(2).all(|w| w[0] < w[1]));
+
+        // The same with non-IDR keyframes: none is an entry, so one run from packet 0, drained.
+        let p: Vec<Packet> = (0..60)
+            .map(|i| match i {
+                0 => h264('I', 0),
+                _ if i % 10 == 0 => h264('i', i),
+                _ => h264('P', i),
+            })
+            .collect();
+        let key = plan30(&p, Codec::H264);
+        assert_eq!(key.runs.len(), 1);
+        assert!(key.runs[0].drain);
+
+        // HEVC CRA entries: every run drains.
+        let p: Vec<Packet> = (0..60)
+            .map(|i| hevc(if i % 10 == 0 { 'C' } else { 'R' }, i))
+            .collect();
+        let cra = plan30(&p, Codec::Hevc);
+        assert!(cra.runs.len() > 2 && cra.runs.iter().all(|r| r.drain));
     }
 }
