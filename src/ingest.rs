@@ -243,7 +243,11 @@ fn input_files(dir: &Path, meta: &SessionMeta) -> Vec<String> {
     if let Some(video) = &meta.video {
         v.push(video.path.clone());
     }
-    for f in ["gps.csv", "directions.json", crate::heading::os::FILE] {
+    for f in [
+        "gps.csv",
+        "directions.json",
+        crate::session::orientation::FILE,
+    ] {
         if dir.join(f).is_file() {
             v.push(f.to_string());
         }

@@ -9,6 +9,7 @@ pub mod import;
 pub mod ingest;
 pub mod intent;
 pub mod labels;
+pub mod num;
 pub mod pipeline;
 pub mod quality;
 pub mod review;

@@ -82,7 +82,7 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
 
     if method == HeadingMethod::Os && s.orientation.is_none() {
         return Err(Error::input(
-            Location::file(&s.dir.join(crate::heading::os::FILE)),
+            Location::file(&s.dir.join(crate::session::orientation::FILE)),
             "missing: --heading os needs the phone's own orientation",
             "import the session with aigd import sensorlogger from an export with Orientation.csv, or use --heading fused",
         ));
@@ -227,7 +227,7 @@ fn check_rate(s: &Session, o: &LabelOptions) -> Result<f64> {
     Ok(rate)
 }
 
-fn median_latitude(fixes: &[crate::intent::gps::Fix]) -> Option<f64> {
+fn median_latitude(fixes: &[crate::session::gps::Fix]) -> Option<f64> {
     let mut v: Vec<f64> = fixes.iter().map(|f| f.lat).collect();
     (!v.is_empty()).then(|| crate::sensors::filter::median_in_place(&mut v))
 }

@@ -5,9 +5,9 @@
 mod common;
 mod intent_routes;
 
-use aigd::intent::directions::parse_directions;
 use aigd::intent::frame_intents;
 use aigd::intent::gps::GpsCleaning;
+use aigd::session::directions::parse_directions;
 use common::*;
 use intent_routes::*;
 use std::path::Path;

@@ -1,25 +1,8 @@
-//! `gps.csv`: fixes, cleaned of poor accuracy and impossible jumps, interpolated to frame times
-//! with the geo crate (haversine great-circle interpolation).
+//! GPS fixes (read from gps.csv by `session::gps`), cleaned of poor accuracy and impossible
+//! jumps, interpolated to frame times with the geo crate (haversine great-circle interpolation).
 
-use crate::error::{Error, Location, Result};
-use crate::session::csv_error;
+use crate::session::gps::Fix;
 use geo::{Distance, Haversine, InterpolatePoint, Point};
-use std::path::Path;
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Fix {
-    /// Unix seconds.
-    pub t: f64,
-    pub lat: f64,
-    pub lon: f64,
-    pub accuracy_m: f64,
-}
-
-impl Fix {
-    fn point(&self) -> Point<f64> {
-        Point::new(self.lon, self.lat)
-    }
-}
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GpsCleaning {
@@ -52,118 +35,8 @@ pub struct GpsTrack {
     pub dropped_jumps: usize,
 }
 
-/// gps.csv as read: the fixes, and how many rows exactly repeated the row before them.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GpsFile {
-    pub fixes: Vec<Fix>,
-    /// Rows equal to the previous row in every column (a phyphox export repeats its first
-    /// Location row), dropped.
-    pub repeated_rows: usize,
-}
-
-/// Reads gps.csv: `time`, `lat`, `lon`, `accuracy_m` (other columns, such as `altitude_m`,
-/// `speed_mps` and `course_deg`, are allowed and not used). Rows that exactly repeat the row
-/// before are dropped (`read_gps_file` counts them).
-pub fn read_gps(path: &Path) -> Result<Vec<Fix>> {
-    read_gps_file(path).map(|g| g.fixes)
-}
-
-/// `read_gps`, with the count of repeated rows that were dropped.
-pub fn read_gps_file(path: &Path) -> Result<GpsFile> {
-    let file = crate::session::read::open_csv(path)?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(file);
-    let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
-    let want = ["time", "lat", "lon", "accuracy_m"];
-    let mut idx = [0usize; 4];
-    for (k, w) in want.iter().enumerate() {
-        idx[k] = headers.iter().position(|h| h == *w).ok_or_else(|| {
-            Error::input(
-                Location::line(path, 1),
-                format!(
-                    "missing column {w:?}; the header has {}",
-                    headers.iter().collect::<Vec<_>>().join(",")
-                ),
-                "gps.csv needs time,lat,lon,accuracy_m (see docs/session-format.md)",
-            )
-        })?;
-    }
-    let mut out: Vec<Fix> = Vec::new();
-    let mut repeated_rows = 0;
-    let mut prev: Option<(csv::StringRecord, u64)> = None;
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| csv_error(path, e))?;
-        let line = rec.position().map(|p| p.line()).unwrap_or(0);
-        let mut v = [0f64; 4];
-        for k in 0..4 {
-            let cell = rec.get(idx[k]).unwrap_or("");
-            v[k] = cell
-                .parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| {
-                    Error::input(
-                        Location::at(path, line, idx[k] as u64 + 1),
-                        format!("{cell:?} in column {:?} is not a finite number", want[k]),
-                        "drop the row or fix the value",
-                    )
-                })?;
-        }
-        let fix = Fix {
-            t: v[0],
-            lat: v[1],
-            lon: v[2],
-            accuracy_m: v[3],
-        };
-        if !(-90.0..=90.0).contains(&fix.lat) || !(-180.0..=180.0).contains(&fix.lon) {
-            return Err(Error::input(
-                Location::at(path, line, idx[1] as u64 + 1),
-                format!(
-                    "({}, {}) is not a latitude and longitude in degrees",
-                    fix.lat, fix.lon
-                ),
-                "write lat and lon in decimal degrees (WGS 84)",
-            ));
-        }
-        if let (Some(last), Some((prev_rec, prev_line))) = (out.last(), &prev) {
-            if fix.t == last.t {
-                if same_row(&rec, prev_rec) {
-                    repeated_rows += 1;
-                    continue;
-                }
-                return Err(Error::input(
-                    Location::at(path, line, idx[0] as u64 + 1),
-                    format!(
-                        "time {} repeats line {prev_line} with different values",
-                        fix.t
-                    ),
-                    "each time may appear once (a row that exactly repeats the one before is dropped)",
-                ));
-            }
-            if fix.t < last.t {
-                return Err(Error::input(
-                    Location::at(path, line, idx[0] as u64 + 1),
-                    format!("time {} does not increase after {}", fix.t, last.t),
-                    "sort the fixes by time",
-                ));
-            }
-        }
-        out.push(fix);
-        prev = Some((rec, line));
-    }
-    Ok(GpsFile {
-        fixes: out,
-        repeated_rows,
-    })
-}
-
-/// Every cell equal, as text or as the same number ("1.50" and "1.5").
-fn same_row(a: &csv::StringRecord, b: &csv::StringRecord) -> bool {
-    a.len() == b.len()
-        && a.iter().zip(b.iter()).all(|(x, y)| {
-            x == y || matches!((x.parse::<f64>(), y.parse::<f64>()), (Ok(p), Ok(q)) if p == q)
-        })
+fn point(f: &Fix) -> Point<f64> {
+    Point::new(f.lon, f.lat)
 }
 
 /// Drops fixes with poor accuracy, then fixes that imply walking faster than `max_speed_mps`
@@ -183,7 +56,7 @@ pub fn clean(fixes: &[Fix], c: &GpsCleaning) -> GpsTrack {
         }
         if let Some(last) = t.fixes.last() {
             let dt = f.t - last.t;
-            let d = Haversine.distance(last.point(), f.point()) - last.accuracy_m - f.accuracy_m;
+            let d = Haversine.distance(point(last), point(f)) - last.accuracy_m - f.accuracy_m;
             let speed = d.max(0.0) / dt;
             if speed > c.max_speed_mps && dt < c.reanchor_s {
                 t.dropped_jumps += 1;
@@ -210,7 +83,7 @@ pub fn position_at(track: &GpsTrack, t: f64, max_gap_s: f64) -> Option<(f64, f64
                 return None;
             }
             let r = (t - a.t) / (b.t - a.t);
-            let p = Haversine.point_at_ratio_between(a.point(), b.point(), r);
+            let p = Haversine.point_at_ratio_between(point(a), point(b), r);
             Some((
                 p.y(),
                 p.x(),
@@ -261,57 +134,12 @@ mod tests {
             &GpsCleaning::default(),
         );
         let (lat, lon, acc) = position_at(&t, 1.0, 5.0).unwrap();
-        assert!((Haversine.distance(Point::new(lon, lat), fix(1.0, 1.0, 0.0).point())) < 0.01);
+        assert!((Haversine.distance(Point::new(lon, lat), point(&fix(1.0, 1.0, 0.0)))) < 0.01);
         assert!((acc - 5.0).abs() < 1e-9);
         assert!(position_at(&t, 11.0, 5.0).is_none(), "9 s from both fixes");
         assert!(position_at(&t, 6.5, 5.0).is_some(), "4.5 s after a fix");
         assert!(position_at(&t, -4.0, 5.0).is_some());
         assert!(position_at(&t, -6.0, 5.0).is_none());
         assert!(position_at(&t, 26.0, 5.0).is_none());
-    }
-
-    fn read_text(text: &str) -> Result<GpsFile> {
-        let d = tempfile::tempdir().unwrap();
-        let p = d.path().join("gps.csv");
-        std::fs::write(&p, text).unwrap();
-        read_gps_file(&p)
-    }
-
-    #[test]
-    fn a_row_that_repeats_the_one_before_is_dropped_and_counted() {
-        // As a phyphox export writes its first Location row twice.
-        let g = read_text(
-            "time,lat,lon,accuracy_m,altitude_m\n\
-             100.5,40.0,-80.0,5.00,260.1\n\
-             100.5,40.0,-80.0,5.0,260.10\n\
-             101.5,40.00001,-80.0,5.0,260.1\n\
-             101.5,40.00001,-80.0,5.0,260.1\n",
-        )
-        .unwrap();
-        assert_eq!(g.repeated_rows, 2);
-        let t: Vec<f64> = g.fixes.iter().map(|f| f.t).collect();
-        assert_eq!(t, vec![100.5, 101.5]);
-    }
-
-    #[test]
-    fn the_same_time_with_other_values_is_refused() {
-        for (text, want) in [
-            (
-                "time,lat,lon,accuracy_m\n100.5,40.0,-80.0,5\n100.5,40.0001,-80.0,5\n",
-                "gps.csv:3:1: time 100.5 repeats line 2 with different values",
-            ),
-            (
-                // Another column differs: not an exact repeat either.
-                "time,lat,lon,accuracy_m,altitude_m\n100.5,40.0,-80.0,5,260\n100.5,40.0,-80.0,5,261\n",
-                "gps.csv:3:1: time 100.5 repeats line 2 with different values",
-            ),
-            (
-                "time,lat,lon,accuracy_m\n100.5,40.0,-80.0,5\n99.5,40.0,-80.0,5\n",
-                "gps.csv:3:1: time 99.5 does not increase after 100.5",
-            ),
-        ] {
-            let e = read_text(text).unwrap_err().to_string();
-            assert!(e.contains(want), "want {want:?} in {e}");
-        }
     }
 }

@@ -5,14 +5,13 @@
 //! the route, forward only (`select`), and the per-frame columns and intent vector (here). See
 //! docs/intent.md.
 
-pub mod directions;
 pub mod gps;
-pub mod polyline;
 pub mod select;
 
-use directions::{upcoming, Route, Step, WalkClass};
-use gps::{clean, position_at, Fix, GpsCleaning};
-use polyline::LatLon;
+use crate::session::directions::{upcoming, Route, Step, WalkClass};
+use crate::session::gps::Fix;
+use crate::session::polyline::LatLon;
+use gps::{clean, position_at, GpsCleaning};
 use select::{select_steps, SelectParams};
 use serde::Serialize;
 

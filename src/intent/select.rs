@@ -4,8 +4,8 @@
 //! the progress so far, so a stretch that passes the same street again later (a route that
 //! doubles back at a waypoint) is told apart by order.
 
-use super::directions::Step;
-use super::polyline::LatLon;
+use crate::session::directions::Step;
+use crate::session::polyline::LatLon;
 use geo::{Distance, Euclidean, InterpolatePoint, Line, LineLocatePoint, Point};
 
 const EARTH_RADIUS_M: f64 = 6_371_008.8;
@@ -264,7 +264,7 @@ pub fn select_steps(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::intent::directions::WalkClass;
+    use crate::session::directions::WalkClass;
     use crate::synth::Rng;
 
     /// Metres east/north of (40, -80) to degrees.

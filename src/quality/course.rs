@@ -5,7 +5,7 @@
 //! disagreement, in degrees (issue 12, "Heading health").
 
 use crate::angle::wrap180;
-use crate::intent::gps::Fix;
+use crate::session::gps::Fix;
 use geo::{Bearing, Distance, Haversine, Point};
 use serde::Serialize;
 

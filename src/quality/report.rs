@@ -5,8 +5,8 @@
 use super::course::{self, CourseParams};
 use super::{QaReport, Verdict};
 use crate::angle::wrap180;
-use crate::intent::gps::Fix;
 use crate::labels::Turn;
+use crate::session::gps::Fix;
 use image::{Rgb, RgbImage};
 
 /// Plot size, pixels.

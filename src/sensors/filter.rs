@@ -3,6 +3,7 @@
 //! The work is offline, so every filter runs forward and backward (`filtfilt`): no lag, and the
 //! magnitude response is the square of the one-way filter's.
 
+pub use crate::num::median_in_place;
 use std::f64::consts::PI;
 
 /// One second-order section in transposed direct form II, normalised so a0 = 1.
@@ -128,18 +129,6 @@ pub fn moving_average(x: &[f64], half: usize) -> Vec<f64> {
             (prefix[hi] - prefix[lo]) / (hi - lo) as f64
         })
         .collect()
-}
-
-/// Median of a non-empty slice; reorders it. NaN-free input is assumed (validated upstream).
-pub fn median_in_place(v: &mut [f64]) -> f64 {
-    assert!(!v.is_empty(), "median of an empty slice");
-    v.sort_by(|a, b| a.total_cmp(b));
-    let m = v.len() / 2;
-    if v.len() % 2 == 1 {
-        v[m]
-    } else {
-        0.5 * (v[m - 1] + v[m])
-    }
 }
 
 /// Linear interpolation of samples `(ts, ys)` (ts strictly increasing) at `t`, clamped at the ends.

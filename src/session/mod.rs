@@ -1,7 +1,11 @@
 //! The canonical session format `aigd-session/1` (docs/session-format.md,
 //! schemas/session.schema.json): types, reading and validation.
 
+pub mod directions;
+pub mod gps;
 mod meta;
+pub mod orientation;
+pub mod polyline;
 pub mod read;
 mod sensors_csv;
 
@@ -16,8 +20,8 @@ pub use sensors_csv::{
 };
 
 use crate::error::Result;
-use crate::intent::directions::{read_directions, Route};
-use crate::intent::gps::{read_gps_file, Fix};
+use directions::{read_directions, Route};
+use gps::{read_gps_file, Fix};
 use std::path::{Path, PathBuf};
 
 /// A session directory, read and validated.
@@ -33,7 +37,7 @@ pub struct Session {
     /// `directions.json` (route `route_index`), when the session has one.
     pub route: Option<Route>,
     /// `orientation.csv`, the phone's own orientation, when the session has one.
-    pub orientation: Option<Vec<crate::heading::os::Sample>>,
+    pub orientation: Option<Vec<orientation::Sample>>,
 }
 
 /// Reads `session.json`, `sensors.csv` and, when present, `gps.csv`, `directions.json` and
@@ -47,7 +51,7 @@ pub fn read_session(dir: &Path, checks: SensorChecks) -> Result<Session> {
         allow_inverted: checks.allow_inverted || meta.import.is_some(),
     };
     let sensors = read_sensors_with(&dir.join("sensors.csv"), checks)?;
-    let gps_path = dir.join("gps.csv");
+    let gps_path = dir.join(gps::FILE);
     let (gps, gps_repeated_rows) = if gps_path.is_file() {
         let g = read_gps_file(&gps_path)?;
         (Some(g.fixes), g.repeated_rows)
@@ -63,9 +67,9 @@ pub fn read_session(dir: &Path, checks: SensorChecks) -> Result<Session> {
     } else {
         None
     };
-    let or_path = dir.join(crate::heading::os::FILE);
+    let or_path = dir.join(orientation::FILE);
     let orientation = if or_path.is_file() {
-        Some(crate::heading::os::read_orientation(&or_path)?)
+        Some(orientation::read_orientation(&or_path)?)
     } else {
         None
     };

@@ -252,7 +252,7 @@ fn number(path: &Path, line: u64, i: usize, name: &str, rec: &csv::StringRecord)
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
-    crate::sensors::filter::median_in_place(&mut v)
+    crate::num::median_in_place(&mut v)
 }
 
 /// Whole-file checks: enough rows, absolute time, units and sign convention. The sampling

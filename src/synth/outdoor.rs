@@ -3,8 +3,8 @@
 //! steps break at the walk's turns, each turn becoming the next step's maneuver.
 
 use super::{body_heading, Rng, SynthParams, TurnEvent};
-use crate::intent::gps::Fix;
-use crate::intent::polyline::{encode, LatLon};
+use crate::session::gps::Fix;
+use crate::session::polyline::{encode, LatLon};
 use serde_json::json;
 
 /// Where synthetic street walks start: Pittsburgh, as in the paper's data.
@@ -172,7 +172,7 @@ pub fn truth_at(s: &Street, rel: f64) -> (u32, &'static str, f64) {
     let k = s.boundaries.iter().filter(|b| **b <= rel).count();
     let next = s.maneuvers.get(k + 1).copied().flatten();
     let class = match next {
-        Some(m) => crate::intent::directions::classify(Some(m)).0.name(),
+        Some(m) => crate::session::directions::classify(Some(m)).0.name(),
         None => "arrive",
     };
     let d = s
@@ -206,7 +206,7 @@ mod tests {
         };
         let s = super::super::generate(&p);
         let st = street(&p, &s.turns);
-        let route = crate::intent::directions::parse_directions(
+        let route = crate::session::directions::parse_directions(
             std::path::Path::new("d.json"),
             &st.directions_json,
             0,

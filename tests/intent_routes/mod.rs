@@ -1,8 +1,8 @@
 //! Routes with known truth for tests/intent.rs: legs of steps laid out in metres, written as a
 //! Directions API or a Routes API response, walked along their polyline with noisy GPS.
 
-use aigd::intent::gps::Fix;
-use aigd::intent::polyline::{encode, LatLon};
+use aigd::session::gps::Fix;
+use aigd::session::polyline::{encode, LatLon};
 use aigd::synth::Rng;
 use serde_json::{json, Value};
 

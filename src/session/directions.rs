@@ -680,7 +680,7 @@ mod tests {
         // Encoded polylines decode as in the legacy form.
         let mut v = v2_response(vec![vec![v2_step(None, a, b)]]);
         v["routes"][0]["legs"][0]["steps"][0]["polyline"]["encodedPolyline"] =
-            Value::from(crate::intent::polyline::encode(&[
+            Value::from(crate::session::polyline::encode(&[
                 LatLon {
                     lat: 40.0,
                     lon: -80.0,
