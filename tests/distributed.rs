@@ -281,6 +281,63 @@ fn bad_shards_are_refused_with_what_was_seen_and_expected() {
     );
 }
 
+/// ingest.json, sharded or not, with and without video, GPS and the sync estimate, against
+/// schemas/ingest.schema.json (which forbids unknown fields, so a field added to the record
+/// without the schema fails here).
+#[test]
+fn ingest_json_follows_its_schema() {
+    let t = tempfile::tempdir().unwrap();
+    let fixtures = dirs(&root().join("fixtures/sessions"));
+    assert_eq!(fixtures.len(), 5);
+    let schema = root().join("schemas/ingest.schema.json");
+    for (name, extra) in [
+        ("plain", vec![]),
+        ("sharded", vec!["--shard", "0/1", "--no-sync"]),
+    ] {
+        let work = t.path().join(name);
+        ingest(&fixtures, &work, &extra, &[]);
+        let mut seen = BTreeSet::new();
+        for d in dirs_with(&work, "ingest.json") {
+            let f = d.join("ingest.json");
+            let v = reader("validate_json.py", &[&schema, &f]);
+            assert!(v.status.success(), "{name}: {}", stderr(&v));
+            let r: Value = serde_json::from_slice(&std::fs::read(&f).unwrap()).unwrap();
+            seen.insert((
+                r["video"].is_null(),
+                r["sync"].is_null(),
+                r["shard"].is_null(),
+                r["environment"].as_str().unwrap().to_string(),
+            ));
+        }
+        // The variants the schema was checked on.
+        let has = |f: &dyn Fn(&(bool, bool, bool, String)) -> bool| seen.iter().any(f);
+        assert!(has(&|s| s.0) && has(&|s| !s.0), "{name}: {seen:?}");
+        assert!(has(&|s| s.3 == "outdoor") && has(&|s| s.3 == "indoor"));
+        assert_eq!(has(&|s| !s.2), name == "sharded", "{seen:?}");
+        assert_eq!(has(&|s| !s.1), name == "plain", "{seen:?}");
+    }
+    // A record with a field the schema does not know is refused: the check can fail.
+    let f = t.path().join("plain/synth-11/ingest.json");
+    let mut r: Value = serde_json::from_slice(&std::fs::read(&f).unwrap()).unwrap();
+    r["params"]["shard"] = Value::from("0/1");
+    let bad = t.path().join("bad.json");
+    std::fs::write(&bad, serde_json::to_vec(&r).unwrap()).unwrap();
+    assert!(!reader("validate_json.py", &[&schema, &bad])
+        .status
+        .success());
+}
+
+/// The directories under `dir` holding `file`, sorted.
+fn dirs_with(dir: &Path, file: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.join(file).is_file())
+        .collect();
+    v.sort();
+    v
+}
+
 #[test]
 fn shards_take_each_session_once_by_the_documented_hash_and_record_it_outside_params() {
     let t = tempfile::tempdir().unwrap();
