@@ -310,7 +310,7 @@ fn ingest_json_follows_its_schema() {
             ));
         }
         // The variants the schema was checked on.
-        let has = |f: &dyn Fn(&(bool, bool, bool, String)) -> bool| seen.iter().any(f);
+        let has = |f: &dyn Fn(&Variant) -> bool| seen.iter().any(f);
         assert!(has(&|s| s.0) && has(&|s| !s.0), "{name}: {seen:?}");
         assert!(has(&|s| s.3 == "outdoor") && has(&|s| s.3 == "indoor"));
         assert_eq!(has(&|s| !s.2), name == "sharded", "{seen:?}");
@@ -326,6 +326,9 @@ fn ingest_json_follows_its_schema() {
         .status
         .success());
 }
+
+/// An ingest.json's (no video, no sync, no shard, environment).
+type Variant = (bool, bool, bool, String);
 
 /// The directories under `dir` holding `file`, sorted.
 fn dirs_with(dir: &Path, file: &str) -> Vec<PathBuf> {
