@@ -71,9 +71,9 @@ pub struct GoproArgs {
     pub clips: Vec<PathBuf>,
     #[command(flatten)]
     pub out: SessionOut,
-    /// Unix time of the first video frame, when the recording has no GPS fix (replaces the
-    /// GPS time when it has one).
-    #[arg(long, value_parser = number)]
+    /// Time of the first video frame, Unix seconds or RFC 3339 (2023-11-14T22:13:20.5Z), when
+    /// the recording has no GPS fix (replaces the GPS time when it has one).
+    #[arg(long, value_name = "TIME", value_parser = time)]
     pub start_time: Option<f64>,
 }
 
@@ -136,8 +136,9 @@ pub struct PhyphoxArgs {
     pub export: PathBuf,
     #[command(flatten)]
     pub common: ImportCommon,
-    /// Absolute start of the recording, Unix seconds, when the export has no meta/time.csv.
-    #[arg(long, value_parser = number)]
+    /// Absolute start of the recording, Unix seconds or RFC 3339 (2023-11-14T22:13:20.5Z),
+    /// when the export has no meta/time.csv.
+    #[arg(long, value_name = "TIME", value_parser = time)]
     pub start_time: Option<f64>,
 }
 
@@ -639,6 +640,11 @@ fn parse_env(s: &str) -> Result<Environment, String> {
         "outdoor" => Ok(Environment::Outdoor),
         _ => Err(format!("{s:?} is not indoor or outdoor")),
     }
+}
+
+/// A time: Unix seconds or RFC 3339, between 1973 and 5138 (`aigd::time`).
+fn time(s: &str) -> Result<f64, aigd::time::TimeError> {
+    aigd::time::parse(s)
 }
 
 fn number(s: &str) -> Result<f64, String> {

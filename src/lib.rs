@@ -18,6 +18,7 @@ pub mod session;
 pub mod shard;
 pub mod sync;
 pub mod synth;
+pub mod time;
 pub mod video;
 pub mod work;
 pub mod write;

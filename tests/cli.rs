@@ -229,6 +229,28 @@ fn video_start_sets_the_grid_and_uncovered_frames_are_dropped() {
     assert_eq!(rows[0].frame_index, 5);
     assert!((rows[0].t - 1_700_000_000.25).abs() < 1e-6);
     assert!(s["dropped_outside_coverage"].as_u64().unwrap() >= 5);
+
+    // The same start as an RFC 3339 string labels the same frames.
+    let json = json.replace("1699999997.75", "\"2023-11-14T23:13:17.75+01:00\"");
+    std::fs::write(sd.join("session.json"), &json).unwrap();
+    let out2 = dir.path().join("out2");
+    label_json(&sd, &out2, &[]);
+    assert_eq!(read_labels(&out2.join("labels.parquet")).0, rows);
+    assert!(validate_session_json(&sd.join("session.json"))
+        .status
+        .success());
+    // A string that is not a time is refused, naming the file and the value.
+    let bad = json.replace("2023-11-14T23:13:17.75+01:00", "14/11/2023 23:13");
+    std::fs::write(sd.join("session.json"), bad).unwrap();
+    let out3 = dir.path().join("out3");
+    let o = run(&["label", sd.to_str().unwrap(), "-o", out3.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("session.json")
+            && e.contains("\"14/11/2023 23:13\" is neither Unix seconds nor an RFC 3339 time"),
+        "{e}"
+    );
 }
 
 #[test]

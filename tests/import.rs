@@ -111,6 +111,28 @@ fn start_time_comes_from_meta_time_csv_else_the_flag_else_a_placeholder() {
         std::fs::read(out.join("sensors.csv")).unwrap(),
         std::fs::read(f.join("sensors.csv")).unwrap()
     );
+    // The start as RFC 3339 gives the same rows; a time that is none is a usage error.
+    let r = t.path().join("rfc3339");
+    assert!(
+        import(&hallway(), &r, &["--start-time", "2023-11-14T22:13:20.25Z"])
+            .status
+            .success()
+    );
+    assert_eq!(
+        std::fs::read(r.join("sensors.csv")).unwrap(),
+        std::fs::read(f.join("sensors.csv")).unwrap()
+    );
+    let o = import(
+        &hallway(),
+        &t.path().join("ms"),
+        &["--start-time", "1700000000250"],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("looks like milliseconds or nanoseconds"),
+        "{}",
+        stderr(&o)
+    );
     // Never overwritten without --force.
     let o = import(&z, &out, &[]);
     assert_eq!(o.status.code(), Some(1));

@@ -289,7 +289,9 @@ pub fn import(paths: &[PathBuf], start_flag: Option<f64>) -> Result<GoproImport>
     let (start_time, start_source) = if let Some(t) = median(&mut gpsu) {
         if let Some(f) = start_flag {
             warnings.push(format!(
-                "--start-time {f} replaces the GPS time {t:.3} (differing by {:.3} s)",
+                "--start-time {} replaces the GPS time {} (differing by {:.3} s)",
+                crate::time::show(f),
+                crate::time::rfc3339(t),
                 f - t
             ));
             (f, StartSource::Flag)
@@ -299,15 +301,16 @@ pub fn import(paths: &[PathBuf], start_flag: Option<f64>) -> Result<GoproImport>
     } else if let Some(f) = start_flag {
         (f, StartSource::Flag)
     } else if let Some(c) = creation_time {
-        warnings.push(
-            "no GPS fix: the start time is the MP4 creation time, the camera's clock (often local time); pass --start-time for the true one".into(),
-        );
+        warnings.push(format!(
+            "no GPS fix: the start time is the MP4 creation time {}, the camera's clock (often local time); pass --start-time for the true one",
+            crate::time::rfc3339(c)
+        ));
         (c, StartSource::CreationTime)
     } else {
         return Err(bad(
             &paths[0],
             "no GPS fix and no MP4 creation time: the start time is unknown",
-            "pass --start-time UNIX_S",
+            "pass --start-time TIME",
         ));
     };
     let sensors = assemble(&mut acc, &mut gyr, &mut mag, start_time, &mut warnings)?;

@@ -347,10 +347,10 @@ pub fn parse_time_csv(bytes: &[u8], path: &Path) -> Result<Timeline> {
                 })
         };
         let (e, t) = (num(exp)?, num(sys)?);
-        if !(1e8..1e11).contains(&(t - e)) {
+        if !crate::time::plausible(t - e) {
             return Err(Error::input(
                 Location::at(path, line, sys as u64 + 1),
-                format!("system time {t} is not Unix seconds"),
+                format!("system time {t} is not Unix seconds between 1973 and 5138"),
                 "pass --start-time",
             ));
         }

@@ -105,15 +105,14 @@ pub fn parse_table(bytes: &[u8], path: &Path, numeric: &[&str], order: Order) ->
                 "",
             )
         })?;
-        if !(100_000_000_000_000_000..100_000_000_000_000_000_000i128).contains(&(ns as i128)) {
+        // To the microsecond, which f64 Unix seconds keep.
+        let Some(ts) = crate::time::from_ns(ns) else {
             return Err(Error::input(
                 Location::at(path, line, tc as u64 + 1),
-                format!("time {ns} is not nanoseconds since the Unix epoch"),
+                format!("time {ns} is not nanoseconds since the Unix epoch between 1973 and 5138"),
                 "",
             ));
-        }
-        // Microsecond precision survives in f64 Unix seconds.
-        let ts = (ns / 1000) as f64 / 1e6;
+        };
         if let Some(&last) = t.last() {
             if ts < last && order == Order::Strict {
                 return Err(Error::input(
@@ -701,9 +700,9 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
         else {
             continue;
         };
-        let ms = match stem.parse::<u64>() {
-            Ok(ms) if (100_000_000_000..100_000_000_000_000).contains(&ms) => ms,
-            _ => {
+        let file_name_time = match stem.parse::<u64>().ok().and_then(crate::time::from_ms) {
+            Some(t) => t,
+            None => {
                 warnings.push(format!(
                     "{n}: the name is not <epoch ms>.mp4; the video is left out"
                 ));
@@ -717,7 +716,6 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
             continue;
         }
         let bytes = export.read(&n)?.unwrap_or_default();
-        let file_name_time = ms as f64 / 1000.0;
         let track = super::timed_meta::read_epoch_track(&bytes);
         let from_track = track.as_ref().and_then(|t| t.start_time());
         match from_track {
@@ -725,15 +723,19 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
                 return Err(Error::input(
                     Location::file(&export.location(&n)),
                     format!(
-                        "the timed-metadata track puts the first frame at {t0:.3}, {:.1} s from the file name's time {file_name_time:.3}",
-                        t0 - file_name_time
+                        "the timed-metadata track puts the first frame at {}, {:.1} s from the file name's time {}",
+                        crate::time::show(t0),
+                        t0 - file_name_time,
+                        crate::time::rfc3339(file_name_time)
                     ),
                     "check the file name and the phone's clock",
                 ));
             }
             Some(_) => {}
             None => warnings.push(format!(
-                "{n}: no timed-metadata track, so video.start_time is the file name's time {file_name_time:.3}, which Sensor Logger sets at the session start; the video really starts several hundred ms later (about 0.7 s on slow phones): correct video.start_time by hand if you know the offset"
+                "{n}: no timed-metadata track, so video.start_time is the file name's time {:.3} ({}), which Sensor Logger sets at the session start; the video really starts several hundred ms later (about 0.7 s on slow phones): correct video.start_time by hand if you know the offset",
+                file_name_time,
+                crate::time::rfc3339(file_name_time)
             )),
         }
         video = Some(Video {

@@ -88,12 +88,29 @@ impl fmt::Display for Axis {
     }
 }
 
+/// A time in session.json: Unix seconds, or an RFC 3339 string (`crate::time::parse`).
+fn unix_or_rfc3339<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Time {
+        Unix(f64),
+        Text(String),
+    }
+    match Time::deserialize(d)? {
+        // The range is checked with the rest of session.json, naming the field.
+        Time::Unix(t) => Ok(t),
+        Time::Text(s) => crate::time::parse(&s).map_err(serde::de::Error::custom),
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VideoRef {
     /// Relative to the session directory.
     pub path: String,
-    /// Unix seconds of the first frame (pts 0).
+    /// Unix seconds of the first frame (pts 0). session.json may give it as a number or as an
+    /// RFC 3339 string; it is written as a number.
+    #[serde(deserialize_with = "unix_or_rfc3339")]
     pub start_time: f64,
     /// Written by `aigd sync --apply`: the start before the correction and the estimate.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -242,15 +259,15 @@ fn validate(meta: &SessionMeta, dir: &Path, path: &Path) -> Result<()> {
         return Err(Error::input(
             loc(),
             "the session has a video but start_time_known is false: the sensor times start at a placeholder, so no video time can be aligned to them".to_string(),
-            "re-import the export with --start-time UNIX_S (the recording's start), or remove the \"video\" entry",
+            "re-import the export with --start-time TIME (the recording's start), or remove the \"video\" entry",
         ));
     }
     if let Some(v) = &meta.video {
-        if !v.start_time.is_finite() || v.start_time <= 1.0e8 || v.start_time > 1.0e10 {
+        if !crate::time::plausible(v.start_time) {
             return Err(Error::input(
                 loc(),
                 format!(
-                    "video.start_time is {}, expected Unix seconds (e.g. 1700000000.25)",
+                    "video.start_time is {}, expected Unix seconds (e.g. 1700000000.25) or an RFC 3339 time",
                     v.start_time
                 ),
                 "give the time of the first frame in seconds since 1970-01-01 UTC",

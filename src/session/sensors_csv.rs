@@ -269,7 +269,7 @@ fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
         ));
     }
     let t0 = s.t[0];
-    if t0 < 1.0e8 {
+    if t0 < crate::time::PLAUSIBLE_S.start {
         return Err(Error::input(
             loc(),
             format!(
@@ -278,7 +278,7 @@ fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
             "add the recording's start time in Unix seconds to every time value",
         ));
     }
-    if t0 > 1.0e11 {
+    if t0 >= crate::time::PLAUSIBLE_S.end {
         return Err(Error::input(
             loc(),
             format!("time starts at {t0}, which looks like milliseconds or nanoseconds, expected Unix seconds"),
