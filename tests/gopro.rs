@@ -386,7 +386,9 @@ fn indoors_the_gps_is_left_out() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!s.join("gps.csv").exists());
     assert!(
-        stderr(&o).contains("--start-time 1574120700 (2019-11-18T23:45:00.000Z) replaces the GPS time 2019-11-"),
+        stderr(&o).contains(
+            "--start-time 1574120700 (2019-11-18T23:45:00.000Z) replaces the GPS time 2019-11-"
+        ),
         "{}",
         stderr(&o)
     );

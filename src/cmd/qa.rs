@@ -12,7 +12,7 @@ pub fn run(a: &QaArgs) -> anyhow::Result<()> {
     let lim = a.qa.limits();
     let mut sessions = sessions_by_id(&a.sessions)?;
     let mut judged: Vec<(PathBuf, QaReport)> = Vec::new();
-    for labels in super::turns::label_files(&a.work_dirs)? {
+    for labels in aigd::work::label_files(&a.work_dirs)? {
         let dir = labels.parent().unwrap_or(Path::new(".")).to_path_buf();
         let id = dir.file_name().unwrap_or_default().to_string_lossy();
         let r = match sessions.remove(id.as_ref()) {

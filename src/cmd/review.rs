@@ -11,7 +11,7 @@ use std::io::Cursor;
 pub fn run(a: &ReviewArgs) -> anyhow::Result<()> {
     let out = DirWriter::create(&a.out_dir, a.force)?;
     let mut all = Vec::new();
-    for f in super::turns::label_files(&a.work_dirs)? {
+    for f in aigd::work::label_files(&a.work_dirs)? {
         let (id, frames, meta) = read_labels(&f)?;
         let rec = aigd::work::LabelRecord::from_metadata(&f, &meta)?;
         let (fps, w) = (rec.fps, rec.window_s);

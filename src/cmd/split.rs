@@ -4,7 +4,7 @@ use aigd::dataset::Grouping;
 use aigd::quality::Verdict;
 
 pub fn run(a: &SplitArgs) -> anyhow::Result<()> {
-    let dirs: Vec<_> = super::turns::label_files(&a.work_dirs)?
+    let dirs: Vec<_> = aigd::work::label_files(&a.work_dirs)?
         .into_iter()
         .map(|f| f.parent().map(|p| p.to_path_buf()).unwrap_or_default())
         .collect();

@@ -1,37 +1,8 @@
 use crate::cli::TurnsArgs;
 use aigd::labels::turns::{turn_events, TurnEvent};
 use aigd::write::{atomic::write_atomic, parquet::read_labels};
-use anyhow::Context;
 use std::fmt::Write as _;
 use std::io::Write as _;
-use std::path::PathBuf;
-
-/// The labels.parquet files under the arguments: a directory holding one, or a work dir whose
-/// subdirectories hold one each (sorted by name).
-pub fn label_files(dirs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    for d in dirs {
-        let own = d.join("labels.parquet");
-        if own.is_file() {
-            out.push(own);
-            continue;
-        }
-        let mut subs: Vec<PathBuf> = std::fs::read_dir(d)
-            .with_context(|| format!("{}: cannot read the directory", d.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path().join("labels.parquet")))
-            .filter(|p| p.is_file())
-            .collect();
-        if subs.is_empty() {
-            anyhow::bail!(
-                "{}: no labels.parquet in it or in its subdirectories; run aigd ingest first",
-                d.display()
-            );
-        }
-        subs.sort();
-        out.extend(subs);
-    }
-    Ok(out)
-}
 
 fn csv(events: &[TurnEvent]) -> String {
     let mut s = String::from(
@@ -56,7 +27,7 @@ fn csv(events: &[TurnEvent]) -> String {
 
 pub fn run(a: &TurnsArgs) -> anyhow::Result<()> {
     let mut events = Vec::new();
-    for f in label_files(&a.work_dirs)? {
+    for f in aigd::work::label_files(&a.work_dirs)? {
         let (id, frames, meta) = read_labels(&f)?;
         let rec = aigd::work::LabelRecord::from_metadata(&f, &meta)?;
         let (fps, w) = (rec.fps, rec.window_s);

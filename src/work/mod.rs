@@ -7,12 +7,43 @@ use crate::session::SensorChecks;
 use crate::video::SampleOptions;
 use serde::{Deserialize, Serialize};
 
+pub mod relabel;
+
 pub const LABELS_FILE: &str = "labels.parquet";
 pub const FRAMES_FILE: &str = "frames.parquet";
 /// Records the tool, parameters and counts; also how reruns know what made a work dir.
 pub const INGEST_FILE: &str = "ingest.json";
 /// The curation verdict and its figures (schemas/qa.schema.json, docs/quality.md).
 pub const QA_FILE: &str = "qa.json";
+
+/// The labels.parquet files under `dirs`: a directory holding one, or a work dir whose
+/// subdirectories hold one each (sorted by name), in the order given.
+pub fn label_files(dirs: &[std::path::PathBuf]) -> crate::error::Result<Vec<std::path::PathBuf>> {
+    use crate::error::{Error, Location};
+    let mut out = Vec::new();
+    for d in dirs {
+        let own = d.join(LABELS_FILE);
+        if own.is_file() {
+            out.push(own);
+            continue;
+        }
+        let mut subs: Vec<std::path::PathBuf> = std::fs::read_dir(d)
+            .map_err(|e| Error::io(d, e))?
+            .filter_map(|e| e.ok().map(|e| e.path().join(LABELS_FILE)))
+            .filter(|p| p.is_file())
+            .collect();
+        if subs.is_empty() {
+            return Err(Error::input(
+                Location::file(d),
+                "no labels.parquet in it or in its subdirectories",
+                "run aigd ingest first",
+            ));
+        }
+        subs.sort();
+        out.extend(subs);
+    }
+    Ok(out)
+}
 
 /// The parameters recorded in ingest.json and compared on reruns: everything that changes a
 /// label or a frame byte, and nothing per-session or resolved (the heading actually used) and

@@ -1,0 +1,204 @@
+//! Relabelling a work dir's labels.parquet (`aigd relabel`, docs/relabel.md): the label columns
+//! read, the planned changes applied (pure), and the table and its audit written together.
+
+use crate::error::{Error, Result};
+use crate::labels::relabel::{set_name, Change, LabelSet, SessionInfo};
+use crate::labels::turns::turn_events;
+use crate::write::atomic::{commit_files, recover, stage_file};
+use crate::write::parquet::{stage_parquet, METADATA_KEY};
+use polars::prelude::*;
+use serde_json::{json, Value};
+use std::collections::HashMap;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Appended to by every relabel that changes a frame: one JSON object per changed frame.
+pub const AUDIT_FILE: &str = "relabel_audit.jsonl";
+
+/// The sessions of `files` (labels.parquet) as the relabel plan checks rows against them: their
+/// frames and turn events, by session_id, with each one's file.
+pub fn sessions(
+    files: &[PathBuf],
+) -> Result<(HashMap<String, PathBuf>, HashMap<String, SessionInfo>)> {
+    let (mut paths, mut sessions) = (HashMap::new(), HashMap::new());
+    for f in files {
+        let (id, frames, meta) = crate::write::parquet::read_labels(f)?;
+        let rec = super::LabelRecord::from_metadata(f, &meta)?;
+        let events = turn_events(&id, &frames, rec.fps, rec.window_s);
+        paths.insert(id.clone(), f.clone());
+        let fps = rec.fps;
+        sessions.insert(
+            id,
+            SessionInfo {
+                frames,
+                events,
+                fps,
+            },
+        );
+    }
+    Ok((paths, sessions))
+}
+
+/// One session's labels.parquet as relabelling sees it.
+pub struct LabelTable {
+    df: DataFrame,
+    /// The 'aigd' key-value metadata, written back unchanged.
+    meta: String,
+    pub frame_index: Vec<u32>,
+    /// left, right, front as they are now, and as labelling made them.
+    pub current: Vec<LabelSet>,
+    pub auto: Vec<LabelSet>,
+    /// `auto` or `relabel`, per frame.
+    pub source: Vec<String>,
+}
+
+fn table_error(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::input(
+        crate::error::Location::file(path),
+        format!("not a labels.parquet aigd wrote: {e}"),
+        "ingest or label the session again",
+    )
+}
+
+fn bools(path: &Path, df: &DataFrame, name: &str) -> Result<Vec<bool>> {
+    let c = df
+        .column(name)
+        .map_err(|_| table_error(path, format!("no column {name}")))?;
+    let ca = c.bool().map_err(|e| table_error(path, e))?;
+    Ok((0..ca.len()).map(|i| ca.get(i).unwrap_or(false)).collect())
+}
+
+fn sets(path: &Path, df: &DataFrame, prefix: &str) -> Result<Vec<LabelSet>> {
+    let [l, r, f] = ["left", "right", "front"].map(|n| bools(path, df, &format!("{prefix}{n}")));
+    let (l, r, f) = (l?, r?, f?);
+    Ok((0..df.height()).map(|i| [l[i], r[i], f[i]]).collect())
+}
+
+/// Reads the label columns of `path`, after finishing a relabel that was killed while renaming
+/// its files into place, so that the table and its audit are read as they were written.
+pub fn read_table(path: &Path) -> Result<LabelTable> {
+    recover(path.parent().unwrap_or(Path::new(".")));
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let (df, meta) = crate::error::catch_panic(|| -> PolarsResult<(DataFrame, String)> {
+        let mut reader = ParquetReader::new(file);
+        let meta = reader
+            .get_metadata()?
+            .key_value_metadata()
+            .clone()
+            .and_then(|kv| {
+                kv.into_iter()
+                    .find(|k| k.key == METADATA_KEY)
+                    .and_then(|k| k.value)
+            })
+            .unwrap_or_default();
+        Ok((reader.finish()?, meta))
+    })
+    .map_err(|p| table_error(path, p))?
+    .map_err(|e| table_error(path, e))?;
+    let fi = df.column("frame_index").map_err(|e| table_error(path, e))?;
+    let fi = fi.u32().map_err(|e| table_error(path, e))?;
+    let frame_index = (0..fi.len()).map(|i| fi.get(i).unwrap_or(0)).collect();
+    let src = df
+        .column("label_source")
+        .map_err(|e| table_error(path, e))?;
+    let src = src.str().map_err(|e| table_error(path, e))?;
+    let source = (0..src.len())
+        .map(|i| src.get(i).unwrap_or("auto").to_string())
+        .collect();
+    Ok(LabelTable {
+        current: sets(path, &df, "")?,
+        auto: sets(path, &df, "auto_")?,
+        frame_index,
+        source,
+        df,
+        meta,
+    })
+}
+
+/// The labels after a relabel: `changes` applied on the current labels, or on the automatic
+/// ones with `clear`, and the audit entry of every frame that changes.
+pub struct Relabelled {
+    pub labels: Vec<LabelSet>,
+    pub source: Vec<String>,
+    pub audit: Vec<Value>,
+}
+
+/// Applies `changes` (planned by `labels::relabel::plan`, from the relabel file `file`) to
+/// session `id`'s table (pure).
+pub fn apply(t: &LabelTable, id: &str, changes: &[Change], clear: bool, file: &str) -> Relabelled {
+    let mut labels = if clear {
+        t.auto.clone()
+    } else {
+        t.current.clone()
+    };
+    let mut source = t.source.clone();
+    if clear {
+        source.iter_mut().for_each(|s| *s = "auto".into());
+    }
+    let pos: HashMap<u32, usize> = t
+        .frame_index
+        .iter()
+        .enumerate()
+        .map(|(i, k)| (*k, i))
+        .collect();
+    for c in changes {
+        let i = pos[&c.frame_index];
+        labels[i] = c.to;
+        source[i] = "relabel".into();
+    }
+    let mut audit = Vec::new();
+    for (i, (new, cur)) in labels.iter().zip(&t.current).enumerate() {
+        if new != cur {
+            let row = changes.iter().find(|c| c.frame_index == t.frame_index[i]);
+            audit.push(json!({
+                "session_id": id,
+                "file": if row.is_some() { json!(file) } else { json!(null) },
+                "line": row.map(|c| c.line),
+                "frame_index": t.frame_index[i],
+                "from": set_name(cur),
+                "to": set_name(new),
+                "annotator": row.and_then(|c| c.annotator.clone()),
+                "clear": row.is_none(),
+            }));
+        }
+    }
+    Relabelled {
+        labels,
+        source,
+        audit,
+    }
+}
+
+/// Writes `r` into `path` (labels.parquet) and appends its audit to the relabel_audit.jsonl
+/// beside it: both land together or not at all.
+pub fn write(path: &Path, mut t: LabelTable, r: &Relabelled) -> Result<()> {
+    let parquet = |e: PolarsError| Error::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    for (k, name) in ["left", "right", "front"].iter().enumerate() {
+        t.df.with_column(Column::new(
+            (*name).into(),
+            r.labels.iter().map(|s| s[k]).collect::<Vec<bool>>(),
+        ))
+        .map_err(parquet)?;
+    }
+    t.df.with_column(Column::new("label_source".into(), r.source.clone()))
+        .map_err(parquet)?;
+    let audit_path = path.parent().unwrap_or(Path::new(".")).join(AUDIT_FILE);
+    let mut text = match std::fs::read_to_string(&audit_path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+        Err(e) => return Err(Error::io(&audit_path, e)),
+    };
+    for e in &r.audit {
+        text.push_str(&e.to_string());
+        text.push('\n');
+    }
+    let labels = stage_parquet(path, &mut t.df, &t.meta)?;
+    let audit = stage_file(&audit_path, |w| {
+        w.write_all(text.as_bytes())
+            .map_err(|e| Error::io(&audit_path, e))
+    })?;
+    commit_files(vec![labels, audit], true)
+}
