@@ -6,6 +6,7 @@
 //! sensor noise and gyro bias, a hard-iron offset, and optional indoor magnetic disturbances.
 //! The expected labels come from the body heading alone.
 
+pub mod files;
 pub mod outdoor;
 pub(crate) mod rng;
 pub mod video;
