@@ -387,7 +387,7 @@ pub fn ingest_session(
         }),
         &o.qa,
     );
-    let label_meta = json!({ "tool": crate::TOOL, "session_id": id, "scene": meta.scene, "environment": meta.environment, "params": params, "report": label_report });
+    let label_meta = crate::work::label_metadata(&meta, &params, &label_report);
     let source = label_report.heading_source.to_string();
     let mut df = labels_frame(&id, &source, &kept).map_err(|e| Error::Write {
         path: tmp.join(LABELS_FILE),

@@ -36,13 +36,25 @@ impl LabelParamArgs {
     }
 }
 
-/// The parameters that made an output, recorded in its metadata.
-pub fn params_json(o: &LabelOptions) -> serde_json::Value {
-    serde_json::to_value(aigd::work::LabelRecord::of(o)).expect("params serialise")
+/// The details `--verbose` prints about the sensors.
+fn details(id: &str, report: &aigd::pipeline::LabelReport) {
+    if !report.ignored_columns.is_empty() {
+        let cols = report.ignored_columns.join(", ");
+        eprintln!("{id}: ignored columns in sensors.csv: {cols}");
+    }
+    eprintln!(
+        "{id}: {} sensor rows ({} exact duplicates dropped), {} gap(s) over 1 s, forward axis {}{}, working rate {} Hz",
+        report.sensor_rows,
+        report.duplicate_rows,
+        report.gaps,
+        report.forward_axis,
+        if report.forward_axis_detected { " (detected)" } else { "" },
+        report.working_rate_hz
+    );
 }
 
 pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
-    let out = a.out_dir.join("labels.parquet");
+    let out = a.out_dir.join(aigd::work::LABELS_FILE);
     check_new(&out, a.force)?;
     let session = read_session(&a.session_dir, a.params.checks())?;
     let opts = a.params.options();
@@ -57,56 +69,50 @@ pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
         eprintln!("warning: {id}: {w}");
     }
     if verbose {
-        if !report.ignored_columns.is_empty() {
-            eprintln!(
-                "{id}: ignored columns in sensors.csv: {}",
-                report.ignored_columns.join(", ")
-            );
-        }
-        eprintln!(
-            "{id}: {} sensor rows ({} exact duplicates dropped), {} gap(s) over 1 s, forward axis {}{}, working rate {} Hz",
-            report.sensor_rows,
-            report.duplicate_rows,
-            report.gaps,
-            report.forward_axis,
-            if report.forward_axis_detected { " (detected)" } else { "" },
-            report.working_rate_hz
-        );
+        details(id, &report);
     }
-    let params = params_json(&opts);
-    let meta = json!({ "tool": aigd::TOOL, "session_id": id, "scene": session.meta.scene, "environment": session.meta.environment, "params": params, "report": report });
-    let source = report.heading_source.to_string();
-    let mut df = parquet::labels_frame(id, &source, &labelled.frames)?;
-    parquet::write_parquet(&out, a.force, &mut df, &meta.to_string())?;
-
-    let count = |d: Turn| labelled.frames.iter().filter(|f| f.turn == d).count();
-    let turns: Vec<Turn> = labelled.frames.iter().map(|f| f.turn).collect();
-    let runs = turn_runs(&turns).len();
-    let (l, r, f) = (count(Turn::Left), count(Turn::Right), count(Turn::Front));
+    let params = aigd::work::LabelRecord::of(&opts);
+    let meta = aigd::work::label_metadata(&session.meta, &params, &report);
+    let mut df = parquet::labels_frame(id, &report.heading_source.to_string(), &labelled.frames)?;
+    parquet::write_parquet(&out, a.force, &mut df, &meta)?;
+    let c = TurnCounts::of(&labelled.frames);
+    let frames = labelled.frames.len();
     if a.json {
         let summary = json!({
-            "session_id": id,
-            "output": out,
-            "frames": labelled.frames.len(),
-            "left": l,
-            "right": r,
-            "front": f,
-            "turn_runs": runs,
-            "heading_source": report.heading_source,
-            "dropped_outside_coverage": labelled.dropped,
-            "params": params,
-            "report": report,
+            "session_id": id, "output": out, "frames": frames, "left": c.left, "right": c.right,
+            "front": c.front, "turn_runs": c.runs, "heading_source": report.heading_source,
+            "dropped_outside_coverage": labelled.dropped, "params": params, "report": report,
             "warnings": warnings,
         });
-        super::emit(&summary.to_string())
-    } else {
-        super::emit(&format!(
-            "{id}: {} frames (LEFT {l}, RIGHT {r}, FRONT {f}; {runs} turn runs), {} dropped outside sensor coverage, heading {} (magnetometer {}) -> {}",
-            labelled.frames.len(),
-            labelled.dropped,
-            report.heading_source,
-            report.magnetometer.status,
-            out.display()
-        ))
+        return super::emit(&summary.to_string());
+    }
+    super::emit(&format!(
+        "{id}: {frames} frames (LEFT {}, RIGHT {}, FRONT {}; {} turn runs), {} dropped outside sensor coverage, heading {} (magnetometer {}) -> {}",
+        c.left, c.right, c.front, c.runs,
+        labelled.dropped,
+        report.heading_source,
+        report.magnetometer.status,
+        out.display()
+    ))
+}
+
+/// Frames per class and turn runs.
+struct TurnCounts {
+    left: usize,
+    right: usize,
+    front: usize,
+    runs: usize,
+}
+
+impl TurnCounts {
+    fn of(frames: &[aigd::labels::Frame]) -> TurnCounts {
+        let count = |d: Turn| frames.iter().filter(|f| f.turn == d).count();
+        let turns: Vec<Turn> = frames.iter().map(|f| f.turn).collect();
+        TurnCounts {
+            left: count(Turn::Left),
+            right: count(Turn::Right),
+            front: count(Turn::Front),
+            runs: turn_runs(&turns).len(),
+        }
     }
 }

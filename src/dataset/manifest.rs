@@ -186,3 +186,76 @@ pub fn list_files(root: &Path) -> Result<Vec<String>> {
     out.sort();
     Ok(out)
 }
+
+impl Manifest {
+    /// The summary `aigd split` prints: the sessions and scenes, each split's counts, the
+    /// ratios achieved per environment, what was dropped and what was excluded.
+    pub fn summary(&self, out: &std::path::Path) -> Vec<String> {
+        let m = self;
+        let mut lines = vec![format!(
+            "{} sessions, {} scenes -> {}",
+            m.sessions.len(),
+            m.scenes.len(),
+            out.display()
+        )];
+        for (split, s) in &m.splits {
+            lines.push(format!(
+                "{split:<5} {:>8} examples {:>8} frames {:>4} sessions  LEFT {} RIGHT {} FRONT {} multi {} relabelled {}",
+                s.examples, s.frames, s.sessions, s.classes.left, s.classes.right, s.classes.front,
+                s.classes.multi, s.relabeled
+            ));
+        }
+        for (env, r) in &m.ratios {
+            let pct = |v: [f64; 3]| {
+                format!(
+                    "{:.1}/{:.1}/{:.1}",
+                    v[0] * 100.0,
+                    v[1] * 100.0,
+                    v[2] * 100.0
+                )
+            };
+            let best = match (r.best, r.best_is_exact) {
+                (Some(b), true) => {
+                    format!("best achievable {} (±{:.2} pp)", pct(b), r.best_max_dev_pp)
+                }
+                _ => format!(
+                    "best achievable ±{:.2} pp or worse (lower bound)",
+                    r.best_max_dev_pp
+                ),
+            };
+            lines.push(format!(
+                "{env}: {} groups, {} search: achieved {} % (±{:.2} pp from 60/20/20); {best}",
+                r.groups,
+                r.method,
+                pct(r.achieved),
+                r.achieved_max_dev_pp
+            ));
+        }
+        lines.push(format!(
+            "dropped: {} frames without {} frames of context{}",
+            m.dropped.no_context,
+            m.params.context_frames,
+            if m.dropped.sessions_without_video.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "; {} sessions without video",
+                    m.dropped.sessions_without_video.len()
+                )
+            }
+        ));
+        if !m.excluded.is_empty() {
+            let ids: Vec<String> = m
+                .excluded
+                .iter()
+                .map(|e| format!("{} ({})", e.session_id, e.verdict))
+                .collect();
+            lines.push(format!(
+                "excluded by verdict: {} sessions: {}",
+                m.excluded.len(),
+                ids.join(", ")
+            ));
+        }
+        lines
+    }
+}

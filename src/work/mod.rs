@@ -16,6 +16,20 @@ pub const INGEST_FILE: &str = "ingest.json";
 /// The curation verdict and its figures (schemas/qa.schema.json, docs/quality.md).
 pub const QA_FILE: &str = "qa.json";
 
+/// The 'aigd' metadata of a labels.parquet: the tool, the session, the parameters that made it
+/// (`LabelRecord` for `aigd label`, `Params` for `aigd ingest`) and the labelling report.
+pub fn label_metadata(
+    meta: &crate::session::SessionMeta,
+    params: &impl Serialize,
+    report: &crate::pipeline::LabelReport,
+) -> String {
+    serde_json::json!({
+        "tool": crate::TOOL, "session_id": meta.session_id, "scene": meta.scene,
+        "environment": meta.environment, "params": params, "report": report,
+    })
+    .to_string()
+}
+
 /// The labels.parquet files under `dirs`: a directory holding one, or a work dir whose
 /// subdirectories hold one each (sorted by name), in the order given.
 pub fn label_files(dirs: &[std::path::PathBuf]) -> crate::error::Result<Vec<std::path::PathBuf>> {
