@@ -32,11 +32,12 @@ fuzz cases="500" seed="17":
     AIGD_FUZZ_CASES={{cases}} AIGD_FUZZ_SEED={{seed}} cargo test --test fuzz -- --nocapture
 
 # Benchmarks: video ingest against ffmpeg, decoding only the needed frames on four clips, and
-# dataset assembly on 1 h and 3 h corpora (time, peak memory); see docs/performance.md
-bench runs="5": build
+# `aigd split` and `aigd validate` on 1 h, 10 h and 57 h corpora (time, peak RSS; the corpus is
+# made once, about 15 min, and cached by bench/corpus.sh); see docs/performance.md
+bench runs="5" split_runs="3": build
     bench/video.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
     bench/decode.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
-    bench/split.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
+    bench/split.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{split_runs}}
 
 # Print the label accuracy figures on synthetic sessions and the real hallway walk
 eval:

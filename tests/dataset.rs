@@ -496,6 +496,41 @@ fn validate_catches_a_deleted_frame_row_even_with_fixed_checksums() {
     assert_caught(&ds, "/camera/gray has");
 }
 
+/// validate reads a split one row group at a time: row numbers count from the file's start, not
+/// the group's, and the totals checked against the manifest are summed over every group.
+#[test]
+fn validate_reads_row_groups_and_numbers_rows_from_the_start_of_the_file() {
+    let (_t, ds) = corrupted("groups");
+    let d = ds.to_str().unwrap();
+    corrupt(&["regroup", d, "train", "examples.parquet", "7"]);
+    corrupt(&["regroup", d, "val", "frames.parquet", "5"]);
+    corrupt(&["fix-manifest", d]);
+    let (good, rep) = validate(&ds);
+    assert!(good, "{:#?}", problems(&rep));
+    let n = manifest(&ds)["splits"]["train"]["frames"].as_u64().unwrap();
+    assert!(n > 40, "{n} train frames");
+    corrupt(&["duplicate-frame-row", d, "train", "3", "16"]);
+    corrupt(&["fix-manifest", d]);
+    assert_caught(&ds, "appears twice");
+    let (_, rep) = validate(&ds);
+    let twice: Vec<&Value> = rep["violations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|v| v["problem"].as_str().unwrap().contains("appears twice"))
+        .collect();
+    assert_eq!(twice.len(), 1, "{twice:#?}");
+    assert_eq!(twice[0]["file"].as_str(), Some("train/frames.parquet"));
+    assert_eq!(twice[0]["row"].as_u64(), Some(n + 1));
+    assert_caught(
+        &ds,
+        &format!(
+            "train/frames.parquet: has {} frames; manifest.json says {n}",
+            n + 1
+        ),
+    );
+}
+
 #[test]
 fn validate_catches_a_scene_copied_into_a_second_split() {
     let (_t, ds) = corrupted("leak");

@@ -68,6 +68,19 @@ impl Sink {
     fn file(&mut self, file: &str, problem: String) {
         self.push(file, None, None, problem);
     }
+    fn new() -> Self {
+        Sink {
+            v: Vec::new(),
+            per_file: HashMap::new(),
+        }
+    }
+    /// Appends what `other` collected, as if it had been pushed here.
+    fn absorb(&mut self, other: Sink) {
+        for (f, n) in other.per_file {
+            *self.per_file.entry(f).or_default() += n;
+        }
+        self.v.extend(other.v);
+    }
 }
 
 /// What one split's examples hold, per session, for the cross-checks.
@@ -97,11 +110,81 @@ fn schema_problems(df: &DataFrame, want: &Schema) -> Vec<String> {
     out
 }
 
-fn read_parquet(path: &Path) -> std::result::Result<DataFrame, String> {
-    let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
-    crate::error::catch_panic(|| ParquetReader::new(f).finish())
-        .map_err(|p| format!("the Parquet reader failed on it: {p}"))?
-        .map_err(|e| e.to_string())
+/// Reads a Parquet file one row group at a time and hands `f` each group's rows with the 0-based
+/// index of its first row, so that memory holds one row group, not the file (a 57 h split's
+/// frames are gigabytes). A file without row groups gives `f` one empty frame, so that its
+/// schema is still checked. `f` returns false to stop reading.
+fn read_row_groups(
+    path: &Path,
+    mut f: impl FnMut(&DataFrame, u64) -> bool,
+) -> std::result::Result<(), String> {
+    let open = || std::fs::File::open(path).map_err(|e| e.to_string());
+    let guard = |r: std::result::Result<PolarsResult<DataFrame>, String>| {
+        r.map_err(|p| format!("the Parquet reader failed on it: {p}"))?
+            .map_err(|e| e.to_string())
+    };
+    let mut head = ParquetReader::new(open()?);
+    let meta = crate::error::catch_panic(|| {
+        head.schema()?;
+        head.get_metadata().cloned()
+    })
+    .map_err(|p| format!("the Parquet reader failed on it: {p}"))?
+    .map_err(|e| e.to_string())?;
+    if meta.row_groups.is_empty() {
+        let df = guard(crate::error::catch_panic(|| {
+            head.with_slice(Some((0, 0))).finish()
+        }))?;
+        f(&df, 0);
+        return Ok(());
+    }
+    let mut start = 0usize;
+    for group in &meta.row_groups {
+        let n = group.num_rows();
+        let mut r = ParquetReader::new(open()?);
+        r.set_metadata(meta.clone());
+        let df = guard(crate::error::catch_panic(|| {
+            r.with_slice(Some((start, n))).finish()
+        }))?;
+        if !f(&df, start as u64) {
+            break;
+        }
+        start += n;
+    }
+    Ok(())
+}
+
+/// A split's frame keys, (session_id, frame_index), in 8 bytes each: the session's number in
+/// the order first seen, and the frame index. Each session id is stored once.
+#[derive(Default)]
+struct FrameKeys {
+    ids: HashMap<String, u32>,
+    names: Vec<String>,
+    keys: HashSet<u64>,
+}
+
+impl FrameKeys {
+    fn key(&self, session: &str, k: u32) -> Option<u64> {
+        self.ids.get(session).map(|&n| (n as u64) << 32 | k as u64)
+    }
+    /// False when the key was already there.
+    fn insert(&mut self, session: &str, k: u32) -> bool {
+        let n = match self.ids.get(session) {
+            Some(&n) => n,
+            None => {
+                let n = self.names.len() as u32;
+                self.ids.insert(session.to_string(), n);
+                self.names.push(session.to_string());
+                n
+            }
+        };
+        self.keys.insert((n as u64) << 32 | k as u64)
+    }
+    fn contains(&self, session: &str, k: u32) -> bool {
+        self.key(session, k).is_some_and(|x| self.keys.contains(&x))
+    }
+    fn split(&self, x: u64) -> (&str, u32) {
+        (&self.names[(x >> 32) as usize], x as u32)
+    }
 }
 
 /// The dimensions in a PNG's IHDR, if `b` starts like a PNG.
@@ -240,126 +323,169 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
         .map(|s| (s.scene.as_str(), &s.splits))
         .collect();
     // What the data says, per split.
-    let mut seen_scene: BTreeMap<String, BTreeSet<Split>> = BTreeMap::new();
-    let mut seen_session: BTreeMap<String, BTreeSet<Split>> = BTreeMap::new();
-    let mut env_counts: BTreeMap<String, [u64; 3]> = BTreeMap::new();
-    let mut tallies: HashMap<(Split, String), SessionTally> = HashMap::new();
+    let mut seen = Seen::default();
 
     for split in Split::ALL {
         let ep = format!("{split}/{EXAMPLES_FILE}");
         let fp = format!("{split}/{FRAMES_FILE}");
         let want = m.splits.get(&split).cloned().unwrap_or_default();
-        // Frames first: the set every reference must land in.
-        let mut frame_keys: HashSet<(String, u32)> = HashSet::new();
-        match read_parquet(&root.join(&fp)) {
-            Err(e) => sink.file(&fp, format!("cannot be read as Parquet: {e}")),
-            Ok(df) => {
-                let probs = schema_problems(&df, &frames_schema());
-                let ok = probs.is_empty();
+        // Frames first: the set every reference must land in. What a file's pass finds is kept
+        // aside and only counted once the whole file has been read: an unreadable file yields
+        // the one "cannot be read" problem, as when it was read whole.
+        let mut frame_keys = FrameKeys::default();
+        let mut per_session: Vec<u64> = Vec::new();
+        let mut fsink = Sink::new();
+        let (mut schema_checked, mut schema_ok, mut columns_ok, mut rows) = (false, true, true, 0);
+        let px = m.params.image_size;
+        let read = read_row_groups(&root.join(&fp), |df, first| {
+            if !schema_checked {
+                schema_checked = true;
+                let probs = schema_problems(df, &frames_schema());
+                schema_ok = probs.is_empty();
                 for p in probs {
-                    sink.file(&fp, p);
+                    fsink.file(&fp, p);
                 }
-                if ok {
-                    let sid = df.column("session_id").and_then(|c| c.str().cloned());
-                    let fi = df.column("frame_index").and_then(|c| c.u32().cloned());
-                    let img = df
-                        .column("image")
-                        .and_then(|c| c.struct_().cloned())
-                        .and_then(|s| s.field_by_name("bytes"));
-                    if let (Ok(sid), Ok(fi), Ok(img)) = (sid, fi, img) {
-                        let bytes = img.binary().ok();
-                        for i in 0..df.height() {
-                            let row = Some(i as u64 + 1);
-                            let (Some(s), Some(k)) = (sid.get(i), fi.get(i)) else {
-                                sink.push(
-                                    &fp,
-                                    row,
-                                    None,
-                                    "session_id or frame_index is null".into(),
-                                );
-                                continue;
-                            };
-                            if !frame_keys.insert((s.to_string(), k)) {
-                                sink.push(&fp, row, None, format!("frame {s}/{k} appears twice"));
-                            }
-                            tallies.entry((split, s.to_string())).or_default().frames += 1;
-                            let size = bytes.as_ref().and_then(|b| b.get(i)).and_then(png_size);
-                            let px = m.params.image_size;
-                            match size {
-                                None => sink.push(
-                                    &fp,
-                                    row,
-                                    None,
-                                    format!("frame {s}/{k}: image is not a PNG"),
-                                ),
-                                Some((w, h)) if px > 0 && (w != px || h != px) => sink.push(
-                                    &fp,
-                                    row,
-                                    None,
-                                    format!("frame {s}/{k}: image is {w}×{h}, expected {px}×{px}"),
-                                ),
-                                _ => {}
-                            }
-                        }
-                        checked.frames += df.height() as u64;
-                        if df.height() as u64 != want.frames {
-                            sink.file(
-                                &fp,
-                                format!(
-                                    "has {} frames; manifest.json says {}",
-                                    df.height(),
-                                    want.frames
-                                ),
-                            );
-                        }
+            }
+            if !schema_ok {
+                return false;
+            }
+            rows += df.height() as u64;
+            let sid = df.column("session_id").and_then(|c| c.str().cloned());
+            let fi = df.column("frame_index").and_then(|c| c.u32().cloned());
+            let img = df
+                .column("image")
+                .and_then(|c| c.struct_().cloned())
+                .and_then(|s| s.field_by_name("bytes"));
+            let (Ok(sid), Ok(fi), Ok(img)) = (sid, fi, img) else {
+                columns_ok = false;
+                return true;
+            };
+            let bytes = img.binary().ok();
+            for i in 0..df.height() {
+                let row = Some(first + i as u64 + 1);
+                let (Some(s), Some(k)) = (sid.get(i), fi.get(i)) else {
+                    fsink.push(&fp, row, None, "session_id or frame_index is null".into());
+                    continue;
+                };
+                if !frame_keys.insert(s, k) {
+                    fsink.push(&fp, row, None, format!("frame {s}/{k} appears twice"));
+                }
+                let n = frame_keys.ids[s] as usize;
+                if per_session.len() <= n {
+                    per_session.resize(n + 1, 0);
+                }
+                per_session[n] += 1;
+                let size = bytes.as_ref().and_then(|b| b.get(i)).and_then(png_size);
+                match size {
+                    None => {
+                        fsink.push(&fp, row, None, format!("frame {s}/{k}: image is not a PNG"))
+                    }
+                    Some((w, h)) if px > 0 && (w != px || h != px) => fsink.push(
+                        &fp,
+                        row,
+                        None,
+                        format!("frame {s}/{k}: image is {w}×{h}, expected {px}×{px}"),
+                    ),
+                    _ => {}
+                }
+            }
+            true
+        });
+        match read {
+            Err(e) => {
+                sink.file(&fp, format!("cannot be read as Parquet: {e}"));
+                frame_keys = FrameKeys::default();
+            }
+            Ok(()) => {
+                if schema_ok && columns_ok {
+                    for (n, c) in per_session.iter().enumerate() {
+                        let id = frame_keys.names[n].clone();
+                        seen.tallies.entry((split, id)).or_default().frames += c;
+                    }
+                    checked.frames += rows;
+                    if rows != want.frames {
+                        fsink.file(
+                            &fp,
+                            format!("has {rows} frames; manifest.json says {}", want.frames),
+                        );
                     }
                 }
+                sink.absorb(fsink);
             }
         }
-        let mut used: HashSet<(String, u32)> = HashSet::new();
-        match read_parquet(&root.join(&ep)) {
-            Err(e) => sink.file(&ep, format!("cannot be read as Parquet: {e}")),
-            Ok(df) => {
-                let probs = schema_problems(&df, &examples_schema());
-                let ok = probs.is_empty();
+        // Examples, against the frames.
+        let refs = SplitRefs {
+            ep: &ep,
+            split,
+            m: &m,
+            frame_keys: &frame_keys,
+            session_split: &session_split,
+            scene_splits: &scene_splits,
+        };
+        let before = seen.clone();
+        let mut totals = ExampleTotals::default();
+        let mut esink = Sink::new();
+        let (mut schema_checked, mut schema_ok, mut columns_ok) = (false, true, true);
+        let read = read_row_groups(&root.join(&ep), |df, first| {
+            if !schema_checked {
+                schema_checked = true;
+                let probs = schema_problems(df, &examples_schema());
+                schema_ok = probs.is_empty();
                 for p in probs {
-                    sink.file(&ep, p);
-                }
-                if ok {
-                    check_examples(
-                        &df,
-                        &ep,
-                        split,
-                        &m,
-                        &frame_keys,
-                        &mut used,
-                        &session_split,
-                        &scene_splits,
-                        &mut seen_scene,
-                        &mut seen_session,
-                        &mut env_counts,
-                        &mut tallies,
-                        &mut sink,
-                        &want,
-                    );
-                    checked.examples += df.height() as u64;
+                    esink.file(&ep, p);
                 }
             }
+            if !schema_ok {
+                return false;
+            }
+            totals.rows += df.height() as u64;
+            if columns_ok {
+                columns_ok = check_examples(df, first, &refs, &mut totals, &mut seen, &mut esink);
+            }
+            true
+        });
+        match read {
+            Err(e) => {
+                sink.file(&ep, format!("cannot be read as Parquet: {e}"));
+                seen = before;
+                totals = ExampleTotals::default();
+            }
+            Ok(()) => {
+                if schema_ok {
+                    if columns_ok {
+                        examples_totals(&totals, &ep, &want, &mut esink);
+                    }
+                    checked.examples += totals.rows;
+                } else {
+                    totals = ExampleTotals::default();
+                }
+                sink.absorb(esink);
+            }
         }
-        if !frame_keys.is_empty() && !used.is_empty() {
-            let mut unused: Vec<&(String, u32)> = frame_keys.difference(&used).collect();
-            unused.sort();
-            if let Some((s, k)) = unused.first() {
+        if !frame_keys.keys.is_empty() && totals.used_any {
+            let mut unused = 0usize;
+            let mut first: Option<(&str, u32)> = None;
+            for &x in frame_keys.keys.difference(&totals.used) {
+                unused += 1;
+                let key = frame_keys.split(x);
+                if first.is_none_or(|f| key < f) {
+                    first = Some(key);
+                }
+            }
+            if let Some((s, k)) = first {
                 sink.file(
                     &fp,
-                    format!(
-                        "{} frames are used by no example, the first {s}/{k}",
-                        unused.len()
-                    ),
+                    format!("{unused} frames are used by no example, the first {s}/{k}"),
                 );
             }
         }
     }
+    let Seen {
+        scene: seen_scene,
+        session: seen_session,
+        env_counts,
+        tallies,
+    } = seen;
 
     // Disjointness.
     for (scene, splits) in &seen_scene {
@@ -461,23 +587,64 @@ fn finish(mut sink: Sink, checked: Checked) -> Report {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What the data says across the splits, for the cross-checks after them: a few entries per
+/// scene and per session, whatever the number of examples.
+#[derive(Default, Clone)]
+struct Seen {
+    scene: BTreeMap<String, BTreeSet<Split>>,
+    session: BTreeMap<String, BTreeSet<Split>>,
+    env_counts: BTreeMap<String, [u64; 3]>,
+    tallies: HashMap<(Split, String), SessionTally>,
+}
+
+/// What one split's examples are checked against.
+struct SplitRefs<'a> {
+    ep: &'a str,
+    split: Split,
+    m: &'a Manifest,
+    frame_keys: &'a FrameKeys,
+    session_split: &'a HashMap<&'a str, Split>,
+    scene_splits: &'a HashMap<&'a str, &'a Vec<Split>>,
+}
+
+/// One split's examples, summed over its row groups for the comparison with the manifest.
+#[derive(Default)]
+struct ExampleTotals {
+    rows: u64,
+    counts: BTreeMap<String, manifest::Counts>,
+    sessions_here: BTreeMap<String, BTreeSet<String>>,
+    /// The frame keys referenced that are in the frames table.
+    used: HashSet<u64>,
+    /// Whether any frame was referenced at all.
+    used_any: bool,
+}
+
+/// `map[k]`, inserted as the default when missing; allocates the key only then.
+fn entry<'a, V: Default>(map: &'a mut BTreeMap<String, V>, k: &str) -> &'a mut V {
+    if !map.contains_key(k) {
+        map.insert(k.to_string(), V::default());
+    }
+    map.get_mut(k).expect("just inserted")
+}
+
+/// Checks one row group of a split's examples, whose first row is the file's row `first + 1`.
+/// False when the columns cannot be read as their types (then no row is checked).
 fn check_examples(
     df: &DataFrame,
-    ep: &str,
-    split: Split,
-    m: &Manifest,
-    frame_keys: &HashSet<(String, u32)>,
-    used: &mut HashSet<(String, u32)>,
-    session_split: &HashMap<&str, Split>,
-    scene_splits: &HashMap<&str, &Vec<Split>>,
-    seen_scene: &mut BTreeMap<String, BTreeSet<Split>>,
-    seen_session: &mut BTreeMap<String, BTreeSet<Split>>,
-    env_counts: &mut BTreeMap<String, [u64; 3]>,
-    tallies: &mut HashMap<(Split, String), SessionTally>,
+    first: u64,
+    refs: &SplitRefs,
+    totals: &mut ExampleTotals,
+    seen: &mut Seen,
     sink: &mut Sink,
-    want: &manifest::SplitSummary,
-) {
+) -> bool {
+    let SplitRefs {
+        ep,
+        split,
+        m,
+        frame_keys,
+        session_split,
+        scene_splits,
+    } = *refs;
     let s = |n: &str| df.column(n).ok().and_then(|c| c.str().ok().cloned());
     let b = |n: &str| df.column(n).ok().and_then(|c| c.bool().ok().cloned());
     let (Some(sid), Some(scene), Some(env), Some(src)) = (
@@ -486,16 +653,16 @@ fn check_examples(
         s("environment"),
         s("label_source"),
     ) else {
-        return;
+        return false;
     };
     let (Some(l), Some(r), Some(f)) = (b("left"), b("right"), b("front")) else {
-        return;
+        return false;
     };
     let Ok(fi) = df.column("frame_index").and_then(|c| c.u32().cloned()) else {
-        return;
+        return false;
     };
     let Ok(ctx) = df.column("context").and_then(|c| c.list().cloned()) else {
-        return;
+        return false;
     };
     let intent = df.column("intent").ok().map(|c| c.is_null());
     let cint = df
@@ -503,10 +670,8 @@ fn check_examples(
         .and_then(|c| c.list().cloned())
         .ok();
     let gps = df.column("gps_lat").ok().map(|c| c.is_null());
-    let mut counts: BTreeMap<String, manifest::Counts> = BTreeMap::new();
-    let mut sessions_here: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for i in 0..df.height() {
-        let row = Some(i as u64 + 1);
+        let row = Some(first + i as u64 + 1);
         let (Some(id), Some(sc), Some(en), Some(k)) =
             (sid.get(i), scene.get(i), env.get(i), fi.get(i))
         else {
@@ -518,15 +683,12 @@ fn check_examples(
             );
             continue;
         };
-        seen_scene.entry(sc.to_string()).or_default().insert(split);
-        seen_session
-            .entry(id.to_string())
-            .or_default()
-            .insert(split);
-        sessions_here
-            .entry(en.to_string())
-            .or_default()
-            .insert(id.to_string());
+        entry(&mut seen.scene, sc).insert(split);
+        entry(&mut seen.session, id).insert(split);
+        let here = entry(&mut totals.sessions_here, en);
+        if !here.contains(id) {
+            here.insert(id.to_string());
+        }
         match session_split.get(id) {
             None => sink.push(
                 ep,
@@ -557,16 +719,17 @@ fn check_examples(
             ),
             _ => {}
         }
-        let key = (id.to_string(), k);
-        if !frame_keys.contains(&key) {
+        totals.used_any = true;
+        if !frame_keys.contains(id, k) {
             sink.push(
                 ep,
                 row,
                 Some(sc),
                 format!("frame {id}/{k} is not in {split}/{FRAMES_FILE}"),
             );
+        } else if let Some(x) = frame_keys.key(id, k) {
+            totals.used.insert(x);
         }
-        used.insert(key);
         match ctx.get_as_series(i) {
             None => sink.push(ep, row, Some(sc), "context is null".into()),
             Some(c) => {
@@ -596,8 +759,7 @@ fn check_examples(
                                     format!("context[{j}] = {x} is not before frame {k}"),
                                 );
                             }
-                            let ck = (id.to_string(), *x);
-                            if !frame_keys.contains(&ck) {
+                            if !frame_keys.contains(id, *x) {
                                 sink.push(
                                     ep,
                                     row,
@@ -606,8 +768,9 @@ fn check_examples(
                                         "context frame {id}/{x} is not in {split}/{FRAMES_FILE}"
                                     ),
                                 );
+                            } else if let Some(x) = frame_keys.key(id, *x) {
+                                totals.used.insert(x);
                             }
-                            used.insert(ck);
                         }
                     }
                 }
@@ -653,30 +816,40 @@ fn check_examples(
         if !(li || ri || fr) {
             sink.push(ep, row, Some(sc), "no label is set".into());
         }
-        let c = counts.entry(en.to_string()).or_default();
+        let c = entry(&mut totals.counts, en);
         c.examples += 1;
         c.classes.add(li, ri, fr);
         c.relabeled += (src.get(i) == Some("relabel")) as u64;
-        let t = tallies.entry((split, id.to_string())).or_default();
+        let t = seen.tallies.entry((split, id.to_string())).or_default();
         t.examples += 1;
         t.intent += has_intent as u64;
         t.gps += gps.as_ref().is_some_and(|n| n.get(i) == Some(false)) as u64;
-        env_counts.entry(en.to_string()).or_insert([0; 3])[split.index()] += 1;
+        entry(&mut seen.env_counts, en)[split.index()] += 1;
     }
+    true
+}
+
+/// A split's example totals against the manifest's summary of it.
+fn examples_totals(
+    totals: &ExampleTotals,
+    ep: &str,
+    want: &manifest::SplitSummary,
+    sink: &mut Sink,
+) {
+    let mut counts = totals.counts.clone();
     for (en, c) in &mut counts {
-        c.sessions = sessions_here.get(en).map_or(0, |s| s.len() as u64);
+        c.sessions = totals.sessions_here.get(en).map_or(0, |s| s.len() as u64);
     }
     let mut total = ClassCounts::default();
     for c in counts.values() {
         total.merge(&c.classes);
     }
-    if df.height() as u64 != want.examples {
+    if totals.rows != want.examples {
         sink.file(
             ep,
             format!(
                 "has {} examples; manifest.json says {}",
-                df.height(),
-                want.examples
+                totals.rows, want.examples
             ),
         );
     }

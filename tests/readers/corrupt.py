@@ -4,6 +4,10 @@
 usage:
   corrupt.py drop-frame-row DATASET SPLIT ROW     remove one row of SPLIT/frames.parquet
   corrupt.py copy-scene DATASET FROM TO SCENE     append FROM's examples of SCENE to TO's
+  corrupt.py regroup DATASET SPLIT FILE ROWS      rewrite SPLIT/FILE in row groups of ROWS rows
+  corrupt.py duplicate-frame-row DATASET SPLIT ROW ROWS
+                                                  append a copy of row ROW of SPLIT/frames.parquet,
+                                                  writing row groups of ROWS rows
   corrupt.py fix-manifest DATASET                 recompute every sha256 and size, so that only
                                                   the deeper checks can see the damage
 """
@@ -35,9 +39,9 @@ def read(path):
     return t.cast(pa.schema([pa.field(f.name, plain_type(f.type), f.nullable) for f in t.schema]))
 
 
-def rewrite(path, table):
+def rewrite(path, table, row_group_size=None):
     meta = pq.read_metadata(path).metadata
-    pq.write_table(table.replace_schema_metadata(meta), path)
+    pq.write_table(table.replace_schema_metadata(meta), path, row_group_size=row_group_size)
 
 
 def main(cmd, root, *args):
@@ -56,6 +60,15 @@ def main(cmd, root, *args):
         if extra.num_rows == 0:
             sys.exit(f"no examples of scene {scene!r} in {src}")
         rewrite(p, pa.concat_tables([b, extra.cast(b.schema)]))
+    elif cmd == "regroup":
+        split, name, rows = args[0], args[1], int(args[2])
+        p = os.path.join(root, split, name)
+        rewrite(p, read(p), rows)
+    elif cmd == "duplicate-frame-row":
+        split, row, rows = args[0], int(args[1]), int(args[2])
+        p = os.path.join(root, split, "frames.parquet")
+        t = read(p)
+        rewrite(p, pa.concat_tables([t, t.slice(row, 1)]), rows)
     elif cmd == "fix-manifest":
         mp = os.path.join(root, "manifest.json")
         m = json.load(open(mp))
