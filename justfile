@@ -33,7 +33,7 @@ fuzz cases="500" seed="17":
 
 # Benchmarks: video ingest against ffmpeg, decoding only the needed frames on four clips, and
 # `aigd split` and `aigd validate` on 1 h, 10 h and 57 h corpora (time, peak RSS; the corpus is
-# made once, about 15 min, and cached by bench/corpus.sh); see docs/performance.md
+# made once, 10-30 min, and cached by bench/corpus.sh); see docs/performance.md
 bench runs="5" split_runs="3": build
     bench/video.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
     bench/decode.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}

@@ -3,8 +3,9 @@
 # peak RSS at most 300 MB at 57 h).
 #   bench/split.sh AIGD_BINARY [RUNS]
 # Takes the 1 h, 10 h and 57 h corpora of bench/corpus.sh (made and cached on the first run:
-# about 15 minutes on 2 cores), then runs `aigd split` and `aigd validate` on each, interleaved
-# (split 1 h, validate 1 h, split 10 h, ..., validate 57 h), RUNS rounds (default 3). Prints
+# 16 min of CPU, so about 9 min on an idle 2-core machine; 31 min under load), then runs
+# `aigd split` and `aigd validate` on each, interleaved (split 1 h, validate 1 h, split 10 h,
+# ..., validate 57 h), RUNS rounds (default 3). Prints
 # wall-time medians (min..max), peak RSS from GNU time (median and largest), the ratios against
 # 1 h, and the load average before and after. The datasets are left in
 # ${BENCH_DIR:-/var/tmp/aigd-bench}/split/ds-{h1,h10,h57}.
