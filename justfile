@@ -26,9 +26,15 @@ install:
 test: lint
     cargo test --no-fail-fast
 
-# Mutation fuzzing of every parser and reader (tests/fuzz.rs), longer than in `just test`:
-# `just fuzz 2000 5` runs 2000 cases per target with seed 5
-fuzz cases="500" seed="17":
+# Coverage-guided fuzzing (AFL++ through cargo-afl, installed when missing) of every parser and
+# reader, in-process: `just fuzz 60` runs each target 60 s, `just fuzz 300 gpmf validate` two
+# of them; prints per target execs, corpus, edges, crashes and hangs (fuzz/run.sh)
+fuzz seconds="60" *targets:
+    fuzz/run.sh {{seconds}} {{targets}}
+
+# The uninstrumented mutation harness of CI (tests/fuzz.rs), longer than in `just test`:
+# `just fuzz-mutate 2000 5` runs 2000 cases per target with seed 5
+fuzz-mutate cases="500" seed="17":
     AIGD_FUZZ_CASES={{cases}} AIGD_FUZZ_SEED={{seed}} cargo test --test fuzz -- --nocapture
 
 # Benchmarks: video ingest against ffmpeg, decoding only the needed frames on four clips, and

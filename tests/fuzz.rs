@@ -9,10 +9,16 @@
 //!
 //! `AIGD_FUZZ_CASES` (default 16 per target) and `AIGD_FUZZ_SEED` (default 17) set the budget
 //! and the seed; each target prints both, so a failure is reproducible, and a failing case is
-//! kept under the test's temporary dir name printed with it. `just fuzz` runs 500 cases each.
+//! kept under the test's temporary dir name printed with it. `just fuzz-mutate` runs 500 cases
+//! each; `just fuzz` runs the coverage-guided AFL++ targets of fuzz/, whose minimised crashes
+//! are kept in fuzz/regressions/ and replayed here by `afl_regression_cases_pass`.
 
 mod common;
 use common::*;
+// The AFL++ targets (fuzz/src/targets.rs), for replaying their regression cases in-process.
+#[allow(dead_code)]
+#[path = "../fuzz/src/targets.rs"]
+mod targets;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -561,5 +567,46 @@ fn fuzz_split_assign_and_validate() {
             region: None,
             prepare: &prepare,
         });
+    }
+}
+
+/// Every case kept in fuzz/regressions/<target>/ (crashes AFL++ found, minimised, named after
+/// what broke) runs through the same in-process target that `just fuzz` ran, over a base
+/// directory made the same way: each must now pass the target's properties (no panic; a
+/// refusal names the file).
+#[test]
+fn afl_regression_cases_pass() {
+    let dir = root().join("fuzz/regressions");
+    let mut cases: Vec<(String, PathBuf)> = Vec::new();
+    for t in std::fs::read_dir(&dir).unwrap() {
+        let t = t.unwrap();
+        if !t.file_type().unwrap().is_dir() {
+            continue;
+        }
+        let name = t.file_name().to_string_lossy().into_owned();
+        assert!(
+            targets::TARGETS.contains(&name.as_str()),
+            "fuzz/regressions/{name}: not a fuzz target (fuzz/src/targets.rs)"
+        );
+        for c in std::fs::read_dir(t.path()).unwrap() {
+            cases.push((name.clone(), c.unwrap().path()));
+        }
+    }
+    cases.sort();
+    println!("AFL regression cases: {}", cases.len());
+    if cases.is_empty() {
+        return;
+    }
+    let base = tempfile::tempdir().unwrap();
+    targets::prepare(base.path());
+    let scratch = tempfile::tempdir().unwrap();
+    let mut harnesses = std::collections::BTreeMap::new();
+    for (t, case) in &cases {
+        let h = harnesses
+            .entry(t.clone())
+            .or_insert_with(|| targets::Harness::new(t, base.path(), &scratch.path().join(t)));
+        println!("{t}: {}", case.display());
+        let refused = h.run(&std::fs::read(case).unwrap());
+        println!("  {}", refused.as_deref().unwrap_or("accepted"));
     }
 }

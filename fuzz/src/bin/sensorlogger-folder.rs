@@ -1,0 +1,5 @@
+//! Fuzz target `sensorlogger-folder` (see fuzz/src/targets.rs), run by `just fuzz`.
+fn main() {
+    let h = aigd_fuzz::harness("sensorlogger-folder");
+    afl::fuzz_nohook!(|data: &[u8]| h.run(data));
+}
