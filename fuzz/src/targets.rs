@@ -394,11 +394,14 @@ pub fn prepare(base: &Path) {
     let street = base.join("street");
     copy_dir(&fixtures.join("synth-13"), &street);
     std::fs::remove_file(street.join("truth.csv")).unwrap();
-    // Identity quaternions on the sensors' clock, a few per second.
+    // The phone upright (90° about x, so the camera's −z axis is level), facing north, on
+    // the sensors' clock, a few rows per second. (The identity has the camera axis vertical:
+    // no heading at all.)
     let sensors = std::fs::read_to_string(street.join("sensors.csv")).unwrap();
     let mut o = String::from("time,qw,qx,qy,qz,yaw_deg\n");
     for l in sensors.lines().skip(1).step_by(10) {
-        o.push_str(&format!("{},1,0,0,0,0\n", l.split(',').next().unwrap()));
+        let t = l.split(',').next().unwrap();
+        o.push_str(&format!("{t},0.70710678,0.70710678,0,0,0\n"));
     }
     std::fs::write(street.join("orientation.csv"), o).unwrap();
 
@@ -435,12 +438,10 @@ pub fn prepare(base: &Path) {
     };
     tool("make_phyphox.py", "synth-11", &base.join("phyphox"), &[]);
     let sl = ["ios", "--standardised", "yes"];
-    tool(
-        "make_sensorlogger.py",
-        "synth-12",
-        &base.join("sensorlogger"),
-        &sl,
-    );
+    // The shortest fixture for the export (AFL mutates small inputs faster); synth-12 for
+    // the camera clip, which synth-11 has not.
+    let sl_dir = base.join("sensorlogger");
+    tool("make_sensorlogger.py", "synth-11", &sl_dir, &sl);
     let cam = [&sl[..], &["--camera", "--timed-metadata", "700"]].concat();
     tool(
         "make_sensorlogger.py",
@@ -473,11 +474,10 @@ pub fn seeds(name: &str, base: &Path) -> Vec<Vec<u8>> {
     };
     match name {
         "sensors-csv" => {
-            // The whole file, and its first 20 s (AFL mutates small inputs faster).
-            let whole = read(street.join("sensors.csv"));
-            let text = String::from_utf8(whole.clone()).unwrap();
-            let head: String = text.lines().take(2001).map(|l| format!("{l}\n")).collect();
-            vec![head.into_bytes(), whole]
+            // Its first 5 s: AFL mutates small inputs faster, and label needs 2 H = 2 s.
+            let text = String::from_utf8(read(street.join("sensors.csv"))).unwrap();
+            let head: String = text.lines().take(501).map(|l| format!("{l}\n")).collect();
+            vec![head.into_bytes()]
         }
         "session-json" | "gps-csv" | "directions-json" | "orientation-csv" => {
             let file = name.replacen('-', ".", 1);
