@@ -210,11 +210,14 @@ fn session_target(file: &'static str) {
     copy_dir(&fixture, &seed_dir);
     std::fs::remove_file(seed_dir.join("truth.csv")).unwrap();
     if file == "orientation.csv" {
-        // Identity quaternions on the sensors' clock, a few per second.
+        // An upright phone (90° about x: the camera's −z axis level) on the sensors' clock, a
+        // few rows per second. The identity quaternion, used before, has the camera axis
+        // vertical, so no row gave a heading and every case was refused.
         let sensors = std::fs::read_to_string(seed_dir.join("sensors.csv")).unwrap();
         let mut o = String::from("time,qw,qx,qy,qz,yaw_deg\n");
         for l in sensors.lines().skip(1).step_by(10) {
-            o.push_str(&format!("{},1,0,0,0,0\n", l.split(',').next().unwrap()));
+            let t = l.split(',').next().unwrap();
+            o.push_str(&format!("{t},0.70710678,0.70710678,0,0,0\n"));
         }
         std::fs::write(seed_dir.join("orientation.csv"), o).unwrap();
     }
