@@ -8,7 +8,7 @@
 # AIGD_FUZZ_OUT (seeds, corpora, crashes; default /var/tmp/aigd-fuzz; a second run resumes the
 # corpora), AIGD_FUZZ_JOBS (targets fuzzed at once, default 1), AIGD_FUZZ_MEM_MB (afl-fuzz -m,
 # default 4096), AIGD_FUZZ_TIMEOUT_MS (afl-fuzz -t: a case slower than this is a hang, default
-# 5000), AFL_OPT_LEVEL (default 1, see below).
+# 5000), AIGD_FUZZ_INSTRUMENT (aigd, the default, or all; see below).
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -29,15 +29,28 @@ if ! compgen -G "$data/$rustc_dir-*/afl.rs-$cargo_afl_version/afl/bin/afl-fuzz" 
   cargo afl config --build --force >&2
 fi
 
-# The instrumented build has its own target dir: every crate, polars and ffmpeg-next included,
-# is compiled with AFL's coverage passes. cargo-afl passes codegen-units=1 and the opt-level
-# through RUSTFLAGS; opt-level 1 instead of its default 3 roughly halves the cold build on two
-# cores, and the parsers are fast enough unoptimised. Debug assertions and overflow checks
-# are always on (cargo-afl sets them), so an overflow is a crash.
-export CARGO_TARGET_DIR="${AIGD_FUZZ_TARGET_DIR:-/var/tmp/aigd-target-fuzz}"
-export AFL_OPT_LEVEL="${AFL_OPT_LEVEL:-1}"
+# The instrumented build has its own target dir. rustc-afl.sh adds AFL++'s coverage passes
+# to aigd and this crate only; the dependencies compile as in an ordinary dev build (the
+# profiles in fuzz/Cargo.toml match aigd's), so a first run copies an ordinary build's cache
+# (CARGO_TARGET_DIR as it was, else ../target) and reuses its polars and ffmpeg-next. Debug
+# assertions and overflow checks are on in the instrumented code: an overflow is a crash.
+# AIGD_FUZZ_INSTRUMENT=all instruments every crate instead (cargo afl build: codegen-units=1
+# at AFL_OPT_LEVEL, default 1; over an hour cold on two shared cores, in $target_dir-all).
+ordinary="${CARGO_TARGET_DIR:-$PWD/../target}"
+target_dir="${AIGD_FUZZ_TARGET_DIR:-/var/tmp/aigd-target-fuzz}"
 start=$(date +%s)
-nice -n 10 cargo afl build --locked --bins >&2
+if [ "${AIGD_FUZZ_INSTRUMENT:-aigd}" = all ]; then
+  export CARGO_TARGET_DIR="$target_dir-all" AFL_OPT_LEVEL="${AFL_OPT_LEVEL:-1}"
+  nice -n 10 cargo afl build --locked --bins >&2
+else
+  export CARGO_TARGET_DIR="$target_dir"
+  if [ ! -d "$CARGO_TARGET_DIR" ] && [ -d "$ordinary/debug/deps" ]; then
+    echo "fuzz: copying the dependencies' build cache from $ordinary" >&2
+    cp -a "$ordinary" "$CARGO_TARGET_DIR"
+  fi
+  rt=$(compgen -G "$data/$rustc_dir-*/afl.rs-$cargo_afl_version/afl-llvm/afl-compiler-rt.o" | head -1)
+  RUSTC_WRAPPER="$PWD/rustc-afl.sh" AIGD_AFL_RT="$rt" nice -n 10 cargo build --locked --bins >&2
+fi
 echo "fuzz: instrumented build took $(( $(date +%s) - start )) s" >&2
 bin="$CARGO_TARGET_DIR/debug"
 

@@ -1,5 +1,7 @@
 //! Fuzz target `assign-csv` (see fuzz/src/targets.rs), run by `just fuzz`.
 fn main() {
     let h = aigd_fuzz::harness("assign-csv");
-    afl::fuzz_nohook!(|data: &[u8]| h.run(data));
+    afl::fuzz_nohook!(|data: &[u8]| {
+        h.run(data);
+    });
 }
