@@ -111,6 +111,18 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
             tr.psi.iter_mut().for_each(|p| *p -= zero);
         }
     }
+    if (t_last - start) * o.labels.fps >= u32::MAX as f64 {
+        // The frame index is a u32 (labels.parquet); the grid would overflow it.
+        return Err(Error::input(
+            Location::file(&s.dir.join("session.json")),
+            format!(
+                "video.start_time {start} is {:.0} s before the last sensor sample at {t_last}: more frames at {} fps than a frame index holds",
+                t_last - start,
+                o.labels.fps
+            ),
+            "check video.start_time against the sensor times, both in Unix seconds",
+        ));
+    }
     let mut labelled = label_grid(&tracks, start, t_last, &o.labels);
     if labelled.frames.is_empty() {
         let why = if start > t_last {

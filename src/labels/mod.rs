@@ -114,8 +114,21 @@ pub fn frame_time(start: f64, k: u32, fps: f64) -> f64 {
 /// and its window [t+H−W, t+H] lie in one heading track; the others are counted as dropped.
 pub fn label_grid(tracks: &[HeadingTrack], start: f64, end: f64, p: &LabelParams) -> Labelled {
     let mut frames = Vec::new();
-    let mut dropped = 0;
-    let mut k: u32 = 0;
+    // A frame more than H + W before the first heading sample cannot be covered: skip those
+    // at once. A video.start_time years before the sensors (found by AFL, issue 17) made this
+    // loop walk 6·10⁸ empty frames one by one.
+    let first = tracks
+        .iter()
+        .filter_map(|tr| tr.t.first().copied())
+        .fold(f64::INFINITY, f64::min);
+    let lead = p.horizon_s.abs() + p.window_s.abs() + 1.0 / p.fps;
+    let skip = ((first.min(end) - lead - start) * p.fps).floor();
+    let mut k: u32 = if skip > 0.0 {
+        skip.min(u32::MAX as f64) as u32
+    } else {
+        0
+    };
+    let mut dropped = k as usize;
     loop {
         let t = frame_time(start, k, p.fps);
         if t > end {
