@@ -247,6 +247,24 @@ mod tests {
         assert_eq!(l.frames[1].turn, Turn::Right);
     }
 
+    /// Found by AFL (issue 17, session-json): a video.start_time years before the sensors
+    /// made the grid walk every empty frame. They are skipped at once now, with the same
+    /// frames, indices and dropped count as walking them.
+    #[test]
+    fn a_video_start_long_before_the_sensors_skips_the_empty_frames_alike() {
+        let tr = ramp(20.0, 1000.0, 10.0);
+        let p = LabelParams::default();
+        let near = label_grid(std::slice::from_ref(&tr), 1000.0, 1010.0, &p);
+        // 1000 s earlier: 2000 more frames at 2 fps, none covered.
+        let far = label_grid(&[tr], 0.0, 1010.0, &p);
+        assert_eq!(far.dropped, near.dropped + 2000);
+        assert_eq!(far.frames.len(), near.frames.len());
+        for (a, b) in near.frames.iter().zip(&far.frames) {
+            assert_eq!(b.frame_index, a.frame_index + 2000);
+            assert_eq!((b.t, b.delta_deg, b.turn), (a.t, a.delta_deg, a.turn));
+        }
+    }
+
     #[test]
     fn frames_in_a_gap_are_dropped_and_indices_kept() {
         let a = ramp(0.0, 0.0, 5.0);
