@@ -286,7 +286,9 @@ pub fn parse_track(b: &[u8], t: Box4) -> Option<Track> {
     let stsz = find(&stbl, b"stsz")?;
     let fixed = be32(b, stsz.start + 4)?;
     let count = be32(b, stsz.start + 8)? as usize;
-    if fixed == 0 && count > b.len() / 4 {
+    // More samples than bytes is corrupt, as in stts; a fixed size has no table to bound the
+    // count (found by AFL, issue 17: 2.3·10⁹ samples of 6879 bytes made a 9 GB table).
+    if count > b.len() || (fixed == 0 && count > b.len() / 4) {
         return None;
     }
     let sizes: Vec<u32> = (0..count)
@@ -322,11 +324,12 @@ pub fn parse_track(b: &[u8], t: Box4) -> Option<Track> {
     let ts = timescale as f64;
     for (c, &chunk_off) in chunks.iter().enumerate() {
         let chunk_no = c as u32 + 1;
-        let per = runs
-            .iter()
-            .rev()
-            .find(|r| r.0 <= chunk_no)
-            .map_or(1, |r| r.1);
+        // The last run starting at or before this chunk (stsc is sorted by first chunk): a
+        // binary search, so that many chunks and many runs stay cheap.
+        let per = match runs.partition_point(|r| r.0 <= chunk_no) {
+            0 => 1,
+            i => runs[i - 1].1,
+        };
         let mut off = chunk_off;
         for _ in 0..per {
             if sample >= count {
