@@ -532,13 +532,13 @@ fn check_examples(
                 ep,
                 row,
                 Some(sc),
-                format!("session {id:?} is not in the manifest"),
+                format!("session {id:?} is not in {MANIFEST_FILE}"),
             ),
             Some(&s) if s != split => sink.push(
                 ep,
                 row,
                 Some(sc),
-                format!("session {id:?} belongs to {s} in the manifest"),
+                format!("session {id:?} belongs to {s} in {MANIFEST_FILE}"),
             ),
             _ => {}
         }
@@ -547,13 +547,13 @@ fn check_examples(
                 ep,
                 row,
                 Some(sc),
-                format!("scene {sc:?} is not in the manifest"),
+                format!("scene {sc:?} is not in {MANIFEST_FILE}"),
             ),
             Some(v) if !v.contains(&split) => sink.push(
                 ep,
                 row,
                 Some(sc),
-                format!("scene {sc:?} is not assigned to {split} in the manifest"),
+                format!("scene {sc:?} is not assigned to {split} in {MANIFEST_FILE}"),
             ),
             _ => {}
         }
@@ -798,6 +798,13 @@ fn check_mcap(
 ) {
     let buf = match std::fs::read(root.join(rel)) {
         Ok(b) => b,
+        // The name came from the manifest, which may be what is wrong (found by AFL, issue 17).
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return sink.file(
+                rel,
+                format!("is missing: {MANIFEST_FILE} lists it for session {session:?}"),
+            )
+        }
         Err(e) => return sink.file(rel, format!("cannot be read: {e}")),
     };
     checked.mcap_files += 1;
