@@ -89,6 +89,14 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
     }
     let segs = segments(&sn.t, MAX_GAP_S);
     let (mut tracks, hard_iron_applied) = heading_tracks(s, method, &fwd, &segs, o);
+    if method == HeadingMethod::Os && tracks.iter().all(|t| t.t.is_empty()) {
+        // Not session.json's video start, which the empty grid below would blame.
+        return Err(Error::input(
+            Location::file(&s.dir.join(crate::heading::os::FILE)),
+            "no row gives a heading: none lies within the sensors' times, or the forward axis is within 11.5° of vertical in each",
+            "check its time column (Unix seconds, as in sensors.csv) and its quaternions (qw, qx, qy, qz), or use --heading fused",
+        ));
+    }
     let start = s
         .meta
         .video
@@ -102,6 +110,18 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
             let zero = tr.at(start + k / o.labels.fps);
             tr.psi.iter_mut().for_each(|p| *p -= zero);
         }
+    }
+    if (t_last - start) * o.labels.fps >= u32::MAX as f64 {
+        // The frame index is a u32 (labels.parquet); the grid would overflow it.
+        return Err(Error::input(
+            Location::file(&s.dir.join("session.json")),
+            format!(
+                "video.start_time {start} is {:.0} s before the last sensor sample at {t_last}: more frames at {} fps than a frame index holds",
+                t_last - start,
+                o.labels.fps
+            ),
+            "check video.start_time against the sensor times, both in Unix seconds",
+        ));
     }
     let mut labelled = label_grid(&tracks, start, t_last, &o.labels);
     if labelled.frames.is_empty() {

@@ -114,8 +114,21 @@ pub fn frame_time(start: f64, k: u32, fps: f64) -> f64 {
 /// and its window [t+H−W, t+H] lie in one heading track; the others are counted as dropped.
 pub fn label_grid(tracks: &[HeadingTrack], start: f64, end: f64, p: &LabelParams) -> Labelled {
     let mut frames = Vec::new();
-    let mut dropped = 0;
-    let mut k: u32 = 0;
+    // A frame more than H + W before the first heading sample cannot be covered: skip those
+    // at once. A video.start_time years before the sensors (found by AFL, issue 17) made this
+    // loop walk 6·10⁸ empty frames one by one.
+    let first = tracks
+        .iter()
+        .filter_map(|tr| tr.t.first().copied())
+        .fold(f64::INFINITY, f64::min);
+    let lead = p.horizon_s.abs() + p.window_s.abs() + 1.0 / p.fps;
+    let skip = ((first.min(end) - lead - start) * p.fps).floor();
+    let mut k: u32 = if skip > 0.0 {
+        skip.min(u32::MAX as f64) as u32
+    } else {
+        0
+    };
+    let mut dropped = k as usize;
     loop {
         let t = frame_time(start, k, p.fps);
         if t > end {
@@ -232,6 +245,24 @@ mod tests {
         assert_eq!(l.frames[0].delta_deg, 8.0);
         assert_eq!(l.frames[1].heading_deg, 358.0);
         assert_eq!(l.frames[1].turn, Turn::Right);
+    }
+
+    /// Found by AFL (issue 17, session-json): a video.start_time years before the sensors
+    /// made the grid walk every empty frame. They are skipped at once now, with the same
+    /// frames, indices and dropped count as walking them.
+    #[test]
+    fn a_video_start_long_before_the_sensors_skips_the_empty_frames_alike() {
+        let tr = ramp(20.0, 1000.0, 10.0);
+        let p = LabelParams::default();
+        let near = label_grid(std::slice::from_ref(&tr), 1000.0, 1010.0, &p);
+        // 1000 s earlier: 2000 more frames at 2 fps, none covered.
+        let far = label_grid(&[tr], 0.0, 1010.0, &p);
+        assert_eq!(far.dropped, near.dropped + 2000);
+        assert_eq!(far.frames.len(), near.frames.len());
+        for (a, b) in near.frames.iter().zip(&far.frames) {
+            assert_eq!(b.frame_index, a.frame_index + 2000);
+            assert_eq!((b.t, b.delta_deg, b.turn), (a.t, a.delta_deg, a.turn));
+        }
     }
 
     #[test]
