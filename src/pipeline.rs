@@ -92,7 +92,7 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
     if method == HeadingMethod::Os && tracks.iter().all(|t| t.t.is_empty()) {
         // Not session.json's video start, which the empty grid below would blame.
         return Err(Error::input(
-            Location::file(&s.dir.join(crate::heading::os::FILE)),
+            Location::file(&s.dir.join(crate::session::orientation::FILE)),
             "no row gives a heading: none lies within the sensors' times, or the forward axis is within 11.5° of vertical in each",
             "check its time column (Unix seconds, as in sensors.csv) and its quaternions (qw, qx, qy, qz), or use --heading fused",
         ));
