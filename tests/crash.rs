@@ -100,17 +100,24 @@ fn crash_loop(
     let t0 = Instant::now();
     run_ok(&args(false));
     let clean_s = t0.elapsed().as_secs_f64();
+    // Kill times scale with the fastest run seen, so that a clean run slowed by a busy machine
+    // does not put most kills after the command has ended.
+    let mut fastest_s = clean_s;
     let want = tree(out);
     let want_names = names(parent);
     let mut rng = Rng(seed() ^ name.len() as u64 ^ ((name.as_bytes()[0] as u64) << 32));
     let (mut killed, mut placed) = (0, 0);
     for k in 0..kills() {
         reset();
-        let after = Duration::from_secs_f64(rng.unit() * 1.2 * clean_s);
+        let after = Duration::from_secs_f64(rng.unit() * 1.2 * fastest_s);
         killed += run_and_kill(&args(false), after) as usize;
         let force = out.exists();
         placed += force as usize;
+        let t1 = Instant::now();
         run_ok(&args(force));
+        if !force {
+            fastest_s = fastest_s.min(t1.elapsed().as_secs_f64());
+        }
         assert_eq!(
             tree(out),
             want,

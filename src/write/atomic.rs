@@ -574,6 +574,10 @@ pub fn remove_stale(parent: &Path, prefix: &str) -> usize {
             Err(_) if !suffix.is_empty() && suffix.bytes().all(|b| b.is_ascii_digit()) => {
                 !pid_alive(suffix)
             }
+            // No owner file yet: its writer was killed between making the directory and the
+            // file. The name carries the writer's host and pid (`<host>-<pid>-<random>.aigd`):
+            // gone from this host, it is stale. Otherwise (another host, an older name), wait.
+            Err(_) if tag_gone(suffix.strip_suffix(".aigd").unwrap_or(suffix)) => true,
             Err(_) => e
                 .metadata()
                 .and_then(|m| m.modified())
@@ -794,6 +798,36 @@ mod tests {
             names(root.path()),
             [legacy.file_name().unwrap().to_str().unwrap()]
         );
+    }
+
+    /// Found by tests/crash.rs in a cold CI run: a split killed between creating its temporary
+    /// directory and its owner file left `.ds.tmp-<host>-<pid>-<random>.aigd` for an hour.
+    #[test]
+    fn a_temporary_dir_killed_before_its_owner_file_is_judged_by_its_name() {
+        let root = tempfile::tempdir().unwrap();
+        let unowned = |name: &str| {
+            let d = root.path().join(name);
+            std::fs::create_dir(&d).unwrap();
+            std::fs::write(d.join(format!("{OWNER}.new")), b"").unwrap();
+            d
+        };
+        let dead = unowned(&format!(
+            ".ds.tmp-{}-{}-Ab3dE9.aigd",
+            host_tag(),
+            dead_pid()
+        ));
+        let live = unowned(&format!(
+            ".ds.tmp-{}-{}-Cd4eF0.aigd",
+            host_tag(),
+            std::process::id()
+        ));
+        let other = unowned(&format!(
+            ".ds.tmp-not{}-{}-Gh5iJ1.aigd",
+            host_tag(),
+            dead_pid()
+        ));
+        assert_eq!(remove_stale(root.path(), ".ds.tmp-"), 1);
+        assert!(!dead.exists() && live.is_dir() && other.is_dir());
     }
 
     #[test]
