@@ -146,10 +146,15 @@ pub fn apply(t: &LabelTable, id: &str, changes: &[Change], clear: bool, file: &s
         labels[i] = c.to;
         source[i] = "relabel".into();
     }
+    // The first change of each frame, for its audit entry (a lookup, not a scan per frame).
+    let mut row_of: HashMap<u32, &Change> = HashMap::new();
+    for c in changes {
+        row_of.entry(c.frame_index).or_insert(c);
+    }
     let mut audit = Vec::new();
     for (i, (new, cur)) in labels.iter().zip(&t.current).enumerate() {
         if new != cur {
-            let row = changes.iter().find(|c| c.frame_index == t.frame_index[i]);
+            let row = row_of.get(&t.frame_index[i]).copied();
             audit.push(json!({
                 "session_id": id,
                 "file": if row.is_some() { json!(file) } else { json!(null) },
