@@ -632,6 +632,7 @@ fn frame_size(s: &str) -> Result<(u32, u32), String> {
 
 fn parse_method(s: &str) -> Result<HeadingMethod, String> {
     s.parse()
+        .map_err(|e: aigd::error::UnknownName| e.to_string())
 }
 
 fn parse_env(s: &str) -> Result<Environment, String> {

@@ -157,43 +157,57 @@ fn mtime(p: &Path) -> Option<SystemTime> {
     std::fs::metadata(p).and_then(|m| m.modified()).ok()
 }
 
-/// The ingest record of `out` when it holds outputs made from these inputs with these parameters: every output newer
-/// than every input, and the same recorded parameters and tool.
+/// Why a work dir is not up to date with its session.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Stale {
+    #[error("{INGEST_FILE} is missing or unreadable")]
+    NoRecord,
+    #[error("it was made with other parameters or another aigd version")]
+    OtherParams,
+    #[error("it was made with --video-start-correction {made_with}, not {now}")]
+    OtherCorrection { made_with: f64, now: f64 },
+    #[error("its inputs were {} and are now {}", recorded.as_ref().map_or("not recorded".into(), |r| r.join(", ")), now.join(", "))]
+    OtherInputs {
+        recorded: Option<Vec<String>>,
+        now: Vec<String>,
+    },
+    /// Outputs missing (a work dir from an older aigd lacks qa.json, for one).
+    #[error("{} missing", missing.join(", "))]
+    Missing { missing: Vec<String> },
+    #[error("its inputs changed after it was made")]
+    InputsChanged,
+}
+
+/// The ingest record of `out` when it holds outputs made from these inputs with these
+/// parameters: every output newer than every input, and the same recorded parameters and tool.
 fn up_to_date(
     dir: &Path,
     meta: &SessionMeta,
     out: &Path,
     params: &Value,
     correction: f64,
-) -> std::result::Result<Value, String> {
-    let record: Value = match std::fs::read(out.join(INGEST_FILE))
+) -> std::result::Result<Value, Stale> {
+    let record: Value = std::fs::read(out.join(INGEST_FILE))
         .ok()
         .and_then(|b| serde_json::from_slice(&b).ok())
-    {
-        Some(v) => v,
-        None => return Err(format!("{} is missing or unreadable", INGEST_FILE)),
-    };
+        .ok_or(Stale::NoRecord)?;
     if record["params"] != *params || record["tool"] != crate::TOOL {
-        return Err("it was made with other parameters or another aigd version".into());
+        return Err(Stale::OtherParams);
     }
     let made_with = record["video_start_correction_s"].as_f64().unwrap_or(0.0);
     if made_with != correction {
-        return Err(format!(
-            "it was made with --video-start-correction {made_with}, not {correction}"
-        ));
+        return Err(Stale::OtherCorrection {
+            made_with,
+            now: correction,
+        });
     }
-    let inputs: Vec<PathBuf> = input_files(dir, meta)
-        .into_iter()
-        .map(|n| dir.join(n))
-        .collect();
     let names: Vec<String> = input_files(dir, meta);
     let recorded: Option<Vec<String>> = serde_json::from_value(record["inputs"].clone()).ok();
     if recorded.as_ref() != Some(&names) {
-        return Err(format!(
-            "its inputs were {} and are now {}",
-            recorded.map_or("not recorded".into(), |r| r.join(", ")),
-            names.join(", ")
-        ));
+        return Err(Stale::OtherInputs {
+            recorded,
+            now: names,
+        });
     }
     let mut outputs = vec![
         out.join(LABELS_FILE),
@@ -203,21 +217,19 @@ fn up_to_date(
     if meta.video.is_some() {
         outputs.push(out.join(FRAMES_FILE));
     }
-    let newest_in = inputs.iter().filter_map(|p| mtime(p)).max();
+    let newest_in = names.iter().filter_map(|n| mtime(&dir.join(n))).max();
     let missing: Vec<String> = outputs
         .iter()
         .filter(|p| mtime(p).is_none())
         .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
         .collect();
     if !missing.is_empty() {
-        // A work dir from an older aigd lacks qa.json, for one.
-        return Err(format!("{} missing", missing.join(", ")));
+        return Err(Stale::Missing { missing });
     }
     let oldest_out = outputs.iter().filter_map(|p| mtime(p)).min();
     match (newest_in, oldest_out) {
         (Some(i), Some(o)) if o >= i => Ok(record),
-        (_, None) => Err("its outputs are missing".into()),
-        _ => Err("its inputs changed after it was made".into()),
+        _ => Err(Stale::InputsChanged),
     }
 }
 
@@ -389,10 +401,8 @@ pub fn ingest_session(
     );
     let label_meta = crate::work::label_metadata(&meta, &params, &label_report);
     let source = label_report.heading_source.to_string();
-    let mut df = labels_frame(&id, &source, &kept).map_err(|e| Error::Write {
-        path: tmp.join(LABELS_FILE),
-        message: e.to_string(),
-    })?;
+    let mut df =
+        labels_frame(&id, &source, &kept).map_err(|e| Error::write(&tmp.join(LABELS_FILE), e))?;
     write_parquet(
         &tmp.join(LABELS_FILE),
         true,
@@ -512,4 +522,46 @@ fn write_record(
     text.push('\n');
     let p = tmp.join(INGEST_FILE);
     std::fs::write(&p, text).map_err(|e| Error::io(&p, e))
+}
+
+/// What [`ingest_all`] tells its caller as it goes (for a progress bar and warnings).
+pub enum Progress<'a> {
+    /// A thread took the session in this directory.
+    Started(&'a Path),
+    /// The session in this directory is done, or failed.
+    Finished(&'a Path, &'a Result<IngestReport>),
+}
+
+/// Ingests `sessions` into `work` with `jobs` threads, each taking the next session not yet
+/// taken, so that a long session does not hold up the others. The results are in the order of
+/// `sessions`; a session that fails does not stop the rest.
+pub fn ingest_all(
+    sessions: &[PathBuf],
+    work: &Path,
+    o: &IngestOptions,
+    force: bool,
+    jobs: usize,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Vec<Result<IngestReport>> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: std::sync::Mutex<Vec<Option<Result<IngestReport>>>> =
+        std::sync::Mutex::new(sessions.iter().map(|_| None).collect());
+    std::thread::scope(|s| {
+        for _ in 0..jobs.min(sessions.len()).max(1) {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                let Some(dir) = sessions.get(i) else { break };
+                progress(Progress::Started(dir));
+                let r = ingest_session(dir, work, o, force);
+                progress(Progress::Finished(dir, &r));
+                results.lock().expect("no thread panicked holding it")[i] = Some(r);
+            });
+        }
+    });
+    results
+        .into_inner()
+        .expect("no thread panicked holding it")
+        .into_iter()
+        .map(|r| r.expect("every session ran"))
+        .collect()
 }

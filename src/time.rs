@@ -56,6 +56,12 @@ pub fn from_ns(ns: i64) -> Option<f64> {
     plausible(t).then_some(t)
 }
 
+/// Unix seconds as nanoseconds since the epoch, to the microsecond (the precision f64 keeps at
+/// today's times), for the `timestamp` columns: `from_ns(to_ns(t)) == t` to the microsecond.
+pub fn to_ns(t: f64) -> i64 {
+    (t * 1e6).round() as i64 * 1000
+}
+
 /// Milliseconds since the epoch as Unix seconds, when plausible.
 pub fn from_ms(ms: u64) -> Option<f64> {
     let t = ms as f64 / 1e3;
@@ -96,6 +102,14 @@ pub fn show(t: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn to_ns_keeps_the_microsecond_and_round_trips() {
+        assert_eq!(to_ns(1_700_000_000.5), 1_700_000_000_500_000_000);
+        assert_eq!(to_ns(1_700_000_000.123_456_2), 1_700_000_000_123_456_000);
+        let t = 1_723_456_789.250_001;
+        assert_eq!(from_ns(to_ns(t)), Some(1_723_456_789.250_001));
+    }
 
     #[test]
     fn numbers_and_rfc3339_parse_to_the_same_unix_seconds() {

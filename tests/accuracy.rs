@@ -170,7 +170,7 @@ fn hallway_session(dir: &Path) -> std::path::PathBuf {
         import: None,
         start_time_known: None,
     };
-    let csv = aigd::write::session::sensors_csv_of(&s);
+    let csv = aigd::session::sensors_csv_of(&s);
     let sd = dir.join("hallway");
     aigd::write::session::write_session_dir(
         &sd,

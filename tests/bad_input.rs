@@ -342,7 +342,7 @@ fn session_json_that_fails_the_schema() {
         ),
         (
             r#"{"format": "aigd-session/1", "session_id": "a", "scene": "s", "environment": "indoor", "forward_axis": "z"}"#,
-            &["axis \"z\" must be one of +x -x +y -y +z -z"],
+            &["axis \"z\" is not one of +x, -x, +y, -y, +z, -z"],
         ),
         (
             r#"{"format": "aigd-session/1", "session_id": "a/../b", "scene": "s", "environment": "indoor"}"#,

@@ -459,3 +459,22 @@ fn editing_gps_directions_or_orientation_makes_the_work_dir_out_of_date() {
     let e = stale("orientation.csv added");
     assert!(e.contains("orientation.csv"), "{e}");
 }
+
+/// The library's errors show their source (the OS error) in their own message; the binary
+/// printed it twice ("... (os error 2): No such file ... (os error 2)") by appending the cause
+/// chain as well.
+#[test]
+fn a_missing_session_names_the_file_and_its_cause_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nowhere");
+    let o = run(&[
+        "label",
+        missing.to_str().unwrap(),
+        "-o",
+        dir.path().join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("nowhere/session.json"), "{e}");
+    assert_eq!(e.matches("os error 2").count(), 1, "{e}");
+}

@@ -335,7 +335,8 @@ fn pins_from_assign_are_kept_and_bad_pins_are_listed() {
     assert_eq!(o.status.code(), Some(1));
     let e = stderr(&o);
     assert!(
-        e.contains("pins.csv:2:2") && e.contains("\"testing\" is not a split"),
+        e.contains("pins.csv:2:2")
+            && e.contains("split \"testing\" is not one of train, val, test"),
         "{e}"
     );
     assert!(

@@ -1,42 +1,80 @@
 use crate::cli::IngestArgs;
-use aigd::ingest::{in_shard, ingest_session, IngestOptions, IngestReport};
+use aigd::ingest::{in_shard, ingest_all, IngestOptions, IngestReport, Progress};
 use aigd::shard::Shard;
 use aigd::video::{Fit, SampleOptions};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
-    let shard = match (a.shard, a.shard_from_env) {
+    if a.video_start_correction.is_some() && a.sessions.len() != 1 {
+        anyhow::bail!(
+            "--video-start-correction is one session's correction: give exactly one session, not {}",
+            a.sessions.len()
+        );
+    }
+    let shard = shard(a)?;
+    let sessions = sessions(a, shard.as_ref());
+    let opts = options(a, shard);
+    let jobs = a.jobs.map(usize::from).unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let bar = bar(sessions.len());
+    let results = ingest_all(&sessions, &a.out_dir, &opts, a.force, jobs, &|p| match p {
+        Progress::Started(dir) => bar.set_message(dir.display().to_string()),
+        Progress::Finished(_, r) => {
+            bar.suspend(|| match r {
+                Ok(rep) => {
+                    for w in &rep.warnings {
+                        eprintln!("warning: {}: {w}", rep.session_id);
+                    }
+                }
+                Err(e) => eprintln!("error: {e}"),
+            });
+            bar.inc(1);
+        }
+    });
+    bar.finish_and_clear();
+    report(a, &sessions, &results, shard)
+}
+
+/// The shard to take: `--shard`, or resolved from the environment by `--shard-from-env`.
+fn shard(a: &IngestArgs) -> anyhow::Result<Option<Shard>> {
+    Ok(match (a.shard, a.shard_from_env) {
         (Some(s), _) => Some(s),
         (None, true) => Some(
             Shard::from_env(|k| std::env::var(k).ok(), a.shard_count)
                 .map_err(|e| anyhow::anyhow!("--shard-from-env: {e}"))?,
         ),
         (None, false) => None,
+    })
+}
+
+/// The sessions given, or those of the shard, saying on stderr which shard took how many.
+fn sessions(a: &IngestArgs, shard: Option<&Shard>) -> Vec<PathBuf> {
+    let Some(s) = shard else {
+        return a.sessions.clone();
     };
-    let sessions: Vec<PathBuf> = match &shard {
-        None => a.sessions.clone(),
-        Some(s) => {
-            let taken: Vec<PathBuf> = a
-                .sessions
-                .iter()
-                .filter(|d| in_shard(d, Some(s)))
-                .cloned()
-                .collect();
-            eprintln!(
-                "aigd ingest: {}: {} of {} sessions",
-                s.describe(),
-                taken.len(),
-                a.sessions.len()
-            );
-            taken
-        }
-    };
-    let opts = IngestOptions {
+    let taken: Vec<PathBuf> = a
+        .sessions
+        .iter()
+        .filter(|d| in_shard(d, Some(s)))
+        .cloned()
+        .collect();
+    eprintln!(
+        "aigd ingest: {}: {} of {} sessions",
+        s.describe(),
+        taken.len(),
+        a.sessions.len()
+    );
+    taken
+}
+
+fn options(a: &IngestArgs, shard: Option<Shard>) -> IngestOptions {
+    IngestOptions {
         label: a.params.options(),
         checks: a.params.checks(),
         video: SampleOptions {
@@ -49,66 +87,39 @@ pub fn run(a: &IngestArgs) -> anyhow::Result<bool> {
         no_sync: a.no_sync,
         shard,
         ..IngestOptions::default()
-    };
-    if a.video_start_correction.is_some() && a.sessions.len() != 1 {
-        anyhow::bail!(
-            "--video-start-correction is one session's correction: give exactly one session, not {}",
-            a.sessions.len()
-        );
     }
-    let jobs = a.jobs.map(usize::from).unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
+}
+
+/// A progress bar on a terminal, hidden otherwise.
+fn bar(sessions: usize) -> ProgressBar {
     let bar = if std::io::stderr().is_terminal() {
-        ProgressBar::with_draw_target(Some(sessions.len() as u64), ProgressDrawTarget::stderr())
+        ProgressBar::with_draw_target(Some(sessions as u64), ProgressDrawTarget::stderr())
     } else {
         ProgressBar::hidden()
     };
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} sessions {elapsed} {msg}").unwrap(),
     );
+    bar
+}
 
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<IngestReport, String>>>> =
-        Mutex::new(vec![None; sessions.len()]);
-    std::thread::scope(|s| {
-        for _ in 0..jobs.min(sessions.len()).max(1) {
-            s.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::SeqCst);
-                let Some(dir) = sessions.get(i) else { break };
-                bar.set_message(dir.display().to_string());
-                let r = ingest_session(dir, &a.out_dir, &opts, a.force).map_err(|e| e.to_string());
-                bar.suspend(|| match &r {
-                    Ok(rep) => {
-                        for w in &rep.warnings {
-                            eprintln!("warning: {}: {w}", rep.session_id);
-                        }
-                    }
-                    Err(e) => eprintln!("error: {e}"),
-                });
-                results.lock().unwrap()[i] = Some(r);
-                bar.inc(1);
-            });
-        }
-    });
-    bar.finish_and_clear();
-
-    let results: Vec<_> = results
-        .into_inner()
-        .unwrap()
-        .into_iter()
-        .map(|r| r.expect("every session ran"))
-        .collect();
+/// One JSON object, or a line per session done; true when none failed.
+fn report(
+    a: &IngestArgs,
+    sessions: &[PathBuf],
+    results: &[aigd::Result<IngestReport>],
+    shard: Option<Shard>,
+) -> anyhow::Result<bool> {
     let failed = results.iter().filter(|r| r.is_err()).count();
     if a.json {
         let reports: Vec<_> = results
             .iter()
-            .zip(&sessions)
+            .zip(sessions)
             .map(|(r, dir)| match r {
                 Ok(rep) => serde_json::to_value(rep).unwrap(),
-                Err(e) => json!({ "session_dir": dir, "status": "error", "error": e }),
+                Err(e) => {
+                    json!({ "session_dir": dir, "status": "error", "error": e.to_string() })
+                }
             })
             .collect();
         super::emit(&json!({ "sessions": reports, "failed": failed, "shard": shard, "given": a.sessions.len() }).to_string())?;

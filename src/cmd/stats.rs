@@ -8,10 +8,7 @@ pub fn run(a: &StatsArgs) -> anyhow::Result<()> {
         let img = plot(&s);
         write_atomic(p, a.force, |w| {
             img.write_to(w, image::ImageFormat::Png)
-                .map_err(|e| aigd::Error::Write {
-                    path: p.clone(),
-                    message: e.to_string(),
-                })
+                .map_err(|e| aigd::Error::write(p, e))
         })?;
     }
     if a.json {

@@ -312,10 +312,7 @@ fn prepare(
         classes.add(r.left, r.right, r.front);
         relabeled += (r.label_source == "relabel") as u64;
     }
-    let examples = examples_frame(&s, &ex).map_err(|e| Error::Write {
-        path: mcap_path.to_path_buf(),
-        message: e.to_string(),
-    })?;
+    let examples = examples_frame(&s, &ex).map_err(|e| Error::write(mcap_path, e))?;
     Ok(Prepared {
         entry: SessionEntry {
             session_id: s.session_id.clone(),
@@ -355,10 +352,7 @@ fn batched(
         )])))
         .set_parallel(false)
         .batched(schema)
-        .map_err(|e| Error::Write {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
+        .map_err(|e| Error::write(path, e))
 }
 
 /// Rows per Parquet row group of the frames table (≈ 2–5 MB of PNG).
@@ -376,8 +370,39 @@ pub struct SplitReport {
 /// Builds the dataset at `out`.
 pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<SplitReport> {
     crate::write::atomic::check_new(out, o.force)?;
-    let jobs = o.jobs.max(1);
-    let scanned: Vec<Scanned> = par_map(dirs, jobs, |d| scan(d, o.pad))
+    let scan = scan_all(dirs, o)?;
+    let key = |s: &Scanned| match o.group {
+        Grouping::Scene => s.scene.clone(),
+        Grouping::Session => s.session_id.clone(),
+    };
+    let known: BTreeSet<String> = scan.sessions.iter().map(key).collect();
+    let pins = match &o.assign {
+        Some(p) => read_pins(p, o.group, &known)?,
+        None => BTreeMap::new(),
+    };
+    let mut warnings = scan.warnings.clone();
+    let (split_of, ratios) = plan(&scan.sessions, &key, &pins, o.seed, &mut warnings);
+    let params = manifest_params(&scan.sessions[0], o, pins.len())?;
+    let manifest = write_dataset(out, o, &scan, &split_of, &key, &pins, params, ratios)?;
+    Ok(SplitReport { manifest, warnings })
+}
+
+/// The sessions a split takes, in session order, and what it left out and why.
+struct Scan {
+    /// Sessions with frames, not excluded, sorted by session id.
+    sessions: Vec<Scanned>,
+    /// Sessions without frames.parquet (no video), sorted.
+    without: Vec<String>,
+    excluded: Vec<ExcludedSession>,
+    /// A line for each session left out.
+    warnings: Vec<String>,
+}
+
+/// Scans the work dirs in parallel, then checks them as a whole: each session once, the
+/// verdict exclusion, at least one session with frames, one set of parameters, one environment
+/// per scene.
+fn scan_all(dirs: &[PathBuf], o: &SplitOptions) -> Result<Scan> {
+    let scanned: Vec<Scanned> = par_map(dirs, o.jobs.max(1), |d| scan(d, o.pad))
         .into_iter()
         .collect::<Result<_>>()?;
     let mut seen: HashMap<&str, &Path> = HashMap::new();
@@ -433,7 +458,6 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<S
         ));
     }
     check_params(&sessions)?;
-    // A scene belongs to one environment.
     let mut scene_env: BTreeMap<&str, &str> = BTreeMap::new();
     for s in &sessions {
         if let Some(e) = scene_env.insert(&s.scene, &s.environment) {
@@ -446,17 +470,23 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<S
             }
         }
     }
-    let key = |s: &Scanned| match o.group {
-        Grouping::Scene => s.scene.clone(),
-        Grouping::Session => s.session_id.clone(),
-    };
-    let known: BTreeSet<String> = sessions.iter().map(key).collect();
-    let pins = match &o.assign {
-        Some(p) => read_pins(p, o.group, &known)?,
-        None => BTreeMap::new(),
-    };
+    Ok(Scan {
+        sessions,
+        without,
+        excluded,
+        warnings,
+    })
+}
 
-    // Search per environment.
+/// The split of each group (scene or session), searched per environment, and the ratios
+/// reached; a warning for a split left empty.
+fn plan(
+    sessions: &[Scanned],
+    key: &dyn Fn(&Scanned) -> String,
+    pins: &BTreeMap<String, Split>,
+    seed: u64,
+    warnings: &mut Vec<String>,
+) -> (BTreeMap<String, Split>, BTreeMap<String, RatioReport>) {
     let mut split_of: BTreeMap<String, Split> = BTreeMap::new();
     let mut ratios = BTreeMap::new();
     let envs: BTreeSet<&str> = sessions.iter().map(|s| s.environment.as_str()).collect();
@@ -473,7 +503,7 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<S
                 pin: pins.get(k).copied(),
             })
             .collect();
-        let a = assign(&groups, o.seed);
+        let a = assign(&groups, seed);
         for (g, s) in groups.iter().zip(&a.splits) {
             split_of.insert(g.key.clone(), *s);
         }
@@ -502,15 +532,26 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<S
             },
         );
     }
+    (split_of, ratios)
+}
 
-    let params_src = &sessions[0].params;
-    let params = Params {
-        horizon_s: params_src["horizon_s"].as_f64().unwrap_or(f64::NAN),
-        window_s: params_src["window_s"].as_f64().unwrap_or(f64::NAN),
-        threshold_deg: params_src["threshold_deg"].as_f64().unwrap_or(f64::NAN),
-        fps: params_src["fps"].as_f64().unwrap_or(2.0),
-        heading: params_src["heading"].as_str().unwrap_or("").to_string(),
-        image_size: params_src["image_size"].as_u64().unwrap_or(0) as u32,
+/// The manifest's parameters: the ingest parameters every session shares (read from the first,
+/// typed, without defaults) and the split's own.
+fn manifest_params(first: &Scanned, o: &SplitOptions, pins: usize) -> Result<Params> {
+    let p: crate::work::Params = serde_json::from_value(first.params.clone()).map_err(|e| {
+        Error::input(
+            Location::file(&labels_path(&first.dir)),
+            format!("the aigd metadata's params are not those aigd ingest records: {e}"),
+            "ingest the session again with this aigd (aigd ingest --force)",
+        )
+    })?;
+    Ok(Params {
+        horizon_s: p.label.horizon_s,
+        window_s: p.label.window_s,
+        threshold_deg: p.label.threshold_deg,
+        fps: p.label.fps,
+        heading: p.label.heading.to_string(),
+        image_size: p.image_size,
         context_frames: CONTEXT,
         pad: o.pad,
         seed: o.seed,
@@ -520,17 +561,39 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<S
             .as_ref()
             .and_then(|p| p.file_name())
             .map(|n| n.to_string_lossy().into_owned()),
-        pins: pins.len(),
+        pins,
         exclude_verdict: o.exclude_verdict,
-    };
+    })
+}
 
+/// Writes the dataset into a temporary directory beside `out`: each split's tables and MCAP
+/// files, the card, and last the manifest with every file's sha256; then renames it into place.
+#[allow(clippy::too_many_arguments)]
+fn write_dataset(
+    out: &Path,
+    o: &SplitOptions,
+    scan: &Scan,
+    split_of: &BTreeMap<String, Split>,
+    key: &dyn Fn(&Scanned) -> String,
+    pins: &BTreeMap<String, Split>,
+    params: Params,
+    ratios: BTreeMap<String, RatioReport>,
+) -> Result<Manifest> {
     let dir_writer = DirWriter::create(out, o.force)?;
     let tmp = dir_writer.path();
     let mut splits = BTreeMap::new();
     let mut entries = Vec::new();
     for split in Split::ALL {
-        let (summary, mut es) =
-            write_split(tmp, split, &sessions, &split_of, &key, &params, o.pad, jobs)?;
+        let (summary, mut es) = write_split(
+            tmp,
+            split,
+            &scan.sessions,
+            split_of,
+            key,
+            &params,
+            o.pad,
+            o.jobs.max(1),
+        )?;
         splits.insert(split, summary);
         entries.append(&mut es);
     }
@@ -564,10 +627,10 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<S
         ratios,
         splits,
         dropped: Dropped {
-            no_context: sessions.iter().map(|s| s.dropped).sum(),
-            sessions_without_video: without.clone(),
+            no_context: scan.sessions.iter().map(|s| s.dropped).sum(),
+            sessions_without_video: scan.without.clone(),
         },
-        excluded: excluded.clone(),
+        excluded: scan.excluded.clone(),
         files: Vec::new(),
     };
     let card = super::card::dataset_card(&m);
@@ -586,10 +649,7 @@ pub fn split_dataset(dirs: &[PathBuf], out: &Path, o: &SplitOptions) -> Result<S
     let mp = tmp.join(MANIFEST_FILE);
     std::fs::write(&mp, text).map_err(|e| Error::io(&mp, e))?;
     dir_writer.commit()?;
-    Ok(SplitReport {
-        manifest: m,
-        warnings,
-    })
+    Ok(m)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -615,10 +675,7 @@ fn write_split(
     let fp = dir.join(FRAMES_FILE);
     let mut ew = batched(&ep, &examples_schema(), &meta, true)?;
     let mut fw = batched(&fp, &frames_schema(), &meta, false)?;
-    let werr = |p: &Path, e: PolarsError| Error::Write {
-        path: p.to_path_buf(),
-        message: e.to_string(),
-    };
+    let werr = |p: &Path, e: PolarsError| Error::write(p, e);
     let mut summary = SplitSummary::default();
     let mut entries = Vec::new();
     for chunk in mine.chunks(jobs) {

@@ -6,7 +6,7 @@ use super::examples::examples_schema;
 use super::manifest::Manifest;
 use super::{Split, EXAMPLES_FILE, FRAMES_FILE};
 use crate::write::parquet::frames_schema;
-use polars::prelude::{DataType, Schema};
+use polars::prelude::{DataType, Schema, TimeUnit};
 use std::fmt::Write as _;
 
 /// Appends the Hugging Face `datasets` type of a column (a struct is the Image layout); lists
@@ -26,6 +26,10 @@ fn hf_type(d: &DataType, indent: usize, out: &mut String) {
         DataType::Float32 => out.push_str("float32"),
         DataType::Float64 => out.push_str("float64"),
         DataType::Boolean => out.push_str("bool"),
+        // The UTC timestamp column (write::parquet::timestamp_type), as `datasets` spells it.
+        DataType::Datetime(TimeUnit::Nanoseconds, Some(tz)) => {
+            let _ = write!(out, "timestamp[ns, tz={tz}]");
+        }
         other => unreachable!("no Hugging Face type for {other}"),
     }
 }

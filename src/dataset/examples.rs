@@ -3,7 +3,7 @@
 
 use super::CONTEXT;
 use crate::error::{Error, Location, Result};
-use crate::write::parquet::aigd_metadata;
+use crate::write::parquet::{aigd_metadata, timestamp_column, timestamp_type, TIMESTAMP};
 use polars::prelude::*;
 use std::path::Path;
 
@@ -216,6 +216,7 @@ pub fn examples_schema() -> Schema {
         Field::new("environment".into(), DataType::String),
         Field::new("frame_index".into(), DataType::UInt32),
         Field::new("t".into(), DataType::Float64),
+        Field::new(TIMESTAMP.into(), timestamp_type()),
         Field::new("left".into(), DataType::Boolean),
         Field::new("right".into(), DataType::Boolean),
         Field::new("front".into(), DataType::Boolean),
@@ -289,6 +290,7 @@ pub fn examples_frame(s: &SessionLabels, examples: &[Example]) -> PolarsResult<D
                 rows.iter().map(|r| r.frame_index).collect::<Vec<u32>>(),
             ),
             Column::new("t".into(), rows.iter().map(|r| r.t).collect::<Vec<f64>>()),
+            timestamp_column(&rows.iter().map(|r| r.t).collect::<Vec<f64>>()),
             Column::new("left".into(), b(|r| r.left)),
             Column::new("right".into(), b(|r| r.right)),
             Column::new("front".into(), b(|r| r.front)),

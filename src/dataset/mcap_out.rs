@@ -58,10 +58,7 @@ pub fn write_session_mcap(
     examples: &[Example],
     frames: &[GrayFrame],
 ) -> Result<McapCounts> {
-    let werr = |e: mcap::McapError| Error::Write {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
+    let werr = |e: mcap::McapError| Error::write(path, e);
     let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
     let mut w = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))

@@ -53,13 +53,17 @@ impl fmt::Display for Split {
 }
 
 impl std::str::FromStr for Split {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Split, String> {
+    type Err = crate::error::UnknownName;
+    fn from_str(s: &str) -> Result<Split, Self::Err> {
         match s {
             "train" => Ok(Split::Train),
             "val" => Ok(Split::Val),
             "test" => Ok(Split::Test),
-            _ => Err(format!("{s:?} is not a split; expected train, val or test")),
+            _ => Err(crate::error::UnknownName::new(
+                "split",
+                s,
+                &["train", "val", "test"],
+            )),
         }
     }
 }

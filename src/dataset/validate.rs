@@ -5,6 +5,7 @@ use super::examples::examples_schema;
 use super::manifest::{hash_file, list_files, Manifest};
 use super::mcap_out::{TOPIC_CAMERA, TOPIC_GPS, TOPIC_INTENT, TOPIC_LABELS};
 use super::*;
+use crate::error::Panicked;
 use crate::write::parquet::frames_schema;
 use foxglove::schemas::RawImage;
 use foxglove::Decode;
@@ -44,6 +45,7 @@ pub struct Report {
 /// At most this many row-level problems per file are listed; the rest are counted.
 const ROW_LIMIT: usize = 50;
 
+#[derive(Default)]
 struct Sink {
     v: Vec<Violation>,
     per_file: HashMap<String, usize>,
@@ -110,6 +112,17 @@ fn schema_problems(df: &DataFrame, want: &Schema) -> Vec<String> {
     out
 }
 
+/// Why a Parquet file could not be read row group by row group.
+#[derive(Debug, thiserror::Error)]
+enum GroupReadError {
+    #[error("{0}")]
+    Open(std::io::Error),
+    #[error("the Parquet reader failed on it: {0}")]
+    Panicked(Panicked),
+    #[error("{0}")]
+    Parquet(polars::error::PolarsError),
+}
+
 /// Reads a Parquet file one row group at a time and hands `f` each group's rows with the 0-based
 /// index of its first row, so that memory holds one row group, not the file (a 57 h split's
 /// frames are gigabytes). A file without row groups gives `f` one empty frame, so that its
@@ -117,19 +130,19 @@ fn schema_problems(df: &DataFrame, want: &Schema) -> Vec<String> {
 fn read_row_groups(
     path: &Path,
     mut f: impl FnMut(&DataFrame, u64) -> bool,
-) -> std::result::Result<(), String> {
-    let open = || std::fs::File::open(path).map_err(|e| e.to_string());
-    let guard = |r: std::result::Result<PolarsResult<DataFrame>, String>| {
-        r.map_err(|p| format!("the Parquet reader failed on it: {p}"))?
-            .map_err(|e| e.to_string())
+) -> std::result::Result<(), GroupReadError> {
+    let open = || std::fs::File::open(path).map_err(GroupReadError::Open);
+    let guard = |r: std::result::Result<PolarsResult<DataFrame>, Panicked>| {
+        r.map_err(GroupReadError::Panicked)?
+            .map_err(GroupReadError::Parquet)
     };
     let mut head = ParquetReader::new(open()?);
     let meta = crate::error::catch_panic(|| {
         head.schema()?;
         head.get_metadata().cloned()
     })
-    .map_err(|p| format!("the Parquet reader failed on it: {p}"))?
-    .map_err(|e| e.to_string())?;
+    .map_err(GroupReadError::Panicked)?
+    .map_err(GroupReadError::Parquet)?;
     if meta.row_groups.is_empty() {
         let df = guard(crate::error::catch_panic(|| {
             head.with_slice(Some((0, 0))).finish()
@@ -257,61 +270,25 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
             "give the DATASET_DIR that aigd split wrote",
         ));
     }
-    let mut sink = Sink {
-        v: Vec::new(),
-        per_file: HashMap::new(),
-    };
-    let mut checked = Checked::default();
+    let mut t = Tally::default();
     let m: Manifest = match std::fs::read(root.join(MANIFEST_FILE))
         .map_err(|e| e.to_string())
         .and_then(|b| serde_json::from_slice(&b).map_err(|e| e.to_string()))
     {
         Ok(m) => m,
         Err(e) => {
-            sink.file(MANIFEST_FILE, format!("cannot be read: {e}"));
-            return Ok(finish(sink, checked));
+            t.sink.file(MANIFEST_FILE, format!("cannot be read: {e}"));
+            return Ok(finish(t.sink, t.checked));
         }
     };
     if m.format != FORMAT {
-        sink.file(
+        t.sink.file(
             MANIFEST_FILE,
             format!("format is {:?}, expected {FORMAT:?}", m.format),
         );
     }
-
-    // Files and checksums.
-    let listed: BTreeMap<&str, &manifest::FileEntry> =
-        m.files.iter().map(|f| (f.path.as_str(), f)).collect();
-    let present = list_files(root)?;
-    for rel in &present {
-        if rel != MANIFEST_FILE && !listed.contains_key(rel.as_str()) {
-            sink.file(rel, "is not listed in manifest.json".into());
-        }
-    }
-    let present: BTreeSet<&str> = present.iter().map(|s| s.as_str()).collect();
-    for f in &m.files {
-        checked.files += 1;
-        if !present.contains(f.path.as_str()) {
-            sink.file(&f.path, "is listed in manifest.json but missing".into());
-            continue;
-        }
-        let (sha, bytes) = hash_file(&root.join(&f.path))?;
-        if bytes != f.bytes {
-            sink.file(
-                &f.path,
-                format!("is {bytes} bytes; manifest.json says {}", f.bytes),
-            );
-        }
-        if sha != f.sha256 {
-            sink.file(
-                &f.path,
-                format!("sha256 is {sha}; manifest.json says {}", f.sha256),
-            );
-        }
-    }
-
-    check_exclusions(&m, &mut sink);
-
+    check_files(root, &m, &mut t)?;
+    check_exclusions(&m, &mut t.sink);
     let session_split: HashMap<&str, Split> = m
         .sessions
         .iter()
@@ -322,98 +299,10 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
         .iter()
         .map(|s| (s.scene.as_str(), &s.splits))
         .collect();
-    // What the data says, per split.
-    let mut seen = Seen::default();
-
     for split in Split::ALL {
+        // Frames first: the set every reference must land in.
+        let frame_keys = check_frames(root, split, &m, &mut t);
         let ep = format!("{split}/{EXAMPLES_FILE}");
-        let fp = format!("{split}/{FRAMES_FILE}");
-        let want = m.splits.get(&split).cloned().unwrap_or_default();
-        // Frames first: the set every reference must land in. What a file's pass finds is kept
-        // aside and only counted once the whole file has been read: an unreadable file yields
-        // the one "cannot be read" problem, as when it was read whole.
-        let mut frame_keys = FrameKeys::default();
-        let mut per_session: Vec<u64> = Vec::new();
-        let mut fsink = Sink::new();
-        let (mut schema_checked, mut schema_ok, mut columns_ok, mut rows) = (false, true, true, 0);
-        let px = m.params.image_size;
-        let read = read_row_groups(&root.join(&fp), |df, first| {
-            if !schema_checked {
-                schema_checked = true;
-                let probs = schema_problems(df, &frames_schema());
-                schema_ok = probs.is_empty();
-                for p in probs {
-                    fsink.file(&fp, p);
-                }
-            }
-            if !schema_ok {
-                return false;
-            }
-            rows += df.height() as u64;
-            let sid = df.column("session_id").and_then(|c| c.str().cloned());
-            let fi = df.column("frame_index").and_then(|c| c.u32().cloned());
-            let img = df
-                .column("image")
-                .and_then(|c| c.struct_().cloned())
-                .and_then(|s| s.field_by_name("bytes"));
-            let (Ok(sid), Ok(fi), Ok(img)) = (sid, fi, img) else {
-                columns_ok = false;
-                return true;
-            };
-            let bytes = img.binary().ok();
-            for i in 0..df.height() {
-                let row = Some(first + i as u64 + 1);
-                let (Some(s), Some(k)) = (sid.get(i), fi.get(i)) else {
-                    fsink.push(&fp, row, None, "session_id or frame_index is null".into());
-                    continue;
-                };
-                if !frame_keys.insert(s, k) {
-                    fsink.push(&fp, row, None, format!("frame {s}/{k} appears twice"));
-                }
-                let n = frame_keys.ids[s] as usize;
-                if per_session.len() <= n {
-                    per_session.resize(n + 1, 0);
-                }
-                per_session[n] += 1;
-                let size = bytes.as_ref().and_then(|b| b.get(i)).and_then(png_size);
-                match size {
-                    None => {
-                        fsink.push(&fp, row, None, format!("frame {s}/{k}: image is not a PNG"))
-                    }
-                    Some((w, h)) if px > 0 && (w != px || h != px) => fsink.push(
-                        &fp,
-                        row,
-                        None,
-                        format!("frame {s}/{k}: image is {w}×{h}, expected {px}×{px}"),
-                    ),
-                    _ => {}
-                }
-            }
-            true
-        });
-        match read {
-            Err(e) => {
-                sink.file(&fp, format!("cannot be read as Parquet: {e}"));
-                frame_keys = FrameKeys::default();
-            }
-            Ok(()) => {
-                if schema_ok && columns_ok {
-                    for (n, c) in per_session.iter().enumerate() {
-                        let id = frame_keys.names[n].clone();
-                        seen.tallies.entry((split, id)).or_default().frames += c;
-                    }
-                    checked.frames += rows;
-                    if rows != want.frames {
-                        fsink.file(
-                            &fp,
-                            format!("has {rows} frames; manifest.json says {}", want.frames),
-                        );
-                    }
-                }
-                sink.absorb(fsink);
-            }
-        }
-        // Examples, against the frames.
         let refs = SplitRefs {
             ep: &ep,
             split,
@@ -422,73 +311,245 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
             session_split: &session_split,
             scene_splits: &scene_splits,
         };
-        let before = seen.clone();
-        let mut totals = ExampleTotals::default();
-        let mut esink = Sink::new();
-        let (mut schema_checked, mut schema_ok, mut columns_ok) = (false, true, true);
-        let read = read_row_groups(&root.join(&ep), |df, first| {
-            if !schema_checked {
-                schema_checked = true;
-                let probs = schema_problems(df, &examples_schema());
-                schema_ok = probs.is_empty();
-                for p in probs {
-                    esink.file(&ep, p);
-                }
-            }
-            if !schema_ok {
-                return false;
-            }
-            totals.rows += df.height() as u64;
-            if columns_ok {
-                columns_ok = check_examples(df, first, &refs, &mut totals, &mut seen, &mut esink);
-            }
-            true
-        });
-        match read {
-            Err(e) => {
-                sink.file(&ep, format!("cannot be read as Parquet: {e}"));
-                seen = before;
-                totals = ExampleTotals::default();
-            }
-            Ok(()) => {
-                if schema_ok {
-                    if columns_ok {
-                        examples_totals(&totals, &ep, &want, &mut esink);
-                    }
-                    checked.examples += totals.rows;
-                } else {
-                    totals = ExampleTotals::default();
-                }
-                sink.absorb(esink);
-            }
-        }
-        if !frame_keys.keys.is_empty() && totals.used_any {
-            let mut unused = 0usize;
-            let mut first: Option<(&str, u32)> = None;
-            for &x in frame_keys.keys.difference(&totals.used) {
-                unused += 1;
-                let key = frame_keys.split(x);
-                if first.is_none_or(|f| key < f) {
-                    first = Some(key);
-                }
-            }
-            if let Some((s, k)) = first {
-                sink.file(
-                    &fp,
-                    format!("{unused} frames are used by no example, the first {s}/{k}"),
-                );
-            }
+        let totals = check_split_examples(root, &refs, &mut t);
+        check_unused(
+            &format!("{split}/{FRAMES_FILE}"),
+            &frame_keys,
+            &totals,
+            &mut t.sink,
+        );
+    }
+    check_disjoint(&m, &t.seen, &mut t.sink);
+    check_ratios(&m, &t.seen, &mut t.sink);
+    // MCAP, one file per session.
+    for s in &m.sessions {
+        let st = t
+            .seen
+            .tallies
+            .get(&(s.split, s.session_id.clone()))
+            .copied()
+            .unwrap_or_default();
+        check_mcap(
+            root,
+            &s.mcap,
+            &s.session_id,
+            s.split,
+            st,
+            &mut t.checked,
+            &mut t.sink,
+        );
+    }
+    Ok(finish(t.sink, t.checked))
+}
+
+/// What a validation has found and counted so far, shared by its checks.
+#[derive(Default)]
+struct Tally {
+    sink: Sink,
+    checked: Checked,
+    /// What the data says, per split.
+    seen: Seen,
+}
+
+/// Every file is listed in the manifest, and every listed file is there with its size and
+/// sha256.
+fn check_files(root: &Path, m: &Manifest, t: &mut Tally) -> crate::Result<()> {
+    let listed: BTreeMap<&str, &manifest::FileEntry> =
+        m.files.iter().map(|f| (f.path.as_str(), f)).collect();
+    let present = list_files(root)?;
+    for rel in &present {
+        if rel != MANIFEST_FILE && !listed.contains_key(rel.as_str()) {
+            t.sink.file(rel, "is not listed in manifest.json".into());
         }
     }
-    let Seen {
-        scene: seen_scene,
-        session: seen_session,
-        env_counts,
-        tallies,
-    } = seen;
+    let present: BTreeSet<&str> = present.iter().map(|s| s.as_str()).collect();
+    for f in &m.files {
+        t.checked.files += 1;
+        if !present.contains(f.path.as_str()) {
+            t.sink
+                .file(&f.path, "is listed in manifest.json but missing".into());
+            continue;
+        }
+        let (sha, bytes) = hash_file(&root.join(&f.path))?;
+        if bytes != f.bytes {
+            t.sink.file(
+                &f.path,
+                format!("is {bytes} bytes; manifest.json says {}", f.bytes),
+            );
+        }
+        if sha != f.sha256 {
+            t.sink.file(
+                &f.path,
+                format!("sha256 is {sha}; manifest.json says {}", f.sha256),
+            );
+        }
+    }
+    Ok(())
+}
 
-    // Disjointness.
-    for (scene, splits) in &seen_scene {
+/// One split's frames.parquet: schema, unique keys, PNGs of the recorded size, and the count.
+/// What the pass finds is kept aside and only counted once the whole file has been read: an
+/// unreadable file yields the one "cannot be read" problem, as when it was read whole. Returns
+/// the frame keys (none when the file is unreadable).
+fn check_frames(root: &Path, split: Split, m: &Manifest, t: &mut Tally) -> FrameKeys {
+    let fp = format!("{split}/{FRAMES_FILE}");
+    let want = m.splits.get(&split).cloned().unwrap_or_default();
+    let mut frame_keys = FrameKeys::default();
+    let mut per_session: Vec<u64> = Vec::new();
+    let mut fsink = Sink::new();
+    let (mut schema_checked, mut schema_ok, mut columns_ok, mut rows) = (false, true, true, 0);
+    let px = m.params.image_size;
+    let read = read_row_groups(&root.join(&fp), |df, first| {
+        if !schema_checked {
+            schema_checked = true;
+            let probs = schema_problems(df, &frames_schema());
+            schema_ok = probs.is_empty();
+            for p in probs {
+                fsink.file(&fp, p);
+            }
+        }
+        if !schema_ok {
+            return false;
+        }
+        rows += df.height() as u64;
+        let sid = df.column("session_id").and_then(|c| c.str().cloned());
+        let fi = df.column("frame_index").and_then(|c| c.u32().cloned());
+        let img = df
+            .column("image")
+            .and_then(|c| c.struct_().cloned())
+            .and_then(|s| s.field_by_name("bytes"));
+        let (Ok(sid), Ok(fi), Ok(img)) = (sid, fi, img) else {
+            columns_ok = false;
+            return true;
+        };
+        let bytes = img.binary().ok();
+        for i in 0..df.height() {
+            let row = Some(first + i as u64 + 1);
+            let (Some(s), Some(k)) = (sid.get(i), fi.get(i)) else {
+                fsink.push(&fp, row, None, "session_id or frame_index is null".into());
+                continue;
+            };
+            if !frame_keys.insert(s, k) {
+                fsink.push(&fp, row, None, format!("frame {s}/{k} appears twice"));
+            }
+            let n = frame_keys.ids[s] as usize;
+            if per_session.len() <= n {
+                per_session.resize(n + 1, 0);
+            }
+            per_session[n] += 1;
+            let size = bytes.as_ref().and_then(|b| b.get(i)).and_then(png_size);
+            match size {
+                None => fsink.push(&fp, row, None, format!("frame {s}/{k}: image is not a PNG")),
+                Some((w, h)) if px > 0 && (w != px || h != px) => fsink.push(
+                    &fp,
+                    row,
+                    None,
+                    format!("frame {s}/{k}: image is {w}×{h}, expected {px}×{px}"),
+                ),
+                _ => {}
+            }
+        }
+        true
+    });
+    match read {
+        Err(e) => {
+            t.sink.file(&fp, format!("cannot be read as Parquet: {e}"));
+            return FrameKeys::default();
+        }
+        Ok(()) => {
+            if schema_ok && columns_ok {
+                for (n, c) in per_session.iter().enumerate() {
+                    let id = frame_keys.names[n].clone();
+                    t.seen.tallies.entry((split, id)).or_default().frames += c;
+                }
+                t.checked.frames += rows;
+                if rows != want.frames {
+                    fsink.file(
+                        &fp,
+                        format!("has {rows} frames; manifest.json says {}", want.frames),
+                    );
+                }
+            }
+            t.sink.absorb(fsink);
+        }
+    }
+    frame_keys
+}
+
+/// One split's examples.parquet, against its frames and the manifest. What the pass finds is
+/// counted only once the whole file has been read (see [`check_frames`]).
+fn check_split_examples(root: &Path, refs: &SplitRefs, t: &mut Tally) -> ExampleTotals {
+    let ep = refs.ep;
+    let want = refs.m.splits.get(&refs.split).cloned().unwrap_or_default();
+    let before = t.seen.clone();
+    let mut totals = ExampleTotals::default();
+    let mut esink = Sink::new();
+    let (mut schema_checked, mut schema_ok, mut columns_ok) = (false, true, true);
+    let seen = &mut t.seen;
+    let read = read_row_groups(&root.join(ep), |df, first| {
+        if !schema_checked {
+            schema_checked = true;
+            let probs = schema_problems(df, &examples_schema());
+            schema_ok = probs.is_empty();
+            for p in probs {
+                esink.file(ep, p);
+            }
+        }
+        if !schema_ok {
+            return false;
+        }
+        totals.rows += df.height() as u64;
+        if columns_ok {
+            columns_ok = check_examples(df, first, refs, &mut totals, seen, &mut esink);
+        }
+        true
+    });
+    match read {
+        Err(e) => {
+            t.sink.file(ep, format!("cannot be read as Parquet: {e}"));
+            t.seen = before;
+            return ExampleTotals::default();
+        }
+        Ok(()) => {
+            if schema_ok {
+                if columns_ok {
+                    examples_totals(&totals, ep, &want, &mut esink);
+                }
+                t.checked.examples += totals.rows;
+            } else {
+                totals = ExampleTotals::default();
+            }
+            t.sink.absorb(esink);
+        }
+    }
+    totals
+}
+
+/// Every frame of a split is used by an example (when the examples could be read).
+fn check_unused(fp: &str, frame_keys: &FrameKeys, totals: &ExampleTotals, sink: &mut Sink) {
+    if frame_keys.keys.is_empty() || !totals.used_any {
+        return;
+    }
+    let mut unused = 0usize;
+    let mut first: Option<(&str, u32)> = None;
+    for &x in frame_keys.keys.difference(&totals.used) {
+        unused += 1;
+        let key = frame_keys.split(x);
+        if first.is_none_or(|f| key < f) {
+            first = Some(key);
+        }
+    }
+    if let Some((s, k)) = first {
+        sink.file(
+            fp,
+            format!("{unused} frames are used by no example, the first {s}/{k}"),
+        );
+    }
+}
+
+/// No scene (when grouping by scene) and no session is in two splits.
+fn check_disjoint(m: &Manifest, seen: &Seen, sink: &mut Sink) {
+    for (scene, splits) in &seen.scene {
         if splits.len() > 1 && m.params.group == Grouping::Scene {
             let names: Vec<&str> = splits.iter().map(|s| s.name()).collect();
             sink.push(
@@ -499,7 +560,7 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
             );
         }
     }
-    for (session, splits) in &seen_session {
+    for (session, splits) in &seen.session {
         if splits.len() > 1 {
             let names: Vec<&str> = splits.iter().map(|s| s.name()).collect();
             sink.file(
@@ -522,8 +583,11 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
             );
         }
     }
-    // Ratios as recorded.
-    for (env, c) in &env_counts {
+}
+
+/// The split ratios the manifest records are those of the data, per environment.
+fn check_ratios(m: &Manifest, seen: &Seen, sink: &mut Sink) {
+    for (env, c) in &seen.env_counts {
         let n: u64 = c.iter().sum();
         let Some(r) = m.ratios.get(env) else {
             sink.file(MANIFEST_FILE, format!("no ratios recorded for {env}"));
@@ -545,23 +609,6 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
             );
         }
     }
-    // MCAP, one file per session.
-    for s in &m.sessions {
-        let t = tallies
-            .get(&(s.split, s.session_id.clone()))
-            .copied()
-            .unwrap_or_default();
-        check_mcap(
-            root,
-            &s.mcap,
-            &s.session_id,
-            s.split,
-            t,
-            &mut checked,
-            &mut sink,
-        );
-    }
-    Ok(finish(sink, checked))
 }
 
 fn finish(mut sink: Sink, checked: Checked) -> Report {
@@ -888,73 +935,40 @@ fn examples_totals(
 /// The largest chunk accepted, uncompressed (aigd writes one chunk per few MB of frames).
 const MAX_CHUNK: u64 = 1 << 30;
 
-/// Walks the records between the magic bytes: each must fit in the file, and a chunk's
-/// declared uncompressed size must be plausible, before the mcap reader trusts them (it
-/// allocates the declared size, so a corrupt size would abort the process).
-fn record_framing(buf: &[u8]) -> std::result::Result<(), String> {
-    let end = buf.len() - 8;
-    let mut at = 8usize;
-    while at < end {
-        let Some(head) = buf.get(at..at + 9) else {
-            return Err(format!("a record header at byte {at} runs past the end"));
-        };
-        let (op, len) = (
-            head[0],
-            u64::from_le_bytes(head[1..9].try_into().expect("8 bytes")),
-        );
-        let body = at + 9;
-        if len > (end - body) as u64 {
-            return Err(format!(
-                "the record (opcode 0x{op:02x}) at byte {at} claims {len} bytes; {} remain",
-                end - body
-            ));
-        }
-        if op == 0x06 {
-            // Chunk: start time, end time, uncompressed size, ...
-            let size = buf
-                .get(body + 16..body + 24)
-                .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
-                .ok_or_else(|| format!("the chunk at byte {at} is too short"))?;
-            if size > MAX_CHUNK {
-                return Err(format!(
-                    "the chunk at byte {at} declares {size} bytes uncompressed, over the {MAX_CHUNK} accepted"
-                ));
+/// Reads the records of an MCAP file through mcap's linear reader, which checks the data and
+/// summary section CRCs and refuses a record longer than the file. Chunks are not decompressed
+/// here (the message reader checks their CRCs), but each one's declared uncompressed size must
+/// be plausible before the message reader trusts it: it allocates that size, so a corrupt one
+/// would abort the process.
+fn mcap_integrity(buf: &[u8]) -> mcap::McapResult<()> {
+    use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+    let mut r = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_emit_chunks(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            .with_record_length_limit(buf.len()),
+    );
+    let mut rest = buf;
+    while let Some(event) = r.next_event() {
+        match event? {
+            LinearReadEvent::ReadRequest(n) => {
+                let n = n.min(rest.len());
+                r.insert(n).copy_from_slice(&rest[..n]);
+                r.notify_read(n);
+                rest = &rest[n..];
             }
-        }
-        at = body + len as usize;
-    }
-    Ok(())
-}
-
-/// CRCs of an MCAP file that the reader does not check itself: the data section (in DataEnd)
-/// and the summary section (in the Footer). Zero means "not recorded".
-fn section_crcs(buf: &[u8]) -> std::result::Result<(), String> {
-    let footer = mcap::read::footer(buf).map_err(|e| e.to_string())?;
-    let footer_start = buf.len() - 8 - 29;
-    let data_end = if footer.summary_start > 0 {
-        footer.summary_start as usize
-    } else {
-        footer_start
-    };
-    // DataEnd: opcode, u64 length, u32 crc.
-    let de = data_end.checked_sub(13).ok_or("file too short")?;
-    if buf[de] != 0x0F {
-        return Err("no DataEnd record before the summary".into());
-    }
-    let saved = u32::from_le_bytes(buf[de + 9..de + 13].try_into().expect("4 bytes"));
-    if saved != 0 && crc32fast::hash(&buf[..de]) != saved {
-        return Err(format!("data section CRC mismatch (saved {saved:08x})"));
-    }
-    if footer.summary_crc != 0 && footer.summary_start > 0 {
-        let end = buf.len() - 8 - 4;
-        let Some(summary) = buf.get(footer.summary_start as usize..end) else {
-            return Err(format!(
-                "the footer's summary start {} lies outside the file",
-                footer.summary_start
-            ));
-        };
-        if crc32fast::hash(summary) != footer.summary_crc {
-            return Err("summary section CRC mismatch".into());
+            LinearReadEvent::Record { data, opcode } => {
+                if opcode == mcap::records::op::CHUNK {
+                    if let mcap::records::Record::Chunk { header, .. } =
+                        mcap::parse_record(opcode, data)?
+                    {
+                        if header.uncompressed_size > MAX_CHUNK {
+                            return Err(mcap::McapError::ChunkTooLarge(header.uncompressed_size));
+                        }
+                    }
+                }
+            }
         }
     }
     Ok(())
@@ -984,11 +998,8 @@ fn check_mcap(
     if buf.len() < 8 + 8 + 37 || &buf[..8] != mcap::MAGIC || &buf[buf.len() - 8..] != mcap::MAGIC {
         return sink.file(rel, "is not an MCAP file (magic bytes missing)".into());
     }
-    if let Err(e) = record_framing(&buf) {
+    if let Err(e) = mcap_integrity(&buf) {
         return sink.file(rel, format!("cannot be read: {e}"));
-    }
-    if let Err(e) = section_crcs(&buf) {
-        sink.file(rel, e);
     }
     let stream = match mcap::MessageStream::new_with_options(
         &buf,
@@ -1069,41 +1080,67 @@ fn check_mcap(
 mod tests {
     use super::*;
 
-    /// An MCAP buffer: magic, `records`, magic (no footer needed by the framing walk).
-    fn mcap_with(records: &[u8]) -> Vec<u8> {
-        let mut b = mcap::MAGIC.to_vec();
-        b.extend_from_slice(records);
-        b.extend_from_slice(mcap::MAGIC);
-        b
+    /// A small valid MCAP file: one chunk holding one message, every CRC written.
+    fn small_mcap() -> Vec<u8> {
+        let mut w = mcap::Writer::new(std::io::Cursor::new(Vec::new())).unwrap();
+        let ch = w
+            .add_channel(0, "t", "raw", &std::collections::BTreeMap::new())
+            .unwrap();
+        let header = mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: 0,
+            log_time: 1,
+            publish_time: 1,
+        };
+        w.write_to_known_channel(&header, b"hello").unwrap();
+        w.finish().unwrap();
+        w.into_inner().into_inner()
     }
 
-    fn record(op: u8, body: &[u8]) -> Vec<u8> {
-        let mut r = vec![op];
-        r.extend_from_slice(&(body.len() as u64).to_le_bytes());
-        r.extend_from_slice(body);
-        r
+    /// The byte offset of the first record with opcode `op` in `buf`.
+    fn record_at(buf: &[u8], op: u8) -> usize {
+        let mut at = 8;
+        while buf[at] != op {
+            let len = u64::from_le_bytes(buf[at + 1..at + 9].try_into().unwrap());
+            at += 9 + len as usize;
+        }
+        at
     }
 
     /// Found by tests/fuzz.rs (seed 17, validate of a mutated .mcap, case 12): a chunk whose
     /// uncompressed size was corrupted made the mcap reader allocate it and abort.
     #[test]
     fn a_chunk_declaring_an_absurd_size_is_refused_before_the_reader_allocates_it() {
-        let mut chunk = vec![0u8; 16];
-        chunk.extend_from_slice(&2_748_926_567_846_932_106u64.to_le_bytes());
-        chunk.extend_from_slice(&[0; 4 + 4 + 8]);
-        let e = record_framing(&mcap_with(&record(0x06, &chunk))).unwrap_err();
+        let good = small_mcap();
+        assert!(mcap_integrity(&good).is_ok());
+        let size_at = record_at(&good, mcap::records::op::CHUNK) + 9 + 16;
+        let mut absurd = good.clone();
+        absurd[size_at..size_at + 8].copy_from_slice(&2_748_926_567_846_932_106u64.to_le_bytes());
+        let e = mcap_integrity(&absurd).unwrap_err().to_string();
+        assert!(e.contains("2748926567846932106"), "{e}");
+    }
+
+    #[test]
+    fn a_record_longer_than_the_file_and_a_bad_section_crc_are_refused() {
+        let good = small_mcap();
+        let mut long = good.clone();
+        let at = record_at(&long, mcap::records::op::CHUNK);
+        long[at + 1..at + 9].copy_from_slice(&u64::MAX.to_le_bytes());
+        let e = mcap_integrity(&long).unwrap_err().to_string();
+        assert!(e.contains("length exceeds limit"), "{e}");
+        // A flipped byte in the chunk's compressed data: the data section CRC no longer holds.
+        let mut flipped = good.clone();
+        flipped[record_at(&good, mcap::records::op::CHUNK) + 60] ^= 1;
+        let e = mcap_integrity(&flipped).unwrap_err().to_string();
+        assert!(e.contains("Data section CRC failed"), "{e}");
+        // A flipped byte in the summary (after DataEnd): the summary CRC fails.
+        let mut summary = good.clone();
+        let s = record_at(&good, mcap::records::op::DATA_END) + 13 + 10;
+        summary[s] ^= 1;
+        let e = mcap_integrity(&summary).unwrap_err().to_string();
         assert!(
-            e.contains("declares 2748926567846932106 bytes uncompressed"),
+            e.contains("CRC failed") || e.contains("Record parse failed"),
             "{e}"
         );
-        // A plausible chunk passes; a record longer than the file does not.
-        let mut fine = vec![0u8; 16];
-        fine.extend_from_slice(&1000u64.to_le_bytes());
-        fine.extend_from_slice(&[0; 16]);
-        assert!(record_framing(&mcap_with(&record(0x06, &fine))).is_ok());
-        let mut long = record(0x05, &[0; 8]);
-        long[1..9].copy_from_slice(&u64::MAX.to_le_bytes());
-        let e = record_framing(&mcap_with(&long)).unwrap_err();
-        assert!(e.contains("claims 18446744073709551615 bytes"), "{e}");
     }
 }

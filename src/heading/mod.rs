@@ -41,17 +41,18 @@ impl HeadingMethod {
 }
 
 impl FromStr for HeadingMethod {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::error::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "auto" => Ok(HeadingMethod::Auto),
             "fused" => Ok(HeadingMethod::Fused),
             "gyro" => Ok(HeadingMethod::Gyro),
             "compass" => Ok(HeadingMethod::Compass),
             "os" => Ok(HeadingMethod::Os),
-            _ => Err(format!(
-                "unknown heading method {s:?}, expected one of {}",
-                Self::NAMES.join(", ")
+            _ => Err(crate::error::UnknownName::new(
+                "heading method",
+                s,
+                &Self::NAMES,
             )),
         }
     }

@@ -22,7 +22,7 @@
 use super::gpmf::{self, Stream};
 use super::mp4::{self, Track};
 use crate::error::{Error, Location, Result};
-use crate::session::Sensors;
+use crate::session::{gps, Sensors};
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::fs::File;
@@ -71,8 +71,8 @@ pub struct Chapter {
 pub struct GoproImport {
     /// Canonical sensors, Unix times, on the gyroscope's time base.
     pub sensors: Sensors,
-    pub gps_csv: Option<String>,
-    pub gps_fixes: usize,
+    /// gps.csv's rows: the fixes with a 3D fix, in time order.
+    pub gps: Vec<gps::Row>,
     /// GPS5 samples left out: payloads without a 3D fix, zero or out-of-range positions.
     pub gps_dropped: usize,
     /// Unix time of the session's media time 0 (the first chapter's first video frame).
@@ -314,11 +314,10 @@ pub fn import(paths: &[PathBuf], start_flag: Option<f64>) -> Result<GoproImport>
         ));
     };
     let sensors = assemble(&mut acc, &mut gyr, &mut mag, start_time, &mut warnings)?;
-    let (gps_csv, gps_fixes, gps_dropped) = gps_table(&gps, start_time);
+    let (gps, gps_dropped) = gps_rows(&gps, start_time);
     Ok(GoproImport {
         sensors,
-        gps_csv,
-        gps_fixes,
+        gps,
         gps_dropped,
         start_time,
         start_source,
@@ -512,10 +511,10 @@ fn assemble(
     Ok(s)
 }
 
-/// gps.csv text of the fixes with a 3D fix, and the numbers kept and dropped.
-fn gps_table(gps: &[GpsSample], start: f64) -> (Option<String>, usize, usize) {
-    let mut out = String::from("time,lat,lon,accuracy_m,altitude_m,speed_mps\n");
-    let (mut kept, mut dropped) = (0, 0);
+/// gps.csv's rows: the fixes with a 3D fix, and the number dropped.
+fn gps_rows(gps: &[GpsSample], start: f64) -> (Vec<gps::Row>, usize) {
+    let mut out = Vec::new();
+    let mut dropped = 0;
     let mut last = f64::NEG_INFINITY;
     for (t, v, fix, dop) in gps {
         let ok = v.len() >= 4
@@ -530,18 +529,16 @@ fn gps_table(gps: &[GpsSample], start: f64) -> (Option<String>, usize, usize) {
             continue;
         }
         last = *t;
-        let acc_m = dop.expect("checked") as f64 / 100.0 * UERE_M;
-        out.push_str(&format!(
-            "{:.6},{:.8},{:.8},{acc_m:.2},{:.3},{:.3}\n",
-            start + t,
-            v[0],
-            v[1],
-            v[2],
-            v[3]
-        ));
-        kept += 1;
+        out.push(gps::Row {
+            t: start + t,
+            lat: v[0],
+            lon: v[1],
+            accuracy_m: dop.expect("checked") as f64 / 100.0 * UERE_M,
+            altitude_m: v[2],
+            speed_mps: Some(v[3]),
+        });
     }
-    ((kept > 0).then_some(out), kept, dropped)
+    (out, dropped)
 }
 
 /// `GPSU` ("yymmddhhmmss.sss", UTC) as Unix seconds.

@@ -77,7 +77,33 @@ struct Klv<'a> {
     data: &'a [u8],
 }
 
-fn entries(b: &[u8]) -> Result<Vec<Klv<'_>>, String> {
+/// Why a GPMF payload does not parse. `key` is the four-character key it concerns.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum GpmfError {
+    #[error("the {key} entry at byte {offset} claims {claimed} bytes but {remain} remain")]
+    Truncated {
+        key: String,
+        offset: usize,
+        claimed: usize,
+        remain: usize,
+    },
+    #[error("nesting deeper than {MAX_DEPTH} levels")]
+    TooDeep,
+    #[error("{key} has type '{kind}' with {size}-byte samples, not a numeric array")]
+    NotNumeric {
+        key: String,
+        kind: char,
+        size: usize,
+    },
+    #[error("{key} has empty samples")]
+    EmptySamples { key: String },
+}
+
+fn key_name(k: &[u8]) -> String {
+    String::from_utf8_lossy(k).into_owned()
+}
+
+fn entries(b: &[u8]) -> Result<Vec<Klv<'_>>, GpmfError> {
     let mut out = Vec::new();
     let mut off = 0;
     while off + 8 <= b.len() {
@@ -90,11 +116,12 @@ fn entries(b: &[u8]) -> Result<Vec<Klv<'_>>, String> {
         let len = size * repeat;
         let padded = (len + 3) & !3;
         if off + 8 + len > b.len() {
-            return Err(format!(
-                "the {} entry at byte {off} claims {len} bytes but {} remain",
-                String::from_utf8_lossy(&key),
-                b.len() - off - 8
-            ));
+            return Err(GpmfError::Truncated {
+                key: key_name(&key),
+                offset: off,
+                claimed: len,
+                remain: b.len() - off - 8,
+            });
         }
         out.push(Klv {
             key,
@@ -152,15 +179,20 @@ fn text(e: &Klv<'_>) -> String {
 }
 
 /// The streams with a key in [`DATA_KEYS`] of one payload. `Err` says what is malformed.
-pub fn parse_payload(b: &[u8]) -> Result<Vec<Stream>, String> {
+pub fn parse_payload(b: &[u8]) -> Result<Vec<Stream>, GpmfError> {
     let mut out = Vec::new();
     walk(b, None, 0, &mut out)?;
     Ok(out)
 }
 
-fn walk(b: &[u8], device: Option<&str>, depth: usize, out: &mut Vec<Stream>) -> Result<(), String> {
+fn walk(
+    b: &[u8],
+    device: Option<&str>,
+    depth: usize,
+    out: &mut Vec<Stream>,
+) -> Result<(), GpmfError> {
     if depth > MAX_DEPTH {
-        return Err(format!("nesting deeper than {MAX_DEPTH} levels"));
+        return Err(GpmfError::TooDeep);
     }
     let list = entries(b)?;
     let mut dev = device.map(str::to_string);
@@ -184,7 +216,7 @@ fn walk(b: &[u8], device: Option<&str>, depth: usize, out: &mut Vec<Stream>) -> 
     Ok(())
 }
 
-fn stream(b: &[u8], device: Option<&str>) -> Result<Option<Stream>, String> {
+fn stream(b: &[u8], device: Option<&str>) -> Result<Option<Stream>, GpmfError> {
     let mut s = Stream {
         device: device.map(str::to_string),
         ..Stream::default()
@@ -200,18 +232,15 @@ fn stream(b: &[u8], device: Option<&str>) -> Result<Option<Stream>, String> {
             b"GPSU" if e.kind == b'U' || e.kind == b'c' => s.gpsu = Some(text(&e)),
             b"GPSP" => s.gpsp = numbers(&e).and_then(|v| v.first().map(|&x| x as u32)),
             k if DATA_KEYS.contains(&k) => {
-                let values = numbers(&e).ok_or_else(|| {
-                    format!(
-                        "{} has type '{}' with {}-byte samples, not a numeric array",
-                        String::from_utf8_lossy(k),
-                        e.kind as char,
-                        e.size
-                    )
+                let values = numbers(&e).ok_or_else(|| GpmfError::NotNumeric {
+                    key: key_name(k),
+                    kind: e.kind as char,
+                    size: e.size,
                 })?;
                 s.key = *k;
                 s.elems = e.size / elem_size(e.kind).expect("numeric");
                 if s.elems == 0 && e.repeat > 0 {
-                    return Err(format!("{} has empty samples", String::from_utf8_lossy(k)));
+                    return Err(GpmfError::EmptySamples { key: key_name(k) });
                 }
                 s.values = values;
                 found = true;
@@ -294,7 +323,8 @@ mod tests {
         );
         // Cut inside the ACCL entry: an error, not a panic or a short read.
         let e = parse_payload(&payload[..payload.len() - 40]).unwrap_err();
-        assert!(e.contains("claims"), "{e}");
+        assert!(matches!(e, GpmfError::Truncated { .. }), "{e}");
+        assert!(e.to_string().contains("claims"), "{e}");
     }
 
     #[test]
@@ -311,6 +341,6 @@ mod tests {
         for _ in 0..12 {
             p = klv(b"DEVC", 0, 1, p.len() as u16, &p);
         }
-        assert!(parse_payload(&p).unwrap_err().contains("nesting"));
+        assert_eq!(parse_payload(&p).unwrap_err(), GpmfError::TooDeep);
     }
 }

@@ -5,6 +5,7 @@ pub mod gpmf;
 pub mod mp4;
 pub mod phyphox;
 pub mod sensorlogger;
+pub mod session;
 pub mod timed_meta;
 
 /// The median sampling rate (Hz) of strictly increasing times `t`, and the number of gaps

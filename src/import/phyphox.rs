@@ -8,10 +8,10 @@
 //! interpolation, over the span all three cover. See docs/import.md.
 
 use super::archive::Export;
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Expected, Location, Result};
 use crate::sensors::filter::interp;
 use crate::session::csv_error;
-use crate::session::Sensors;
+use crate::session::{gps, Sensors};
 use nalgebra::Vector3;
 use std::path::Path;
 
@@ -220,9 +220,11 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
             match dialect.number(cell) {
                 Ok(v) if !v.is_infinite() => Ok(v),
                 Err(_) if cell.is_empty() => Ok(f64::NAN),
-                _ => Err(Error::input(
+                _ => Err(Error::cell(
                     Location::at(path, line, col as u64 + 1),
-                    format!("{cell:?} is not a number"),
+                    headers.get(col).unwrap_or(""),
+                    cell,
+                    Expected::Number,
                     "phyphox writes numbers like 1.2E-3; the file may be damaged",
                 )),
             }
@@ -339,9 +341,11 @@ pub fn parse_time_csv(bytes: &[u8], path: &Path) -> Result<Timeline> {
                 .and_then(|x| dialect.number(x).ok())
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| {
-                    Error::input(
+                    Error::cell(
                         Location::at(path, line, c as u64 + 1),
-                        format!("{:?} is not a number", rec.get(c).unwrap_or("")),
+                        headers.get(c).unwrap_or(""),
+                        rec.get(c).unwrap_or(""),
+                        Expected::FiniteNumber,
                         "",
                     )
                 })
@@ -433,9 +437,8 @@ pub struct Imported {
     pub paused_s: f64,
     /// NaN rows dropped, per sensor file.
     pub nan_rows: Vec<(String, usize)>,
-    /// Canonical gps.csv text from Location.csv, when it has usable fixes.
-    pub gps_csv: Option<String>,
-    pub gps_fixes: usize,
+    /// gps.csv's rows from Location.csv: its usable fixes.
+    pub gps: Vec<gps::Row>,
     /// Fixes dropped for lacking a positive accuracy or a valid position.
     pub gps_dropped: usize,
     /// Fixes dropped for repeating or going back in time.
@@ -530,19 +533,17 @@ pub fn import(export: &mut Export, start_flag: Option<f64>) -> Result<Imported> 
         pauses: clock.pauses(),
         paused_s: clock.paused_s(),
         nan_rows,
-        gps_csv: gps.csv,
-        gps_fixes: gps.fixes,
+        gps: gps.rows,
         gps_dropped: gps.dropped,
         gps_disordered: gps.disordered,
         warnings,
     })
 }
 
-/// gps.csv text made from Location.csv, and what was dropped.
+/// gps.csv's rows made from Location.csv, and what was dropped.
 #[derive(Debug, Default)]
 struct Gps {
-    csv: Option<String>,
-    fixes: usize,
+    rows: Vec<gps::Row>,
     dropped: usize,
     disordered: usize,
     warning: Option<String>,
@@ -577,7 +578,6 @@ fn location_to_gps(bytes: &[u8], path: &Path, clock: &Timeline) -> Result<Gps> {
             ..Gps::default()
         });
     };
-    let mut out = String::from("time,lat,lon,accuracy_m,altitude_m\n");
     let mut g = Gps::default();
     let mut last_t = f64::NEG_INFINITY;
     for rec in rdr.records() {
@@ -594,19 +594,18 @@ fn location_to_gps(bytes: &[u8], path: &Path, clock: &Timeline) -> Result<Gps> {
                     && (-90.0..=90.0).contains(&lat)
                     && (-180.0..=180.0).contains(&lon) =>
             {
-                let alt = cols.4.and_then(v).unwrap_or(0.0);
-                out.push_str(&format!(
-                    "{:.6},{lat:.8},{lon:.8},{acc:.2},{alt:.2}\n",
-                    clock.at(t)
-                ));
-                g.fixes += 1;
+                g.rows.push(gps::Row {
+                    t: clock.at(t),
+                    lat,
+                    lon,
+                    accuracy_m: acc,
+                    altitude_m: cols.4.and_then(v).unwrap_or(0.0),
+                    speed_mps: None,
+                });
                 last_t = t;
             }
             _ => g.dropped += 1,
         }
-    }
-    if g.fixes > 0 {
-        g.csv = Some(out);
     }
     Ok(g)
 }

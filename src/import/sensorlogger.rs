@@ -13,10 +13,10 @@
 //! See docs/import.md.
 
 use super::archive::Export;
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Expected, Location, Result};
 use crate::sensors::filter::interp;
 use crate::sensors::magnetometer::{self, MagLimits};
-use crate::session::{csv_error, Axes, AxesSource, Sensors};
+use crate::session::{csv_error, gps, orientation, Axes, AxesSource, Sensors};
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::collections::HashMap;
@@ -133,9 +133,11 @@ pub fn parse_table(bytes: &[u8], path: &Path, numeric: &[&str], order: Order) ->
                 .ok()
                 .filter(|v: &f64| v.is_finite())
                 .ok_or_else(|| {
-                    Error::input(
+                    Error::cell(
                         Location::at(path, line, *i as u64 + 1),
-                        format!("{n} {c:?} is not a finite number"),
+                        n,
+                        c,
+                        Expected::FiniteNumber,
                         "",
                     )
                 })?;
@@ -376,14 +378,13 @@ pub struct Imported {
     pub signs: SignDecision,
     pub metadata: Option<Metadata>,
     pub sources: Vec<SensorReport>,
-    /// Canonical gps.csv text, when Location.csv has usable fixes.
-    pub gps_csv: Option<String>,
-    pub gps_fixes: usize,
+    /// gps.csv's rows: Location.csv's usable fixes.
+    pub gps: Vec<gps::Row>,
     pub gps_dropped: usize,
     /// Location rows dropped for repeating or going back in time.
     pub gps_disordered: usize,
-    /// Canonical orientation.csv text from Orientation.csv.
-    pub orientation_csv: Option<String>,
+    /// orientation.csv's rows from Orientation.csv.
+    pub orientation: Option<Vec<orientation::Row>>,
     /// `Camera/<epoch ms>.mp4`.
     pub video: Option<Video>,
     pub warnings: Vec<String>,
@@ -434,13 +435,76 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) -> Result<Imported> {
-    let xyz = ["x", "y", "z"];
     let metadata = match export.read("Metadata.csv")? {
         Some(b) => Some(parse_metadata(&b, &export.location("Metadata.csv"))?),
         None => None,
     };
+    let streams = read_motion(export)?;
+    let mut warnings = Vec::new();
+    let mut m = align(export, &streams, export_path, &mut warnings)?;
+    // Location first: its latitude feeds the dip test.
+    let loc = read_table_with(
+        export,
+        "Location.csv",
+        &["latitude", "longitude", "horizontalAccuracy", "altitude"],
+        Order::DropDisordered,
+    )?;
+    let gps_disordered = loc.as_ref().map_or(0, |l| l.dropped);
+    let lat = loc
+        .as_ref()
+        .and_then(|l| l.cols.get("latitude"))
+        .filter(|v| !v.is_empty())
+        .map(|v| median(v.clone()));
+    if m.mag.is_none() {
+        warnings.push("no Magnetometer.csv or MagnetometerUncalibrated.csv: aigd label will use the gyro heading (relative, not north-referenced)".into());
+    }
+    let (signs, sign_warning) =
+        decide_signs(metadata.as_ref(), forced, dip_of(&m, lat), export_path)?;
+    warnings.extend(sign_warning);
+    if signs.signs == Signs::Ios {
+        for a in &mut m.acc {
+            *a = -*a;
+        }
+    }
+    let steps = steps_at(export, &m.times)?;
+    let sensors = Sensors {
+        path: export.location(streams.gyr_name),
+        t: m.times,
+        acc: m.acc,
+        gyr: m.gyr,
+        mag: m.mag,
+        steps,
+        ..Default::default()
+    };
+    let (gps, gps_dropped) = gps_rows(export, loc, &mut warnings)?;
+    Ok(Imported {
+        orientation: orientation_rows(export, signs.signs)?,
+        video: camera_video(export, &mut warnings)?,
+        sensors,
+        signs,
+        metadata,
+        sources: m.sources,
+        gps,
+        gps_dropped,
+        gps_disordered,
+        warnings,
+    })
+}
+
+/// The motion streams of an export, as read: gyroscope, magnetometer when recorded, and the
+/// parts whose sum is the acceleration with gravity.
+struct Streams {
+    gyr_name: &'static str,
+    gyr: Table,
+    mag: Option<(&'static str, Table)>,
+    acc_parts: Vec<Table>,
+    acc_names: Vec<&'static str>,
+}
+
+fn read_motion(export: &mut Export) -> Result<Streams> {
+    let xyz = ["x", "y", "z"];
     // The calibrated streams, else the uncalibrated ones (some exports hold only those).
-    let (gyr_name, gyr_t) = match read_table(export, "Gyroscope.csv", &xyz)? {
+    let (gyr_name, gyr) = match read_table(export, "Gyroscope.csv", &xyz)? {
         Some(t) => ("Gyroscope.csv", t),
         None => (
             "GyroscopeUncalibrated.csv",
@@ -453,10 +517,10 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
         ),
     };
     // The magnetometer is optional: without it, aigd label uses the gyro heading.
-    let mut mag_src: Option<(&str, Table)> = None;
+    let mut mag = None;
     for name in ["Magnetometer.csv", "MagnetometerUncalibrated.csv"] {
         if let Some(t) = read_table(export, name, &xyz)? {
-            mag_src = Some((name, t));
+            mag = Some((name, t));
             break;
         }
     }
@@ -465,7 +529,7 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
     let raw_t = read_table(export, "AccelerometerUncalibrated.csv", &xyz)?;
     // Acceleration with gravity: TotalAcceleration (Android), else Accelerometer (without
     // gravity) + Gravity, else AccelerometerUncalibrated (with gravity; g on iOS).
-    let (acc_parts, acc_names): (Vec<Table>, Vec<&str>) = match (total_t, user_t, raw_t) {
+    let (acc_parts, acc_names): (Vec<Table>, Vec<&'static str>) = match (total_t, user_t, raw_t) {
         (Some(t), _, _) => (vec![t], vec!["TotalAcceleration.csv"]),
         (None, Some(user), raw) => match (read_table(export, "Gravity.csv", &xyz)?, raw) {
             (Some(grav), _) => (vec![user, grav], vec!["Accelerometer.csv", "Gravity.csv"]),
@@ -486,11 +550,38 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
             ))
         }
     };
-    let mut tables: Vec<(&str, &Table)> = vec![(gyr_name, &gyr_t)];
-    if let Some((n, t)) = &mag_src {
+    Ok(Streams {
+        gyr_name,
+        gyr,
+        mag,
+        acc_parts,
+        acc_names,
+    })
+}
+
+/// The streams on the gyroscope's times, over the span every sensor covers.
+struct Aligned {
+    times: Vec<f64>,
+    gyr: Vec<Vector3<f64>>,
+    mag: Option<Vec<Vector3<f64>>>,
+    /// With gravity, m/s².
+    acc: Vec<Vector3<f64>>,
+    /// The gravity part alone (or the whole acceleration when it is one stream).
+    gravity: Vec<Vector3<f64>>,
+    sources: Vec<SensorReport>,
+}
+
+fn align(
+    export: &Export,
+    st: &Streams,
+    export_path: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<Aligned> {
+    let mut tables: Vec<(&str, &Table)> = vec![(st.gyr_name, &st.gyr)];
+    if let Some((n, t)) = &st.mag {
         tables.push((n, t));
     }
-    for (n, t) in acc_names.iter().zip(&acc_parts) {
+    for (n, t) in st.acc_names.iter().zip(&st.acc_parts) {
         tables.push((n, t));
     }
     for (n, t) in &tables {
@@ -503,14 +594,13 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
         }
     }
     let sources: Vec<SensorReport> = tables.iter().map(|(n, t)| report(n, &t.t)).collect();
-    // The span every sensor covers, on the gyroscope's times.
     let lo = tables.iter().map(|(_, t)| t.t[0]).fold(f64::MIN, f64::max);
     let hi = tables
         .iter()
         .map(|(_, t)| t.t[t.t.len() - 1])
         .fold(f64::MAX, f64::min);
-    let keep: Vec<usize> = (0..gyr_t.t.len())
-        .filter(|&i| gyr_t.t[i] >= lo && gyr_t.t[i] <= hi)
+    let keep: Vec<usize> = (0..st.gyr.t.len())
+        .filter(|&i| st.gyr.t[i] >= lo && st.gyr.t[i] <= hi)
         .collect();
     if keep.len() < 2 {
         return Err(Error::input(
@@ -519,85 +609,72 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
             "",
         ));
     }
-    let times: Vec<f64> = keep.iter().map(|&i| gyr_t.t[i]).collect();
-    let gyr = gyr_t.xyz(&export.location(gyr_name))?;
-    let mag = match &mag_src {
+    let times: Vec<f64> = keep.iter().map(|&i| st.gyr.t[i]).collect();
+    let gyr_all = st.gyr.xyz(&export.location(st.gyr_name))?;
+    let mag = match &st.mag {
         Some((name, t)) => Some(resample(t, &t.xyz(&export.location(name))?, &times)),
         None => None,
     };
     let mut acc = vec![Vector3::zeros(); times.len()];
-    let mut gravity_dir = Vec::new();
-    for (i, (part, name)) in acc_parts.iter().zip(&acc_names).enumerate() {
+    let mut gravity = Vec::new();
+    for (i, (part, name)) in st.acc_parts.iter().zip(&st.acc_names).enumerate() {
         let v = resample(part, &part.xyz(&export.location(name))?, &times);
         for (a, b) in acc.iter_mut().zip(&v) {
             *a += b;
         }
-        if acc_parts.len() == 1 || i == 1 {
-            gravity_dir = v;
+        if st.acc_parts.len() == 1 || i == 1 {
+            gravity = v;
         }
     }
-    let mut warnings = Vec::new();
     // Units: the calibrated acceleration is m/s² on both platforms; catch g all the same.
     let g_med = median(acc.iter().map(|a| a.norm()).collect());
     if (0.5..2.0).contains(&g_med) {
-        for a in &mut acc {
+        for a in acc.iter_mut().chain(gravity.iter_mut()) {
             *a *= 9.80665;
-        }
-        for g in &mut gravity_dir {
-            *g *= 9.80665;
         }
         warnings.push(format!(
             "acceleration reads {g_med:.2} at rest: taken as g and converted to m/s²"
         ));
     }
-    // Location first: its latitude feeds the dip test.
-    let loc = read_table_with(
-        export,
-        "Location.csv",
-        &["latitude", "longitude", "horizontalAccuracy", "altitude"],
-        Order::DropDisordered,
-    )?;
-    let gps_disordered = loc.as_ref().map_or(0, |l| l.dropped);
-    let lat = loc
-        .as_ref()
-        .and_then(|l| l.cols.get("latitude"))
-        .filter(|v| !v.is_empty())
-        .map(|v| median(v.clone()));
-    if mag.is_none() {
-        warnings.push("no Magnetometer.csv or MagnetometerUncalibrated.csv: aigd label will use the gyro heading (relative, not north-referenced)".into());
+    Ok(Aligned {
+        times,
+        gyr: keep.iter().map(|&i| gyr_all[i]).collect(),
+        mag,
+        acc,
+        gravity,
+        sources,
+    })
+}
+
+/// What the field's dip says about the sign convention, when the field is plausibly Earth's
+/// (a silent export can be decided only then).
+fn dip_of(m: &Aligned, lat: Option<f64>) -> Option<Signs> {
+    let mag = m.mag.as_ref()?;
+    let probe = Sensors {
+        t: m.times.clone(),
+        acc: m.acc.clone(),
+        gyr: m.gyr.clone(),
+        mag: Some(mag.clone()),
+        ..Default::default()
+    };
+    if !magnetometer::assess(&probe, None, &MagLimits::default()).usable() {
+        return None;
     }
-    // The dip can decide a silent export only when the field is plausibly Earth's.
-    let evidence = mag.as_ref().and_then(|m| {
-        let probe = Sensors {
-            t: times.clone(),
-            acc: acc.clone(),
-            gyr: keep.iter().map(|&i| gyr[i]).collect(),
-            mag: Some(m.clone()),
-            ..Default::default()
-        };
-        if !magnetometer::assess(&probe, None, &MagLimits::default()).usable() {
-            return None;
-        }
-        let up_dot = median(
-            gravity_dir
-                .iter()
-                .zip(m)
-                .filter(|(g, _)| g.norm() > 1.0)
-                .map(|(g, m)| m.dot(&(g / g.norm())))
-                .collect(),
-        );
-        dip_evidence(up_dot, lat)
-    });
-    let (signs, sign_warning) = decide_signs(metadata.as_ref(), forced, evidence, export_path)?;
-    warnings.extend(sign_warning);
-    if signs.signs == Signs::Ios {
-        for a in &mut acc {
-            *a = -*a;
-        }
-    }
-    // Pedometer: cumulative steps, held from one reading to the next.
+    let up_dot = median(
+        m.gravity
+            .iter()
+            .zip(mag)
+            .filter(|(g, _)| g.norm() > 1.0)
+            .map(|(g, f)| f.dot(&(g / g.norm())))
+            .collect(),
+    );
+    dip_evidence(up_dot, lat)
+}
+
+/// Pedometer.csv's cumulative steps at `times`, each held from one reading to the next.
+fn steps_at(export: &mut Export, times: &[f64]) -> Result<Option<Vec<f64>>> {
     let ped = read_table(export, "Pedometer.csv", &["steps"])?;
-    let steps: Option<Vec<f64>> = ped.as_ref().and_then(|p| {
+    Ok(ped.as_ref().and_then(|p| {
         let s = p.cols.get("steps")?;
         (!s.is_empty()).then(|| {
             times
@@ -608,90 +685,83 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
                 })
                 .collect()
         })
-    });
-    let mut sensors = Sensors {
-        path: export.location(gyr_name),
-        ..Default::default()
+    }))
+}
+
+/// gps.csv's rows from Location.csv: the fixes with a positive accuracy and a position on the
+/// globe, and the number dropped. Without the needed columns, a warning and no GPS.
+fn gps_rows(
+    export: &Export,
+    loc: Option<Table>,
+    warnings: &mut Vec<String>,
+) -> Result<(Vec<gps::Row>, usize)> {
+    let (mut rows, mut dropped) = (Vec::new(), 0);
+    let Some(l) = loc else {
+        return Ok((rows, dropped));
     };
-    for (j, &i) in keep.iter().enumerate() {
-        sensors.t.push(times[j]);
-        sensors.acc.push(acc[j]);
-        sensors.gyr.push(gyr[i]);
+    let missing: Vec<&str> = ["latitude", "longitude", "horizontalAccuracy"]
+        .into_iter()
+        .filter(|c| !l.cols.contains_key(*c))
+        .collect();
+    if !missing.is_empty() {
+        warnings.push(format!(
+            "Location.csv has no {missing:?} column: GPS is not imported (the recording is)"
+        ));
+        return Ok((rows, dropped));
     }
-    sensors.mag = mag;
-    if let Some(st) = &steps {
-        sensors.steps = Some(st.clone());
-    }
-    // GPS.
-    let (mut gps_csv, mut gps_fixes, mut gps_dropped) = (None, 0, 0);
-    let loc = loc.filter(|l| {
-        let missing: Vec<&str> = ["latitude", "longitude", "horizontalAccuracy"]
-            .into_iter()
-            .filter(|c| !l.cols.contains_key(*c))
-            .collect();
-        if !missing.is_empty() {
-            warnings.push(format!(
-                "Location.csv has no {missing:?} column: GPS is not imported (the recording is)"
-            ));
-        }
-        missing.is_empty()
-    });
-    if let Some(l) = &loc {
-        let lp = export.location("Location.csv");
-        let (la, lo_, acc_m) = (
-            l.col("latitude", &lp)?,
-            l.col("longitude", &lp)?,
-            l.col("horizontalAccuracy", &lp)?,
-        );
-        let alt = l.cols.get("altitude");
-        let mut out = String::from("time,lat,lon,accuracy_m,altitude_m\n");
-        for i in 0..l.t.len() {
-            if acc_m[i] > 0.0
-                && (-90.0..=90.0).contains(&la[i])
-                && (-180.0..=180.0).contains(&lo_[i])
-            {
-                let a = alt.map_or(0.0, |v| v[i]);
-                out.push_str(&format!(
-                    "{:.6},{:.8},{:.8},{:.2},{a:.2}\n",
-                    l.t[i], la[i], lo_[i], acc_m[i]
-                ));
-                gps_fixes += 1;
-            } else {
-                gps_dropped += 1;
-            }
-        }
-        if gps_fixes > 0 {
-            gps_csv = Some(out);
+    let lp = export.location("Location.csv");
+    let (la, lo, acc_m) = (
+        l.col("latitude", &lp)?,
+        l.col("longitude", &lp)?,
+        l.col("horizontalAccuracy", &lp)?,
+    );
+    let alt = l.cols.get("altitude");
+    for i in 0..l.t.len() {
+        if acc_m[i] > 0.0 && (-90.0..=90.0).contains(&la[i]) && (-180.0..=180.0).contains(&lo[i]) {
+            rows.push(gps::Row {
+                t: l.t[i],
+                lat: la[i],
+                lon: lo[i],
+                accuracy_m: acc_m[i],
+                altitude_m: alt.map_or(0.0, |v| v[i]),
+                speed_mps: None,
+            });
+        } else {
+            dropped += 1;
         }
     }
-    // The OS's own orientation, for comparison: yaw as degrees clockwise from north.
-    let orientation_csv = read_table(export, "Orientation.csv", &["qw", "qx", "qy", "qz", "yaw"])?
-        .map(|o| -> Result<String> {
-            let op = export.location("Orientation.csv");
-            let (qw, qx, qy, qz, yaw) = (
-                o.col("qw", &op)?,
-                o.col("qx", &op)?,
-                o.col("qy", &op)?,
-                o.col("qz", &op)?,
-                o.col("yaw", &op)?,
-            );
-            let sign = if signs.signs == Signs::Ios { -1.0 } else { 1.0 };
-            let mut s = String::from("time,qw,qx,qy,qz,yaw_deg\n");
-            for i in 0..o.t.len() {
-                s.push_str(&format!(
-                    "{:.6},{:.8},{:.8},{:.8},{:.8},{:.4}\n",
-                    o.t[i],
-                    qw[i],
-                    qx[i],
-                    qy[i],
-                    qz[i],
-                    sign * yaw[i].to_degrees()
-                ));
-            }
-            Ok(s)
-        })
-        .transpose()?;
-    // Video: Camera/<epoch ms>.mp4.
+    Ok((rows, dropped))
+}
+
+/// The OS's own orientation from Orientation.csv, for comparison: yaw as degrees clockwise
+/// from north.
+fn orientation_rows(export: &mut Export, signs: Signs) -> Result<Option<Vec<orientation::Row>>> {
+    let Some(o) = read_table(export, "Orientation.csv", &["qw", "qx", "qy", "qz", "yaw"])? else {
+        return Ok(None);
+    };
+    let op = export.location("Orientation.csv");
+    let (qw, qx, qy, qz, yaw) = (
+        o.col("qw", &op)?,
+        o.col("qx", &op)?,
+        o.col("qy", &op)?,
+        o.col("qz", &op)?,
+        o.col("yaw", &op)?,
+    );
+    let sign = if signs == Signs::Ios { -1.0 } else { 1.0 };
+    Ok(Some(
+        (0..o.t.len())
+            .map(|i| orientation::Row {
+                t: o.t[i],
+                q: [qw[i], qx[i], qy[i], qz[i]],
+                yaw_deg: sign * yaw[i].to_degrees(),
+            })
+            .collect(),
+    ))
+}
+
+/// The camera video, `Camera/<epoch ms>.mp4`: the first one, timed by its timed-metadata track
+/// when it has one, else by its name.
+fn camera_video(export: &mut Export, warnings: &mut Vec<String>) -> Result<Option<Video>> {
     let mut video = None;
     for n in export.names() {
         let Some(stem) = n
@@ -700,14 +770,11 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
         else {
             continue;
         };
-        let file_name_time = match stem.parse::<u64>().ok().and_then(crate::time::from_ms) {
-            Some(t) => t,
-            None => {
-                warnings.push(format!(
-                    "{n}: the name is not <epoch ms>.mp4; the video is left out"
-                ));
-                continue;
-            }
+        let Some(file_name_time) = stem.parse::<u64>().ok().and_then(crate::time::from_ms) else {
+            warnings.push(format!(
+                "{n}: the name is not <epoch ms>.mp4; the video is left out"
+            ));
+            continue;
         };
         if video.is_some() {
             warnings.push(format!(
@@ -747,19 +814,7 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
             track_samples: track.map_or(0, |t| t.epoch_ns.len()),
         });
     }
-    Ok(Imported {
-        sensors,
-        signs,
-        metadata,
-        sources,
-        gps_csv,
-        gps_fixes,
-        gps_dropped,
-        gps_disordered,
-        orientation_csv,
-        video,
-        warnings,
-    })
+    Ok(video)
 }
 
 #[cfg(test)]

@@ -48,7 +48,16 @@ pub struct Problem {
     pub message: String,
 }
 
-fn parse_set(s: &str) -> Result<LabelSet, String> {
+impl Problem {
+    fn at(line: u64, message: impl Into<String>) -> Problem {
+        Problem {
+            line,
+            message: message.into(),
+        }
+    }
+}
+
+fn parse_set(line: u64, s: &str) -> Result<LabelSet, Problem> {
     let mut set = [false; 3];
     for part in s.split('|').map(str::trim).filter(|p| !p.is_empty()) {
         match part.to_ascii_uppercase().as_str() {
@@ -56,38 +65,46 @@ fn parse_set(s: &str) -> Result<LabelSet, String> {
             "RIGHT" => set[1] = true,
             "FRONT" => set[2] = true,
             _ => {
-                return Err(format!(
-                    "unknown label {part:?}: use LEFT, RIGHT and FRONT joined by |"
+                return Err(Problem::at(
+                    line,
+                    format!("unknown label {part:?}: use LEFT, RIGHT and FRONT joined by |"),
                 ))
             }
         }
     }
     if set == [false; 3] {
-        return Err("empty label set: give at least one of LEFT, RIGHT, FRONT".into());
+        return Err(Problem::at(
+            line,
+            "empty label set: give at least one of LEFT, RIGHT, FRONT",
+        ));
     }
     Ok(set)
 }
 
-fn row_from(line: u64, get: &dyn Fn(&str) -> Option<String>) -> Result<RelabelRow, String> {
+fn row_from(line: u64, get: &dyn Fn(&str) -> Option<String>) -> Result<RelabelRow, Problem> {
     let session_id = get("session_id")
         .filter(|s| !s.is_empty())
-        .ok_or("session_id is empty")?;
-    let labels = parse_set(&get("labels").unwrap_or_default())?;
+        .ok_or(Problem::at(line, "session_id is empty"))?;
+    let labels = parse_set(line, &get("labels").unwrap_or_default())?;
     let target = match get("turn_id").filter(|s| !s.is_empty()) {
         Some(id) => Target::Turn(id),
         None => {
-            let num = |k: &str| -> Result<f64, String> {
-                let v = get(k).unwrap_or_default();
-                v.parse::<f64>()
-                    .ok()
-                    .filter(|x| x.is_finite())
-                    .ok_or(format!(
-                        "{k} {v:?} is not a number (give turn_id, or t_start and t_end)"
-                    ))
-            };
+            let num =
+                |k: &str| -> Result<f64, Problem> {
+                    let v = get(k).unwrap_or_default();
+                    v.parse::<f64>()
+                        .ok()
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| {
+                            Problem::at(
+                        line,
+                        format!("{k} {v:?} is not a number (give turn_id, or t_start and t_end)"),
+                    )
+                        })
+                };
             let (a, b) = (num("t_start")?, num("t_end")?);
             if b <= a {
-                return Err(format!("t_end {b} <= t_start {a}"));
+                return Err(Problem::at(line, format!("t_end {b} <= t_start {a}")));
             }
             Target::Range(a, b)
         }
@@ -139,7 +156,7 @@ pub fn parse_relabels(text: &str) -> Result<Vec<RelabelRow>, Vec<Problem>> {
             };
             match row_from(line, &get) {
                 Ok(r) => rows.push(r),
-                Err(m) => problems.push(Problem { line, message: m }),
+                Err(p) => problems.push(p),
             }
         }
     } else {
@@ -196,7 +213,7 @@ pub fn parse_relabels(text: &str) -> Result<Vec<RelabelRow>, Vec<Problem>> {
             };
             match row_from(line, &get) {
                 Ok(r) => rows.push(r),
-                Err(m) => problems.push(Problem { line, message: m }),
+                Err(p) => problems.push(p),
             }
         }
     }

@@ -1,7 +1,8 @@
 //! `gps.csv` of the canonical session format (docs/session-format.md): one fix per row.
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Expected, Location, Result};
 use crate::session::csv_error;
+use crate::session::table::Table;
 use std::path::Path;
 
 pub const FILE: &str = "gps.csv";
@@ -66,9 +67,11 @@ pub fn read_gps_file(path: &Path) -> Result<GpsFile> {
                 .ok()
                 .filter(|x| x.is_finite())
                 .ok_or_else(|| {
-                    Error::input(
+                    Error::cell(
                         Location::at(path, line, idx[k] as u64 + 1),
-                        format!("{cell:?} in column {:?} is not a finite number", want[k]),
+                        want[k],
+                        cell,
+                        Expected::FiniteNumber,
                         "drop the row or fix the value",
                     )
                 })?;
@@ -127,6 +130,44 @@ fn same_row(a: &csv::StringRecord, b: &csv::StringRecord) -> bool {
         && a.iter().zip(b.iter()).all(|(x, y)| {
             x == y || matches!((x.parse::<f64>(), y.parse::<f64>()), (Ok(p), Ok(q)) if p == q)
         })
+}
+
+/// One gps.csv row as an importer writes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// Unix seconds.
+    pub t: f64,
+    pub lat: f64,
+    pub lon: f64,
+    pub accuracy_m: f64,
+    /// Metres; 0 when the export gives none.
+    pub altitude_m: f64,
+    /// The receiver's ground speed, when the export gives one (GoPro GPS5).
+    pub speed_mps: Option<f64>,
+}
+
+/// gps.csv text of `rows`: `time,lat,lon,accuracy_m,altitude_m`, and `speed_mps` when the
+/// first row has a speed. Times keep microseconds, positions eight decimals (about 1 mm),
+/// accuracy and altitude centimetres, speed millimetres per second.
+pub fn write_csv(rows: &[Row]) -> String {
+    let speed = rows.first().is_some_and(|r| r.speed_mps.is_some());
+    let mut header = vec!["time", "lat", "lon", "accuracy_m", "altitude_m"];
+    if speed {
+        header.push("speed_mps");
+    }
+    let mut out = Table::new(&header);
+    for r in rows {
+        out.cell(format_args!("{:.6}", r.t))
+            .cell(format_args!("{:.8}", r.lat))
+            .cell(format_args!("{:.8}", r.lon))
+            .cell(format_args!("{:.2}", r.accuracy_m))
+            .cell(format_args!("{:.2}", r.altitude_m));
+        if speed {
+            out.cell(format_args!("{:.3}", r.speed_mps.unwrap_or(f64::NAN)));
+        }
+        out.end_row();
+    }
+    out.into_string()
 }
 
 #[cfg(test)]

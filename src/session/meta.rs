@@ -50,27 +50,23 @@ impl Axis {
 }
 
 impl FromStr for Axis {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Axis, String> {
-        let (sign, name) = s.split_at(s.len().min(1));
-        let positive = match sign {
-            "+" => true,
-            "-" => false,
-            _ => return Err(format!("axis {s:?} must be one of +x -x +y -y +z -z")),
-        };
-        let index = match name {
-            "x" => 0,
-            "y" => 1,
-            "z" => 2,
-            _ => return Err(format!("axis {s:?} must be one of +x -x +y -y +z -z")),
-        };
-        Ok(Axis { index, positive })
+    type Err = crate::error::UnknownName;
+    fn from_str(s: &str) -> Result<Axis, Self::Err> {
+        const AXES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
+        let k = AXES
+            .iter()
+            .position(|a| *a == s)
+            .ok_or_else(|| crate::error::UnknownName::new("axis", s, &AXES))?;
+        Ok(Axis {
+            index: k / 2,
+            positive: k % 2 == 0,
+        })
     }
 }
 
 impl TryFrom<String> for Axis {
-    type Error = String;
-    fn try_from(s: String) -> Result<Axis, String> {
+    type Error = crate::error::UnknownName;
+    fn try_from(s: String) -> Result<Axis, Self::Error> {
         s.parse()
     }
 }

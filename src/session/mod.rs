@@ -8,6 +8,7 @@ pub mod orientation;
 pub mod polyline;
 pub mod read;
 mod sensors_csv;
+pub mod table;
 
 pub(crate) use sensors_csv::csv_error;
 
@@ -16,7 +17,8 @@ pub use meta::{
     VideoRef, VideoSync, FORMAT, PLACEHOLDER_START,
 };
 pub use sensors_csv::{
-    read_sensors, read_sensors_with, SensorChecks, Sensors, MAG_COLUMNS, SENSOR_COLUMNS,
+    read_sensors, read_sensors_with, sensors_csv, sensors_csv_of, SensorChecks, SensorRow, Sensors,
+    MAG_COLUMNS, SENSOR_COLUMNS,
 };
 
 use crate::error::Result;

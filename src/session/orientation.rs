@@ -1,8 +1,9 @@
 //! `orientation.csv` of the canonical session format (docs/session-format.md): the phone's own
 //! device-to-world rotation per sample, as a quaternion.
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Expected, Location, Result};
 use crate::session::csv_error;
+use crate::session::table::Table;
 use nalgebra::{Quaternion, UnitQuaternion};
 use std::path::Path;
 
@@ -31,7 +32,14 @@ pub fn read_orientation(path: &Path) -> Result<Vec<Sample>> {
             )
         })
     };
-    let cols = [col("time")?, col("qw")?, col("qx")?, col("qy")?, col("qz")?];
+    const NAMES: [&str; 5] = ["time", "qw", "qx", "qy", "qz"];
+    let cols = [
+        col(NAMES[0])?,
+        col(NAMES[1])?,
+        col(NAMES[2])?,
+        col(NAMES[3])?,
+        col(NAMES[4])?,
+    ];
     let mut out: Vec<Sample> = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| csv_error(path, e))?;
@@ -44,9 +52,11 @@ pub fn read_orientation(path: &Path) -> Result<Vec<Sample>> {
                 .ok()
                 .filter(|x| x.is_finite())
                 .ok_or_else(|| {
-                    Error::input(
+                    Error::cell(
                         Location::at(path, line, c as u64 + 1),
-                        format!("{cell:?} is not a finite number"),
+                        NAMES[k],
+                        cell,
+                        Expected::FiniteNumber,
                         "",
                     )
                 })?;
@@ -80,6 +90,31 @@ pub fn read_orientation(path: &Path) -> Result<Vec<Sample>> {
         });
     }
     Ok(out)
+}
+
+/// One orientation.csv row as an importer writes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// Unix seconds.
+    pub t: f64,
+    /// The device-to-world rotation, w, x, y, z.
+    pub q: [f64; 4],
+    /// The app's yaw, degrees clockwise from north.
+    pub yaw_deg: f64,
+}
+
+/// orientation.csv text of `rows`: `time,qw,qx,qy,qz,yaw_deg`. Times keep microseconds,
+/// quaternion components eight decimals, yaw four.
+pub fn write_csv(rows: &[Row]) -> String {
+    let mut out = Table::new(&["time", "qw", "qx", "qy", "qz", "yaw_deg"]);
+    for r in rows {
+        out.cell(format_args!("{:.6}", r.t));
+        for v in r.q {
+            out.cell(format_args!("{v:.8}"));
+        }
+        out.cell(format_args!("{:.4}", r.yaw_deg)).end_row();
+    }
+    out.into_string()
 }
 
 #[cfg(test)]

@@ -8,25 +8,42 @@ pub struct LatLon {
     pub lon: f64,
 }
 
+/// Why a polyline does not decode, and at which character (1-based) or point.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PolylineError {
+    #[error("ends inside a number at character {at}")]
+    EndsInsideNumber { at: usize },
+    #[error("character {at} ({ch:?}) is not in the polyline alphabet")]
+    NotInAlphabet { at: usize, ch: char },
+    #[error("number too long at character {at}")]
+    NumberTooLong { at: usize },
+    #[error("a latitude without its longitude at character {at}")]
+    NoLongitude { at: usize },
+    #[error("point {point} ({lat}, {lon}) is outside the globe")]
+    OutsideGlobe { point: usize, lat: f64, lon: f64 },
+}
+
 /// Decodes an encoded polyline. Errors say at which character the encoding breaks.
-pub fn decode(s: &str) -> Result<Vec<LatLon>, String> {
+///
+/// (The `polyline` crate was considered: its 0.11 decoder accepts a polyline that ends inside a
+/// number, and bytes above `~`, both of which this one refuses.)
+pub fn decode(s: &str) -> Result<Vec<LatLon>, PolylineError> {
     let bytes = s.as_bytes();
     let mut i = 0;
-    let next = |i: &mut usize| -> Result<i64, String> {
+    let next = |i: &mut usize| -> Result<i64, PolylineError> {
         let (mut shift, mut result) = (0u32, 0i64);
         loop {
             let Some(&b) = bytes.get(*i) else {
-                return Err(format!("ends inside a number at character {}", *i + 1));
+                return Err(PolylineError::EndsInsideNumber { at: *i + 1 });
             };
             if !(63..=126).contains(&b) {
-                return Err(format!(
-                    "character {} ({:?}) is not in the polyline alphabet",
-                    *i + 1,
-                    b as char
-                ));
+                return Err(PolylineError::NotInAlphabet {
+                    at: *i + 1,
+                    ch: b as char,
+                });
             }
             if shift > 30 {
-                return Err(format!("number too long at character {}", *i + 1));
+                return Err(PolylineError::NumberTooLong { at: *i + 1 });
             }
             let chunk = (b - 63) as i64;
             result |= (chunk & 0x1f) << shift;
@@ -47,7 +64,7 @@ pub fn decode(s: &str) -> Result<Vec<LatLon>, String> {
     while i < bytes.len() {
         lat += next(&mut i)?;
         if i >= bytes.len() {
-            return Err(format!("a latitude without its longitude at character {i}"));
+            return Err(PolylineError::NoLongitude { at: i });
         }
         lon += next(&mut i)?;
         let p = LatLon {
@@ -55,12 +72,11 @@ pub fn decode(s: &str) -> Result<Vec<LatLon>, String> {
             lon: lon as f64 * 1e-5,
         };
         if !(-90.0..=90.0).contains(&p.lat) || !(-180.0..=180.0).contains(&p.lon) {
-            return Err(format!(
-                "point {} ({}, {}) is outside the globe",
-                out.len() + 1,
-                p.lat,
-                p.lon
-            ));
+            return Err(PolylineError::OutsideGlobe {
+                point: out.len() + 1,
+                lat: p.lat,
+                lon: p.lon,
+            });
         }
         out.push(p);
     }
@@ -134,15 +150,20 @@ mod tests {
 
     #[test]
     fn malformed() {
-        assert!(decode("_p~iF~ps|")
-            .unwrap_err()
-            .contains("ends inside a number"));
-        assert!(decode("_p~iF")
-            .unwrap_err()
-            .contains("without its longitude"));
-        assert!(decode("_p~iF~ps|U\u{7f}")
-            .unwrap_err()
-            .contains("not in the polyline alphabet"));
-        assert!(decode("ab cd").unwrap_err().contains("character 3"));
+        assert_eq!(
+            decode("_p~iF~ps|"),
+            Err(PolylineError::EndsInsideNumber { at: 10 })
+        );
+        assert_eq!(decode("_p~iF"), Err(PolylineError::NoLongitude { at: 5 }));
+        assert_eq!(
+            decode("_p~iF~ps|U\u{7f}"),
+            Err(PolylineError::NotInAlphabet {
+                at: 11,
+                ch: '\u{7f}'
+            })
+        );
+        let e = decode("ab cd").unwrap_err();
+        assert_eq!(e, PolylineError::NotInAlphabet { at: 3, ch: ' ' });
+        assert!(e.to_string().contains("character 3"), "{e}");
     }
 }

@@ -1,6 +1,7 @@
 //! `sensors.csv`: time-stamped accelerometer, gyroscope and magnetometer rows.
 
-use crate::error::{Error, Location, Result};
+use super::table::Table;
+use crate::error::{Error, Expected, Location, Result};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
@@ -230,22 +231,28 @@ fn number(path: &Path, line: u64, i: usize, name: &str, rec: &csv::StringRecord)
     let cell = rec.get(i).unwrap_or("");
     let loc = Location::at(path, line, i as u64 + 1);
     if cell.is_empty() {
-        return Err(Error::input(
+        return Err(Error::cell(
             loc,
-            format!("empty cell in column {name:?}, expected a number"),
+            name,
+            cell,
+            Expected::Number,
             "fill the gap or drop the row; aigd does not guess missing samples",
         ));
     }
     match cell.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(Error::input(
+        Ok(_) => Err(Error::cell(
             loc,
-            format!("{cell:?} in column {name:?} is not a finite number"),
+            name,
+            cell,
+            Expected::FiniteNumber,
             "drop rows with NaN or infinite readings before import",
         )),
-        Err(_) => Err(Error::input(
+        Err(_) => Err(Error::cell(
             loc,
-            format!("{cell:?} in column {name:?} is not a number"),
+            name,
+            cell,
+            Expected::Number,
             "write plain decimal numbers with '.' as the decimal point",
         )),
     }
@@ -326,4 +333,57 @@ fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// Canonical `sensors.csv` text of `s`, with `mx,my,mz` and `steps` columns when it has them.
+pub fn sensors_csv_of(s: &Sensors) -> String {
+    let steps = s.steps.as_ref();
+    let mag = s.mag.as_ref();
+    sensors_csv(
+        (0..s.t.len()).map(|i| {
+            (
+                s.t[i],
+                s.acc[i].into(),
+                s.gyr[i].into(),
+                mag.map(|m| m[i].into()),
+                steps.map(|v| v[i]),
+            )
+        }),
+        mag.is_some(),
+        steps.is_some(),
+    )
+}
+
+/// One sensors.csv row: time, acceleration, rotation rate, field (when recorded), steps.
+pub type SensorRow = (f64, [f64; 3], [f64; 3], Option<[f64; 3]>, Option<f64>);
+
+/// Formats canonical `sensors.csv` text. Times keep microseconds, readings six decimals.
+pub fn sensors_csv<I>(rows: I, with_mag: bool, with_steps: bool) -> String
+where
+    I: IntoIterator<Item = SensorRow>,
+{
+    let mut header = SENSOR_COLUMNS.to_vec();
+    if with_mag {
+        header.extend(MAG_COLUMNS);
+    }
+    if with_steps {
+        header.push(STEPS);
+    }
+    let mut out = Table::new(&header);
+    for (t, a, g, m, steps) in rows {
+        out.cell(format_args!("{t:.6}"));
+        for v in a.iter().chain(&g) {
+            out.cell(format_args!("{v:.6}"));
+        }
+        if let (true, Some(m)) = (with_mag, m) {
+            for v in m {
+                out.cell(format_args!("{v:.6}"));
+            }
+        }
+        if let (true, Some(st)) = (with_steps, steps) {
+            out.cell(st);
+        }
+        out.end_row();
+    }
+    out.into_string()
 }

@@ -4,8 +4,10 @@
 
 use super::outdoor::{street, truth_at};
 use super::{SynthParams, Synthetic};
+use crate::session::sensors_csv;
+use crate::session::table::Table;
 use crate::session::{Environment, SessionMeta, VideoRef, FORMAT};
-use crate::write::session::{sensors_csv, SessionFile};
+use crate::write::session::SessionFile;
 
 /// Where the session is and what it holds besides the sensors.
 pub struct Placement<'a> {
@@ -45,14 +47,11 @@ pub fn meta(p: &SynthParams, at: &Placement) -> SessionMeta {
 
 /// One CSV table as text: `header`, then `rows`, each row's cells already formatted.
 fn table(header: &[&str], rows: impl IntoIterator<Item = Vec<String>>) -> Vec<u8> {
-    let mut w = csv::WriterBuilder::new()
-        .terminator(csv::Terminator::Any(b'\n'))
-        .from_writer(Vec::new());
-    w.write_record(header).expect("writing to memory");
+    let mut t = Table::new(header);
     for r in rows {
-        w.write_record(&r).expect("writing to memory");
+        t.row(&r);
     }
-    w.into_inner().expect("writing to memory")
+    t.finish()
 }
 
 /// sensors.csv, truth.csv and, outdoors, gps.csv and directions.json of the walk `s` of `p`.

@@ -98,16 +98,11 @@ pub fn read_code(data: &[u8], w: usize, h: usize) -> u32 {
 
 /// Writes the video and returns (frame number, presentation time in seconds) of every frame.
 pub fn write_test_video(path: &Path, v: &TestVideo) -> Result<Vec<(u32, f64)>> {
-    let err = |what: &str, e: ff::Error| Error::Write {
-        path: path.to_path_buf(),
-        message: format!("{what}: {e}"),
-    };
+    let err = |what: &'static str, e: ff::Error| Error::write_doing(path, what, e);
     ff::init().map_err(|e| err("ffmpeg init", e))?;
     let mut octx = ff::format::output(path).map_err(|e| err("open output", e))?;
-    let codec = ff::encoder::find(ff::codec::Id::MPEG4).ok_or_else(|| Error::Write {
-        path: path.to_path_buf(),
-        message: "FFmpeg has no MPEG-4 encoder".into(),
-    })?;
+    let codec = ff::encoder::find(ff::codec::Id::MPEG4)
+        .ok_or_else(|| Error::write(path, "FFmpeg has no MPEG-4 encoder"))?;
     let global_header = octx
         .format()
         .flags()

@@ -154,7 +154,7 @@ pub fn sample_video(
             let tb_s = src.tb_s;
             drop(src);
             match plan::plan(&packets, codec, tb_s, o.fps, o.max_offset_s, &want) {
-                Err(why) => full(path, o, &want, &mut sink, &[], Some(why))?,
+                Err(why) => full(path, o, &want, &mut sink, &[], Some(why.to_string()))?,
                 Ok(p) => {
                     let mut emitted = Vec::new();
                     match needed(path, o, &p, &packets, &mut sink, &mut emitted) {

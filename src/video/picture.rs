@@ -121,10 +121,7 @@ pub fn png(p: &Gray, path_for_errors: &Path) -> Result<Vec<u8>> {
         p.height as u32,
         image::ExtendedColorType::L8,
     )
-    .map_err(|e| Error::Write {
-        path: path_for_errors.to_path_buf(),
-        message: format!("PNG encoding: {e}"),
-    })?;
+    .map_err(|e| Error::write_doing(path_for_errors, "PNG encoding", e))?;
     Ok(out)
 }
 

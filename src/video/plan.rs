@@ -104,6 +104,19 @@ impl Plan {
     }
 }
 
+/// Why `packets` cannot be planned from (the caller then decodes everything).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum NoPlan {
+    #[error("the video stream has no packets")]
+    NoPackets,
+    #[error("packet {packet} has no presentation time")]
+    NoPresentationTime { packet: usize },
+    #[error("packets {a} and {b} share the presentation time {pts}")]
+    SharedPresentationTime { a: usize, b: usize, pts: i64 },
+    #[error("no packet gives a frame")]
+    NoFrame,
+}
+
 /// The plan for `packets` (decoding order) of a `codec` stream with time base `tb_s` seconds,
 /// sampled at `fps` within `max_offset_s`, for the grid indices `want` holds. Err with the
 /// reason when the packets cannot be planned from (the caller then decodes everything).
@@ -114,19 +127,16 @@ pub fn plan(
     fps: f64,
     max_offset_s: f64,
     want: impl Fn(u32) -> bool,
-) -> Result<Plan, String> {
+) -> Result<Plan, NoPlan> {
     let n = packets.len();
     if n == 0 {
-        return Err("the video stream has no packets".into());
+        return Err(NoPlan::NoPackets);
     }
     let pts = packets
         .iter()
         .enumerate()
-        .map(|(i, p)| {
-            p.pts
-                .ok_or_else(|| format!("packet {i} has no presentation time"))
-        })
-        .collect::<Result<Vec<i64>, String>>()?;
+        .map(|(i, p)| p.pts.ok_or(NoPlan::NoPresentationTime { packet: i }))
+        .collect::<Result<Vec<i64>, NoPlan>>()?;
     let hevc = |i: usize| match packets[i].unit {
         Unit::Hevc(u) if codec == Codec::Hevc => Some(u),
         _ => None,
@@ -169,13 +179,14 @@ pub fn plan(
         .collect();
     order.sort_by_key(|&i| pts[i]);
     if let Some(w) = order.windows(2).find(|w| pts[w[0]] == pts[w[1]]) {
-        return Err(format!(
-            "packets {} and {} share the presentation time {}",
-            w[0], w[1], pts[w[0]]
-        ));
+        return Err(NoPlan::SharedPresentationTime {
+            a: w[0],
+            b: w[1],
+            pts: pts[w[0]],
+        });
     }
     if order.is_empty() {
-        return Err("no packet gives a frame".into());
+        return Err(NoPlan::NoFrame);
     }
     let mut display = vec![None; n];
     for (d, &i) in order.iter().enumerate() {
@@ -590,14 +601,19 @@ mod tests {
     fn unplannable_streams_are_refused_with_a_reason() {
         let mut p: Vec<Packet> = (0..10).map(|i| h264('P', i)).collect();
         p[3].pts = None;
-        assert!(plan(&p, Codec::H264, 1.0 / 30.0, 2.0, 0.1, |_| true)
-            .unwrap_err()
-            .contains("packet 3"));
+        let e = plan(&p, Codec::H264, 1.0 / 30.0, 2.0, 0.1, |_| true).unwrap_err();
+        assert_eq!(e, NoPlan::NoPresentationTime { packet: 3 });
+        assert!(e.to_string().contains("packet 3"), "{e}");
         p[3].pts = Some(2);
-        assert!(plan(&p, Codec::H264, 1.0 / 30.0, 2.0, 0.1, |_| true)
-            .unwrap_err()
-            .contains("share"));
-        assert!(plan(&[], Codec::H264, 1.0, 2.0, 0.1, |_| true).is_err());
+        let e = plan(&p, Codec::H264, 1.0 / 30.0, 2.0, 0.1, |_| true).unwrap_err();
+        assert!(
+            matches!(e, NoPlan::SharedPresentationTime { pts: 2, .. }),
+            "{e}"
+        );
+        assert_eq!(
+            plan(&[], Codec::H264, 1.0, 2.0, 0.1, |_| true).unwrap_err(),
+            NoPlan::NoPackets
+        );
     }
 
     #[test]

@@ -18,10 +18,8 @@ fn bad(path: &Path, problem: String) -> Error {
 /// each input's media offset in the joined video (s). All inputs must share a codec and size.
 pub fn concat_video(inputs: &[PathBuf], out: &Path) -> Result<Vec<f64>> {
     ff::init().map_err(|e| bad(out, format!("ffmpeg failed to initialise: {e}")))?;
-    let mut octx = ff::format::output(&out).map_err(|e| Error::Write {
-        path: out.to_path_buf(),
-        message: format!("cannot create the MP4: {e}"),
-    })?;
+    let mut octx = ff::format::output(&out)
+        .map_err(|e| Error::write_doing(out, "cannot create the MP4", e))?;
     let mut offsets = Vec::new();
     let mut first: Option<(ff::codec::Id, u32, u32)> = None;
     let mut next_start: i64 = 0; // in the output time base
@@ -41,17 +39,12 @@ pub fn concat_video(inputs: &[PathBuf], out: &Path) -> Result<Vec<f64>> {
         match first {
             None => {
                 let mut ost = octx.add_stream(ff::encoder::find(ff::codec::Id::None)).map_err(
-                    |e| Error::Write {
-                        path: out.to_path_buf(),
-                        message: format!("cannot add the video stream: {e}"),
-                    },
+                    |e| Error::write_doing(out, "cannot add the video stream", e),
                 )?;
                 ost.set_parameters(par);
                 ost.set_time_base(in_tb);
-                octx.write_header().map_err(|e| Error::Write {
-                    path: out.to_path_buf(),
-                    message: format!("cannot write the MP4 header: {e}"),
-                })?;
+                octx.write_header()
+                    .map_err(|e| Error::write_doing(out, "cannot write the MP4 header", e))?;
                 out_tb = octx.stream(0).expect("added").time_base();
                 first = Some(shape);
             }
@@ -95,9 +88,7 @@ pub fn concat_video(inputs: &[PathBuf], out: &Path) -> Result<Vec<f64>> {
     if first.is_none() {
         return Err(bad(out, "no input files".into()));
     }
-    octx.write_trailer().map_err(|e| Error::Write {
-        path: out.to_path_buf(),
-        message: format!("cannot finish the MP4: {e}"),
-    })?;
+    octx.write_trailer()
+        .map_err(|e| Error::write_doing(out, "cannot finish the MP4", e))?;
     Ok(offsets)
 }

@@ -177,10 +177,7 @@ pub fn apply(t: &LabelTable, id: &str, changes: &[Change], clear: bool, file: &s
 /// Writes `r` into `path` (labels.parquet) and appends its audit to the relabel_audit.jsonl
 /// beside it: both land together or not at all.
 pub fn write(path: &Path, mut t: LabelTable, r: &Relabelled) -> Result<()> {
-    let parquet = |e: PolarsError| Error::Write {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
+    let parquet = |e: PolarsError| Error::write(path, e);
     for (k, name) in ["left", "right", "front"].iter().enumerate() {
         t.df.with_column(Column::new(
             (*name).into(),

@@ -628,10 +628,7 @@ mod tests {
         let p = dir.path().join("out.bin");
         let r = write_atomic(&p, false, |w| {
             w.write_all(b"half").unwrap();
-            Err(Error::Write {
-                path: p.clone(),
-                message: "boom".into(),
-            })
+            Err(Error::write(&p, "boom"))
         });
         assert!(r.is_err());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);

@@ -9,6 +9,24 @@ use std::path::Path;
 /// Key of the file-level metadata entry that records the tool version and parameters.
 pub const METADATA_KEY: &str = "aigd";
 
+/// The `timestamp` column beside `t`: the same instant, to the microsecond, as Arrow
+/// timestamp[ns, UTC], so that DuckDB, pandas and polars show dates.
+pub fn timestamp_column(t: &[f64]) -> Column {
+    let ns: Vec<i64> = t.iter().map(|&s| crate::time::to_ns(s)).collect();
+    Int64Chunked::from_vec(TIMESTAMP.into(), ns)
+        .into_datetime(TimeUnit::Nanoseconds, Some(TimeZone::UTC))
+        .into_series()
+        .into()
+}
+
+/// The name of the UTC timestamp column.
+pub const TIMESTAMP: &str = "timestamp";
+
+/// The type of the UTC timestamp column.
+pub fn timestamp_type() -> DataType {
+    DataType::Datetime(TimeUnit::Nanoseconds, Some(TimeZone::UTC))
+}
+
 /// The labels table of one session, in frame order. `heading_source` names the estimator used.
 pub fn labels_frame(
     session_id: &str,
@@ -26,6 +44,7 @@ pub fn labels_frame(
                 frames.iter().map(|f| f.frame_index).collect::<Vec<u32>>(),
             ),
             Column::new("t".into(), frames.iter().map(|f| f.t).collect::<Vec<f64>>()),
+            timestamp_column(&frames.iter().map(|f| f.t).collect::<Vec<f64>>()),
             Column::new(
                 "heading_deg".into(),
                 frames.iter().map(|f| f.heading_deg).collect::<Vec<f64>>(),
@@ -131,10 +150,7 @@ pub fn stage_parquet(path: &Path, df: &mut DataFrame, metadata_json: &str) -> Re
             .set_parallel(false)
             .finish(df)
             .map(|_| ())
-            .map_err(|e| Error::Write {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })
+            .map_err(|e| Error::write(path, e))
     })
 }
 
@@ -143,6 +159,7 @@ pub fn frames_schema() -> Schema {
         Field::new("session_id".into(), DataType::String),
         Field::new("frame_index".into(), DataType::UInt32),
         Field::new("t".into(), DataType::Float64),
+        Field::new(TIMESTAMP.into(), timestamp_type()),
         Field::new(
             "image".into(),
             DataType::Struct(vec![
@@ -171,6 +188,7 @@ pub fn frames_frame(
             Column::new("session_id".into(), vec![session_id; n]),
             Column::new("frame_index".into(), index.to_vec()),
             Column::new("t".into(), t.to_vec()),
+            timestamp_column(t),
             image.into(),
         ],
     )
@@ -201,10 +219,7 @@ impl FramesWriter {
             )])))
             .set_parallel(false)
             .batched(&frames_schema())
-            .map_err(|e| Error::Write {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })?;
+            .map_err(|e| Error::write(path, e))?;
         Ok(FramesWriter {
             path: path.to_path_buf(),
             session_id: session_id.to_string(),
@@ -230,10 +245,7 @@ impl FramesWriter {
         if self.index.is_empty() {
             return Ok(());
         }
-        let werr = |e: PolarsError| Error::Write {
-            path: self.path.clone(),
-            message: e.to_string(),
-        };
+        let werr = |e: PolarsError| Error::write(&self.path, e);
         let df = frames_frame(&self.session_id, &self.index, &self.t, &self.png).map_err(werr)?;
         self.writer.write_batch(&df).map_err(werr)?;
         self.rows += self.index.len();
@@ -246,10 +258,9 @@ impl FramesWriter {
     /// Writes the last row group and the footer; returns the number of rows.
     pub fn finish(mut self) -> Result<usize> {
         self.flush()?;
-        self.writer.finish().map_err(|e| Error::Write {
-            path: self.path.clone(),
-            message: e.to_string(),
-        })?;
+        self.writer
+            .finish()
+            .map_err(|e| Error::write(&self.path, e))?;
         Ok(self.rows)
     }
 }

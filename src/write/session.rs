@@ -3,7 +3,6 @@
 use crate::error::{Error, Result};
 use crate::session::SessionMeta;
 use crate::write::atomic::DirWriter;
-use std::fmt::Write as _;
 use std::path::Path;
 
 /// A file to place in the session directory.
@@ -49,58 +48,6 @@ where
 
 fn put(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
-}
-
-/// Canonical `sensors.csv` text of `s`, with `mx,my,mz` and `steps` columns when it has them.
-pub fn sensors_csv_of(s: &crate::session::Sensors) -> String {
-    let steps = s.steps.as_ref();
-    let mag = s.mag.as_ref();
-    sensors_csv(
-        (0..s.t.len()).map(|i| {
-            (
-                s.t[i],
-                s.acc[i].into(),
-                s.gyr[i].into(),
-                mag.map(|m| m[i].into()),
-                steps.map(|v| v[i]),
-            )
-        }),
-        mag.is_some(),
-        steps.is_some(),
-    )
-}
-
-/// One sensors.csv row: time, acceleration, rotation rate, field (when recorded), steps.
-pub type SensorRow = (f64, [f64; 3], [f64; 3], Option<[f64; 3]>, Option<f64>);
-
-/// Formats canonical `sensors.csv` text. Times keep microseconds, readings six decimals.
-pub fn sensors_csv<I>(rows: I, with_mag: bool, with_steps: bool) -> String
-where
-    I: IntoIterator<Item = SensorRow>,
-{
-    let mut s = String::from("time,ax,ay,az,gx,gy,gz");
-    if with_mag {
-        s.push_str(",mx,my,mz");
-    }
-    if with_steps {
-        s.push_str(",steps");
-    }
-    s.push('\n');
-    for (t, a, g, m, steps) in rows {
-        let _ = write!(
-            s,
-            "{t:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
-            a[0], a[1], a[2], g[0], g[1], g[2]
-        );
-        if let (true, Some(m)) = (with_mag, m) {
-            let _ = write!(s, ",{:.6},{:.6},{:.6}", m[0], m[1], m[2]);
-        }
-        if let (true, Some(st)) = (with_steps, steps) {
-            let _ = write!(s, ",{st}");
-        }
-        s.push('\n');
-    }
-    s
 }
 
 /// Rewrites `dir`'s session.json from `meta`, atomically (the rest of the directory is left as

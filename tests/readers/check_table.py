@@ -2,7 +2,8 @@
 """Independent check of a Parquet table written by aigd.
 
 Reads PARQUET with pyarrow, DuckDB and Python polars, checks that all three see the same rows,
-and that the columns, types and null counts match the column contract in SCHEMA_JSON.
+and that the columns, types and null counts match the column contract in SCHEMA_JSON, and
+that a `timestamp` column is `t` to the microsecond.
 Prints a JSON object with the columns (as lists) and the file's 'aigd' metadata; exits 1 with a
 message on any mismatch.
 
@@ -26,6 +27,7 @@ TYPES = {
     "float64": (pa.float64(),),
     "float32": (pa.float32(),),
     "bool": (pa.bool_(),),
+    "timestamp[ns, UTC]": (pa.timestamp("ns", tz="UTC"),),
 }
 
 
@@ -126,10 +128,21 @@ def main(path, schema_path):
 
     meta = pq.read_metadata(path).metadata or {}
     aigd = meta.get(b"aigd")
-    plain = [c["name"] for c in spec["columns"] if c["type"] != "image"]
+    # The UTC timestamp is t to the microsecond.
+    if "timestamp" in table.column_names:
+        ns = table.column("timestamp").cast(pa.int64()).to_pylist()
+        for i, (t, n) in enumerate(zip(table.column("t").to_pylist(), ns)):
+            if n % 1000 or abs(n / 1e9 - t) > 0.6e-6:
+                fail(f"row {i}: timestamp {n} ns is not t = {t} s to the microsecond")
+
+    def plain(c):
+        col = table.column(c["name"])
+        # JSON has no dates: timestamps as integer nanoseconds.
+        return col.cast(pa.int64()).to_pylist() if c["type"].startswith("timestamp") else col.to_pylist()
+
     out = {
         "rows": len(rows),
-        "columns": {n: table.column(n).to_pylist() for n in plain},
+        "columns": {c["name"]: plain(c) for c in spec["columns"] if c["type"] != "image"},
         "aigd": json.loads(aigd) if aigd else None,
     }
     json.dump(out, sys.stdout)
