@@ -14,7 +14,7 @@ use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::time::{Instant, SystemTime};
 
-pub use crate::work::{FRAMES_FILE, INGEST_FILE, LABELS_FILE, QA_FILE};
+pub use crate::work::{IngestRecord, FRAMES_FILE, INGEST_FILE, LABELS_FILE, QA_FILE};
 
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct IngestOptions {
@@ -88,26 +88,8 @@ pub fn reassess(
     out: &Path,
     lim: &crate::quality::QaLimits,
 ) -> Result<crate::quality::QaReport> {
-    let path = out.join(INGEST_FILE);
-    let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
-    #[derive(serde::Deserialize)]
-    struct Record {
-        session_id: String,
-        params: Params,
-        frames: usize,
-        dropped_no_video: usize,
-        #[serde(default)]
-        video_start_correction_s: f64,
-        #[serde(default)]
-        sync: Option<crate::sync::SyncEstimate>,
-    }
-    let rec: Record = serde_json::from_slice(&bytes).map_err(|e| {
-        Error::input(
-            Location::at(&path, e.line() as u64, e.column() as u64),
-            format!("not an ingest.json of this aigd version: {e}"),
-            "rebuild the work dir with aigd ingest --force",
-        )
-    })?;
+    let rec = IngestRecord::read(out)?;
+    let params = rec.params(out)?;
     let meta = read_meta(dir)?;
     if meta.session_id != rec.session_id {
         return Err(Error::input(
@@ -124,7 +106,7 @@ pub fn reassess(
         dir,
         &meta,
         out,
-        &params_json(&rec.params.options(*lim)),
+        &params_json(&params.options(*lim)),
         correction,
     ) {
         return Err(Error::input(
@@ -133,7 +115,7 @@ pub fn reassess(
             "rerun aigd ingest first",
         ));
     }
-    let o = rec.params.options(*lim);
+    let o = params.options(*lim);
     let mut session = read_session(dir, o.checks)?;
     correct_start(&mut session.meta, correction);
     let (labelled, label_report) = label_session(&session, &o.label)?;
@@ -166,9 +148,9 @@ pub enum Stale {
     OtherParams,
     #[error("it was made with --video-start-correction {made_with}, not {now}")]
     OtherCorrection { made_with: f64, now: f64 },
-    #[error("its inputs were {} and are now {}", recorded.as_ref().map_or("not recorded".into(), |r| r.join(", ")), now.join(", "))]
+    #[error("its inputs were {} and are now {}", recorded.join(", "), now.join(", "))]
     OtherInputs {
-        recorded: Option<Vec<String>>,
+        recorded: Vec<String>,
         now: Vec<String>,
     },
     /// Outputs missing (a work dir from an older aigd lacks qa.json, for one).
@@ -186,15 +168,12 @@ fn up_to_date(
     out: &Path,
     params: &Value,
     correction: f64,
-) -> std::result::Result<Value, Stale> {
-    let record: Value = std::fs::read(out.join(INGEST_FILE))
-        .ok()
-        .and_then(|b| serde_json::from_slice(&b).ok())
-        .ok_or(Stale::NoRecord)?;
-    if record["params"] != *params || record["tool"] != crate::TOOL {
+) -> std::result::Result<IngestRecord, Stale> {
+    let record = IngestRecord::read(out).map_err(|_| Stale::NoRecord)?;
+    if record.params != *params || record.tool != crate::TOOL {
         return Err(Stale::OtherParams);
     }
-    let made_with = record["video_start_correction_s"].as_f64().unwrap_or(0.0);
+    let made_with = record.video_start_correction_s;
     if made_with != correction {
         return Err(Stale::OtherCorrection {
             made_with,
@@ -202,10 +181,9 @@ fn up_to_date(
         });
     }
     let names: Vec<String> = input_files(dir, meta);
-    let recorded: Option<Vec<String>> = serde_json::from_value(record["inputs"].clone()).ok();
-    if recorded.as_ref() != Some(&names) {
+    if record.inputs != names {
         return Err(Stale::OtherInputs {
-            recorded,
+            recorded: record.inputs,
             now: names,
         });
     }
@@ -307,15 +285,14 @@ pub fn ingest_session(
     if out.exists() && !force {
         match up_to_date(dir, &meta, &out, &params, o.video_start_correction_s) {
             Ok(rec) => {
-                let n = |k: &str| rec[k].as_u64().unwrap_or(0) as usize;
                 report.status = "skipped";
                 if rejudge(&out, &o.qa)? {
                     report.status = "rejudged";
                 }
-                report.frames = n("frames");
-                report.dropped_outside_coverage = n("dropped_outside_coverage");
-                report.dropped_no_video = n("dropped_no_video");
-                report.dropped_no_sensors = n("dropped_no_sensors");
+                report.frames = rec.frames;
+                report.dropped_outside_coverage = rec.dropped_outside_coverage;
+                report.dropped_no_video = rec.dropped_no_video;
+                report.dropped_no_sensors = rec.dropped_no_sensors;
                 return Ok(report);
             }
             Err(why) => {

@@ -252,6 +252,8 @@ fn hugging_face_datasets_loads_the_splits_by_name() {
     }
     assert_eq!(r["image"], serde_json::json!(["L", 128, 128]));
     assert_eq!(r["context_len"], 10);
+    // The UTC timestamp column is declared as a timestamp, not read as a number.
+    assert_eq!(r["features"]["timestamp"], "Value('timestamp[ns, tz=UTC]')");
 }
 
 #[test]

@@ -230,17 +230,8 @@ fn prepare(
     let s: SessionLabels = read_session_labels(&labels_path(&sc.dir))?;
     let (ex, dropped): (Vec<Example>, usize) = build_examples(&s.rows, pad);
     let frames_path = sc.dir.join(crate::ingest::FRAMES_FILE);
-    let bad = |m: String| {
-        Error::input(
-            Location::file(&frames_path),
-            m,
-            "rebuild it with aigd ingest --force",
-        )
-    };
-    let file = std::fs::File::open(&frames_path).map_err(|e| Error::io(&frames_path, e))?;
-    let df = ParquetReader::new(file)
-        .finish()
-        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
+    let bad = |m: String| crate::work::frames::refuse(&frames_path, m);
+    let df = crate::work::frames::read_frames(&frames_path)?;
     // Frames any example uses: the examples' own and their context.
     let mut used: BTreeSet<u32> = BTreeSet::new();
     for e in &ex {

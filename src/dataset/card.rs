@@ -26,9 +26,10 @@ fn hf_type(d: &DataType, indent: usize, out: &mut String) {
         DataType::Float32 => out.push_str("float32"),
         DataType::Float64 => out.push_str("float64"),
         DataType::Boolean => out.push_str("bool"),
-        // The UTC timestamp column (write::parquet::timestamp_type), as `datasets` spells it.
+        // The UTC timestamp column (write::parquet::timestamp_type), as `datasets` spells it;
+        // quoted, as its brackets and comma would end a YAML flow mapping.
         DataType::Datetime(TimeUnit::Nanoseconds, Some(tz)) => {
-            let _ = write!(out, "timestamp[ns, tz={tz}]");
+            let _ = write!(out, "\"timestamp[ns, tz={tz}]\"");
         }
         other => unreachable!("no Hugging Face type for {other}"),
     }

@@ -2,8 +2,8 @@
 //! and the examples.parquet table (schemas/examples.parquet.json).
 
 use super::CONTEXT;
-use crate::error::{Error, Location, Result};
-use crate::write::parquet::{aigd_metadata, timestamp_column, timestamp_type, TIMESTAMP};
+use crate::error::Result;
+use crate::write::parquet::{timestamp_column, timestamp_type, TIMESTAMP};
 use polars::prelude::*;
 use std::path::Path;
 
@@ -40,64 +40,39 @@ pub struct SessionLabels {
 
 /// Reads every column the dataset needs from a labels.parquet.
 pub fn read_session_labels(path: &Path) -> Result<SessionLabels> {
-    let bad = |m: String| {
-        Error::input(
-            Location::file(path),
-            m,
-            "rebuild it with aigd ingest --force",
-        )
-    };
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut reader = ParquetReader::new(file);
-    let meta = aigd_metadata(&mut reader)
-        .ok_or_else(|| bad("no aigd metadata: not written by aigd".into()))?;
-    let text = |k: &str| -> Result<String> {
-        meta[k].as_str().map(str::to_string).ok_or_else(|| {
-            bad(format!(
-                "its metadata has no {k:?} (written by an aigd before 0.1's dataset support)"
-            ))
-        })
-    };
-    let (session_id, scene, environment) =
-        (text("session_id")?, text("scene")?, text("environment")?);
-    let df = reader
-        .finish()
-        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
-    let col = |n: &str| -> Result<Series> {
-        Ok(df
-            .column(n)
-            .map_err(|_| bad(format!("no column {n:?}")))?
-            .as_materialized_series()
-            .clone())
-    };
-    let typed = |n: &str, e: PolarsError| bad(format!("column {n:?}: unexpected type: {e}"));
-    macro_rules! get {
-        ($name:literal, $kind:ident) => {{
-            let s = col($name)?;
-            let c = s.$kind().map_err(|e| typed($name, e))?.clone();
-            c
-        }};
-    }
-    let fi = get!("frame_index", u32);
-    let t = get!("t", f64);
-    let (l, r, f) = (get!("left", bool), get!("right", bool), get!("front", bool));
+    let table = crate::work::labels::LabelsTable::read(path)?;
+    let bad = |m: String| table.bad(m);
+    let (session_id, scene, environment) = (
+        table.meta_str("session_id")?,
+        table.meta_str("scene")?,
+        table.meta_str("environment")?,
+    );
+    let fi = table.u32("frame_index")?;
+    let t = table.f64("t")?;
+    let (l, r, f) = (
+        table.bool("left")?,
+        table.bool("right")?,
+        table.bool("front")?,
+    );
     let (al, ar, af) = (
-        get!("auto_left", bool),
-        get!("auto_right", bool),
-        get!("auto_front", bool),
+        table.bool("auto_left")?,
+        table.bool("auto_right")?,
+        table.bool("auto_front")?,
     );
-    let src = get!("label_source", str);
+    let src = table.str("label_source")?;
     let (lat, lon, acc) = (
-        get!("gps_lat", f64),
-        get!("gps_lon", f64),
-        get!("gps_accuracy_m", f64),
+        table.f64("gps_lat")?,
+        table.f64("gps_lon")?,
+        table.f64("gps_accuracy_m")?,
     );
-    let step = get!("step_index", u32);
-    let man = get!("maneuver", str);
-    let intent = col("intent")?;
+    let step = table.u32("step_index")?;
+    let man = table.str("maneuver")?;
+    let intent = table.column("intent")?.as_materialized_series();
     let intent: Vec<Option<Vec<f32>>> = match intent.dtype() {
         DataType::List(_) => {
-            let lc = intent.list().map_err(|e| typed("intent", e))?;
+            let lc = intent
+                .list()
+                .map_err(|e| bad(format!("column \"intent\": unexpected type: {e}")))?;
             (0..lc.len())
                 .map(|i| {
                     lc.get_as_series(i).map(|s| {
@@ -109,14 +84,14 @@ pub fn read_session_labels(path: &Path) -> Result<SessionLabels> {
                 })
                 .collect()
         }
-        DataType::Null => vec![None; df.height()],
+        DataType::Null => vec![None; table.height()],
         d => {
             return Err(bad(format!(
                 "column \"intent\": {d} where list<f32> was expected"
             )))
         }
     };
-    let mut rows = Vec::with_capacity(df.height());
+    let mut rows = Vec::with_capacity(table.height());
     for (i, intent) in intent.into_iter().enumerate() {
         let need = |v: Option<bool>, n: &str| {
             v.ok_or_else(|| bad(format!("row {}: column {n:?} is null", i + 1)))
@@ -151,7 +126,7 @@ pub fn read_session_labels(path: &Path) -> Result<SessionLabels> {
         session_id,
         scene,
         environment,
-        meta,
+        meta: table.meta.clone(),
         rows,
     })
 }

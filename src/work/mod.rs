@@ -7,6 +7,8 @@ use crate::session::SensorChecks;
 use crate::video::SampleOptions;
 use serde::{Deserialize, Serialize};
 
+pub mod frames;
+pub mod labels;
 pub mod relabel;
 
 pub const LABELS_FILE: &str = "labels.parquet";
@@ -57,6 +59,53 @@ pub fn label_files(dirs: &[std::path::PathBuf]) -> crate::error::Result<Vec<std:
         out.extend(subs);
     }
     Ok(out)
+}
+
+/// The part of ingest.json (schemas/ingest.schema.json) that a rerun reads back: for the
+/// freshness check and the report of a skipped session. Typed and without defaults: a record
+/// that lacks one of these fields is not up to date.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct IngestRecord {
+    pub tool: String,
+    pub session_id: String,
+    /// Compared as written ([`Params`] as JSON), so that a field added later makes old work
+    /// dirs out of date rather than equal.
+    pub params: serde_json::Value,
+    pub frames: usize,
+    pub dropped_outside_coverage: usize,
+    pub dropped_no_video: usize,
+    pub dropped_no_sensors: usize,
+    pub video_start_correction_s: f64,
+    pub inputs: Vec<String>,
+    /// The video–sensor offset measured (null without video or with `--no-sync`).
+    pub sync: Option<crate::sync::SyncEstimate>,
+}
+
+impl IngestRecord {
+    /// The record in `work_dir`; one that is missing, or not one this aigd reads, is refused
+    /// with the line and column where reading stopped.
+    pub fn read(work_dir: &std::path::Path) -> crate::error::Result<IngestRecord> {
+        let path = work_dir.join(INGEST_FILE);
+        let bytes = std::fs::read(&path).map_err(|e| crate::error::Error::io(&path, e))?;
+        serde_json::from_slice(&bytes).map_err(|e| {
+            crate::error::Error::input(
+                crate::error::Location::at(&path, e.line() as u64, e.column() as u64),
+                format!("not an ingest.json of this aigd version: {e}"),
+                "rebuild the work dir with aigd ingest --force",
+            )
+        })
+    }
+
+    /// The parameters, typed.
+    pub fn params(&self, work_dir: &std::path::Path) -> crate::error::Result<Params> {
+        serde_json::from_value(self.params.clone()).map_err(|e| {
+            crate::error::Error::input(
+                crate::error::Location::file(&work_dir.join(INGEST_FILE)),
+                format!("its params are not those this aigd records: {e}"),
+                "rebuild the work dir with aigd ingest --force",
+            )
+        })
+    }
 }
 
 /// The parameters recorded in ingest.json and compared on reruns: everything that changes a

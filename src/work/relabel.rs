@@ -1,11 +1,12 @@
 //! Relabelling a work dir's labels.parquet (`aigd relabel`, docs/relabel.md): the label columns
 //! read, the planned changes applied (pure), and the table and its audit written together.
 
+use super::labels::LabelsTable;
 use crate::error::{Error, Result};
 use crate::labels::relabel::{set_name, Change, LabelSet, SessionInfo};
 use crate::labels::turns::turn_events;
 use crate::write::atomic::{commit_files, recover, stage_file};
-use crate::write::parquet::{stage_parquet, METADATA_KEY};
+use crate::write::parquet::stage_parquet;
 use polars::prelude::*;
 use serde_json::{json, Value};
 use std::collections::HashMap;
@@ -52,66 +53,31 @@ pub struct LabelTable {
     pub source: Vec<String>,
 }
 
-fn table_error(path: &Path, e: impl std::fmt::Display) -> Error {
-    Error::input(
-        crate::error::Location::file(path),
-        format!("not a labels.parquet aigd wrote: {e}"),
-        "ingest or label the session again",
-    )
-}
-
-fn bools(path: &Path, df: &DataFrame, name: &str) -> Result<Vec<bool>> {
-    let c = df
-        .column(name)
-        .map_err(|_| table_error(path, format!("no column {name}")))?;
-    let ca = c.bool().map_err(|e| table_error(path, e))?;
-    Ok((0..ca.len()).map(|i| ca.get(i).unwrap_or(false)).collect())
-}
-
-fn sets(path: &Path, df: &DataFrame, prefix: &str) -> Result<Vec<LabelSet>> {
-    let [l, r, f] = ["left", "right", "front"].map(|n| bools(path, df, &format!("{prefix}{n}")));
+fn sets(t: &LabelsTable, prefix: &str) -> Result<Vec<LabelSet>> {
+    let [l, r, f] = ["left", "right", "front"].map(|n| t.bool(&format!("{prefix}{n}")));
     let (l, r, f) = (l?, r?, f?);
-    Ok((0..df.height()).map(|i| [l[i], r[i], f[i]]).collect())
+    let at = |c: &BooleanChunked, i| c.get(i).unwrap_or(false);
+    Ok((0..t.height())
+        .map(|i| [at(&l, i), at(&r, i), at(&f, i)])
+        .collect())
 }
 
 /// Reads the label columns of `path`, after finishing a relabel that was killed while renaming
 /// its files into place, so that the table and its audit are read as they were written.
 pub fn read_table(path: &Path) -> Result<LabelTable> {
     recover(path.parent().unwrap_or(Path::new(".")));
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let (df, meta) = crate::error::catch_panic(|| -> PolarsResult<(DataFrame, String)> {
-        let mut reader = ParquetReader::new(file);
-        let meta = reader
-            .get_metadata()?
-            .key_value_metadata()
-            .clone()
-            .and_then(|kv| {
-                kv.into_iter()
-                    .find(|k| k.key == METADATA_KEY)
-                    .and_then(|k| k.value)
-            })
-            .unwrap_or_default();
-        Ok((reader.finish()?, meta))
-    })
-    .map_err(|p| table_error(path, p))?
-    .map_err(|e| table_error(path, e))?;
-    let fi = df.column("frame_index").map_err(|e| table_error(path, e))?;
-    let fi = fi.u32().map_err(|e| table_error(path, e))?;
-    let frame_index = (0..fi.len()).map(|i| fi.get(i).unwrap_or(0)).collect();
-    let src = df
-        .column("label_source")
-        .map_err(|e| table_error(path, e))?;
-    let src = src.str().map_err(|e| table_error(path, e))?;
-    let source = (0..src.len())
-        .map(|i| src.get(i).unwrap_or("auto").to_string())
-        .collect();
+    let t = LabelsTable::read(path)?;
+    let fi = t.u32("frame_index")?;
+    let src = t.str("label_source")?;
     Ok(LabelTable {
-        current: sets(path, &df, "")?,
-        auto: sets(path, &df, "auto_")?,
-        frame_index,
-        source,
-        df,
-        meta,
+        current: sets(&t, "")?,
+        auto: sets(&t, "auto_")?,
+        frame_index: (0..fi.len()).map(|i| fi.get(i).unwrap_or(0)).collect(),
+        source: (0..src.len())
+            .map(|i| src.get(i).unwrap_or("auto").to_string())
+            .collect(),
+        df: t.df,
+        meta: t.meta_text,
     })
 }
 

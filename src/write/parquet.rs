@@ -281,26 +281,6 @@ pub fn aigd_metadata<R: polars::io::mmap::MmapBytesReader>(
         .and_then(|v| serde_json::from_str(&v).ok())
 }
 
-/// The refusal of a labels.parquet that cannot be read back.
-fn not_labels(path: &Path) -> impl Fn(String) -> Error + '_ {
-    move |m: String| {
-        Error::input(
-            crate::error::Location::file(path),
-            m,
-            "rebuild it with aigd label or aigd ingest",
-        )
-    }
-}
-
-/// Column `n` of `df`, or the refusal `bad` makes.
-fn column(df: &DataFrame, n: &str, bad: &impl Fn(String) -> Error) -> Result<Series> {
-    Ok(df
-        .column(n)
-        .map_err(|_| bad(format!("no column {n:?}")))?
-        .as_materialized_series()
-        .clone())
-}
-
 /// Reads labels.parquet back: the session id, the frames (in file order, with their automatic
 /// labels, so turn ids survive relabelling) and the `aigd`
 /// metadata (parameters), for the worklist and relabelling.
@@ -311,36 +291,31 @@ pub fn read_labels(
     Vec<crate::labels::turns::LabelledFrame>,
     serde_json::Value,
 )> {
+    let t = crate::work::labels::LabelsTable::read(path)?;
+    let frames = labelled_frames(&t)?;
+    let id = t.meta["session_id"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    Ok((id, frames, t.meta))
+}
+
+/// The frames of a labels table with their automatic labels.
+pub fn labelled_frames(
+    t: &crate::work::labels::LabelsTable,
+) -> Result<Vec<crate::labels::turns::LabelledFrame>> {
     use crate::labels::{turns::LabelledFrame, Turn};
-    let bad = not_labels(path);
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut reader = ParquetReader::new(file);
-    let meta = aigd_metadata(&mut reader)
-        .ok_or_else(|| bad("no aigd metadata: not written by aigd".into()))?;
-    let df = crate::error::catch_panic(|| reader.finish())
-        .map_err(|p| bad(format!("the Parquet reader failed on it: {p}")))?
-        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
-    let col = |n: &str| column(&df, n, &bad);
-    let (fi, t, h, d, l, r) = (
-        col("frame_index")?,
-        col("t")?,
-        col("heading_deg")?,
-        col("delta_deg")?,
-        col("auto_left")?,
-        col("auto_right")?,
+    let (fi, tt, h, d) = (
+        t.u32("frame_index")?,
+        t.f64("t")?,
+        t.f64("heading_deg")?,
+        t.f64("delta_deg")?,
     );
-    let typed = |e: PolarsError| bad(format!("unexpected column type: {e}"));
-    let (fi, t, h, d) = (
-        fi.u32().map_err(typed)?,
-        t.f64().map_err(typed)?,
-        h.f64().map_err(typed)?,
-        d.f64().map_err(typed)?,
-    );
-    let (l, r) = (l.bool().map_err(typed)?, r.bool().map_err(typed)?);
-    let frames = (0..df.height())
+    let (l, r) = (t.bool("auto_left")?, t.bool("auto_right")?);
+    Ok((0..t.height())
         .map(|i| LabelledFrame {
             frame_index: fi.get(i).unwrap_or(0),
-            t: t.get(i).unwrap_or(f64::NAN),
+            t: tt.get(i).unwrap_or(f64::NAN),
             heading_deg: h.get(i).unwrap_or(f64::NAN),
             delta_deg: d.get(i).unwrap_or(0.0),
             turn: match (l.get(i), r.get(i)) {
@@ -349,24 +324,13 @@ pub fn read_labels(
                 _ => Turn::Front,
             },
         })
-        .collect();
-    let id = meta["session_id"].as_str().unwrap_or_default().to_string();
-    Ok((id, frames, meta))
+        .collect())
 }
 
 /// The PNG of every frame in frames.parquet, by frame index.
 pub fn read_frame_pngs(path: &Path) -> Result<Vec<(u32, Vec<u8>)>> {
-    let bad = |m: String| {
-        Error::input(
-            crate::error::Location::file(path),
-            m,
-            "rebuild it with aigd ingest",
-        )
-    };
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let df = crate::error::catch_panic(|| ParquetReader::new(file).finish())
-        .map_err(|p| bad(format!("the Parquet reader failed on it: {p}")))?
-        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
+    let bad = |m: String| crate::work::frames::refuse(path, m);
+    let df = crate::work::frames::read_frames(path)?;
     let fi = df
         .column("frame_index")
         .map_err(|e| bad(e.to_string()))?
@@ -394,25 +358,14 @@ pub fn read_frame_pngs(path: &Path) -> Result<Vec<(u32, Vec<u8>)>> {
 /// Reads what the `aigd qa --html` plot of a session needs from its labels.parquet: per frame,
 /// the time, heading, automatic label and GPS position.
 pub fn read_qa_series(path: &Path) -> Result<crate::quality::report::Series> {
-    let (_, frames, _) = read_labels(path)?;
-    let bad = not_labels(path);
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let df = crate::error::catch_panic(|| {
-        ParquetReader::new(file)
-            .with_columns(Some(vec!["gps_lat".into(), "gps_lon".into()]))
-            .finish()
-    })
-    .map_err(|p| bad(format!("the Parquet reader failed on it: {p}")))?
-    .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
-    let col = |n: &str| column(&df, n, &bad);
-    let (lat, lon) = (col("gps_lat")?, col("gps_lon")?);
-    let typed = |e: PolarsError| bad(format!("unexpected column type: {e}"));
-    let (lat, lon) = (lat.f64().map_err(typed)?, lon.f64().map_err(typed)?);
+    let t = crate::work::labels::LabelsTable::read(path)?;
+    let frames = labelled_frames(&t)?;
+    let (lat, lon) = (t.f64("gps_lat")?, t.f64("gps_lon")?);
     Ok(crate::quality::report::Series {
         t: frames.iter().map(|f| f.t).collect(),
         heading_deg: frames.iter().map(|f| f.heading_deg).collect(),
         turn: frames.iter().map(|f| f.turn).collect(),
-        position: (0..df.height())
+        position: (0..t.height())
             .map(|i| lat.get(i).zip(lon.get(i)))
             .collect(),
     })
