@@ -37,13 +37,19 @@ fuzz seconds="60" *targets:
 fuzz-mutate cases="500" seed="17":
     AIGD_FUZZ_CASES={{cases}} AIGD_FUZZ_SEED={{seed}} cargo test --test fuzz -- --nocapture
 
-# Benchmarks: video ingest against ffmpeg, decoding only the needed frames on four clips, and
-# `aigd split` and `aigd validate` on 1 h, 10 h and 57 h corpora (time, peak RSS; the corpus is
-# made once, 10-30 min, and cached by bench/corpus.sh); see docs/performance.md
-bench runs="5" split_runs="3": build
-    bench/video.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
-    bench/decode.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{runs}}
-    bench/split.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" {{split_runs}}
+# Build the aigd binary as `just install` installs it (release profile; the first build takes
+# about 30 min on 2 cores)
+build-release:
+    cargo build --release --bin aigd
+
+# Benchmarks of the release binary (what users run): video ingest against ffmpeg, decoding only
+# the needed frames on four clips, and `aigd split` and `aigd validate` on 1 h, 10 h and 57 h
+# corpora (time, peak RSS; the corpus is made once, 10-30 min, and cached by bench/corpus.sh);
+# see docs/performance.md
+bench runs="5" split_runs="3": build-release
+    bench/video.sh "${CARGO_TARGET_DIR:-target}/release/aigd" {{runs}}
+    bench/decode.sh "${CARGO_TARGET_DIR:-target}/release/aigd" {{runs}}
+    bench/split.sh "${CARGO_TARGET_DIR:-target}/release/aigd" {{split_runs}}
 
 # Print the label accuracy figures on synthetic sessions and the real hallway walk
 eval:

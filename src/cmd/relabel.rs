@@ -11,66 +11,90 @@ pub fn run(a: &RelabelArgs) -> anyhow::Result<()> {
         bail!("give --file RELABELS.csv, or --clear to remove all relabels");
     }
     let (paths, sessions) = relabel::sessions(&aigd::work::label_files(&a.work_dirs)?)?;
-    let mut changes = HashMap::new();
-    let mut warned = Vec::new();
+    let (changes, warned) = match &a.file {
+        Some(file) => plan_file(a, file, &sessions)?,
+        None => (HashMap::new(), Vec::new()),
+    };
     let file_name = a
         .file
         .as_ref()
         .map(|p| p.display().to_string())
         .unwrap_or_default();
-    if let Some(file) = &a.file {
-        let text = aigd::session::read::read_text(file, aigd::session::read::MAX_TABLE)?;
-        let rows = parse_relabels(&text).map_err(|ps| problems(file, &ps))?;
-        let (c, errors, warnings) = plan(&rows, &sessions, a.window, a.allow_drop);
-        for w in &warnings {
-            let line = format!("{}:{}: {}", file.display(), w.line, w.message);
-            eprintln!("warning: {line}");
-            warned.push(line);
-        }
-        if !errors.is_empty() {
-            return Err(problems(file, &errors));
-        }
-        changes = c;
-    }
     let mut ids: Vec<&String> = sessions.keys().collect();
     ids.sort();
     let mut summary = Vec::new();
     for id in ids {
         let mine = changes.get(id).map(Vec::as_slice).unwrap_or(&[]);
-        if mine.is_empty() && !a.clear {
-            continue;
-        }
-        let table = relabel::read_table(&paths[id])?;
-        let r = relabel::apply(&table, id, mine, a.clear, &file_name);
-        let rows: BTreeSet<u64> = mine.iter().map(|c| c.line).collect();
-        summary
-            .push(json!({ "session_id": id, "frames_changed": r.audit.len(), "rows": rows.len() }));
-        if a.dry_run {
-            for e in &r.audit {
-                let (from, to) = (e["from"].as_str(), e["to"].as_str());
-                let (from, to) = (from.unwrap_or(""), to.unwrap_or(""));
-                super::emit(&format!("{id} frame {}: {from} -> {to}", e["frame_index"]))?;
-            }
-        } else if !r.audit.is_empty() {
-            relabel::write(&paths[id], table, &r)?;
+        if !mine.is_empty() || a.clear {
+            summary.push(apply(a, id, &paths[id], mine, &file_name)?);
         }
     }
+    report(a, &summary, &warned)
+}
+
+type Changes = HashMap<String, Vec<aigd::labels::relabel::Change>>;
+
+/// The relabel file's rows checked against the sessions and planned as changes per session,
+/// with its warnings (printed here); any error refuses the whole file.
+fn plan_file(
+    a: &RelabelArgs,
+    file: &Path,
+    sessions: &HashMap<String, aigd::labels::relabel::SessionInfo>,
+) -> anyhow::Result<(Changes, Vec<String>)> {
+    let text = aigd::session::read::read_text(file, aigd::session::read::MAX_TABLE)?;
+    let rows = parse_relabels(&text).map_err(|ps| problems(file, &ps))?;
+    let (changes, errors, warnings) = plan(&rows, sessions, a.window, a.allow_drop);
+    let mut warned = Vec::new();
+    for w in &warnings {
+        let line = format!("{}:{}: {}", file.display(), w.line, w.message);
+        eprintln!("warning: {line}");
+        warned.push(line);
+    }
+    if !errors.is_empty() {
+        return Err(problems(file, &errors));
+    }
+    Ok((changes, warned))
+}
+
+/// Applies one session's changes: printed with `--dry-run`, else written with the audit.
+fn apply(
+    a: &RelabelArgs,
+    id: &str,
+    path: &Path,
+    mine: &[aigd::labels::relabel::Change],
+    file_name: &str,
+) -> anyhow::Result<serde_json::Value> {
+    let table = relabel::read_table(path)?;
+    let r = relabel::apply(&table, id, mine, a.clear, file_name);
+    let rows: BTreeSet<u64> = mine.iter().map(|c| c.line).collect();
+    if a.dry_run {
+        for e in &r.audit {
+            let (from, to) = (e["from"].as_str(), e["to"].as_str());
+            let (from, to) = (from.unwrap_or(""), to.unwrap_or(""));
+            super::emit(&format!("{id} frame {}: {from} -> {to}", e["frame_index"]))?;
+        }
+    } else if !r.audit.is_empty() {
+        relabel::write(path, table, &r)?;
+    }
+    Ok(json!({ "session_id": id, "frames_changed": r.audit.len(), "rows": rows.len() }))
+}
+
+fn report(a: &RelabelArgs, summary: &[serde_json::Value], warned: &[String]) -> anyhow::Result<()> {
     if a.json {
-        super::emit(
+        return super::emit(
             &json!({ "sessions": summary, "dry_run": a.dry_run, "warnings": warned }).to_string(),
-        )
-    } else {
-        for s in &summary {
-            super::emit(&format!(
-                "{}: {} frames {} from {} rows",
-                s["session_id"].as_str().unwrap_or(""),
-                s["frames_changed"],
-                if a.dry_run { "would change" } else { "changed" },
-                s["rows"]
-            ))?;
-        }
-        Ok(())
+        );
     }
+    for s in summary {
+        super::emit(&format!(
+            "{}: {} frames {} from {} rows",
+            s["session_id"].as_str().unwrap_or(""),
+            s["frames_changed"],
+            if a.dry_run { "would change" } else { "changed" },
+            s["rows"]
+        ))?;
+    }
+    Ok(())
 }
 
 fn problems(file: &Path, ps: &[aigd::labels::relabel::Problem]) -> anyhow::Error {

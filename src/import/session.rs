@@ -84,6 +84,30 @@ fn start(
     (meta, files, gps_written, notes)
 }
 
+/// The session's video reference: clip.mp4, starting at `start_time`.
+fn clip(start_time: f64) -> VideoRef {
+    VideoRef {
+        path: "clip.mp4".into(),
+        start_time,
+        sync: None,
+    }
+}
+
+/// The session with its notes joined into session.json's `notes`.
+fn done(
+    mut meta: SessionMeta,
+    files: Vec<SessionFile>,
+    gps_written: bool,
+    notes: Vec<String>,
+) -> NewSession {
+    meta.notes = Some(notes.join("; "));
+    NewSession {
+        meta,
+        files,
+        gps_written,
+    }
+}
+
 /// The session of a phyphox export `export`, read as `imp`.
 pub fn phyphox(imp: &phyphox::Imported, t: &Target, export: &Path) -> NewSession {
     let mut notes = vec![format!(
@@ -110,14 +134,9 @@ pub fn phyphox(imp: &phyphox::Imported, t: &Target, export: &Path) -> NewSession
     };
     let (mut meta, files, gps_written, notes) =
         start(t, &imp.sensors, &imp.gps, "Location.csv", notes, import);
-    meta.notes = Some(notes.join("; "));
     meta.start_time_known =
         (imp.start_source == phyphox::StartSource::Placeholder).then_some(false);
-    NewSession {
-        meta,
-        files,
-        gps_written,
-    }
+    done(meta, files, gps_written, notes)
 }
 
 /// The session of a Sensor Logger export `export`, read as `imp`. Its video's bytes move into
@@ -168,18 +187,9 @@ pub fn sensorlogger(imp: &mut sensorlogger::Imported, t: &Target, export: &Path)
                 v.name
             )
         });
-        meta.video = Some(VideoRef {
-            path: "clip.mp4".into(),
-            start_time: v.start_time,
-            sync: None,
-        });
+        meta.video = Some(clip(v.start_time));
     }
-    meta.notes = Some(notes.join("; "));
-    NewSession {
-        meta,
-        files,
-        gps_written,
-    }
+    done(meta, files, gps_written, notes)
 }
 
 /// The session of the GoPro chapters `clips`, read as `imp`, without its video:
@@ -219,17 +229,8 @@ pub fn gopro(imp: &gopro::GoproImport, t: &Target, clips: &[PathBuf]) -> NewSess
         start(t, &imp.sensors, &imp.gps, "GPS5", notes, import);
     // The lens looks along −z of the canonical frame (aigd::import::gopro).
     meta.forward_axis = Some("-z".parse().expect("a valid axis"));
-    meta.video = Some(VideoRef {
-        path: "clip.mp4".into(),
-        start_time: imp.start_time,
-        sync: None,
-    });
-    meta.notes = Some(notes.join("; "));
-    NewSession {
-        meta,
-        files,
-        gps_written,
-    }
+    meta.video = Some(clip(imp.start_time));
+    done(meta, files, gps_written, notes)
 }
 
 /// The camera's name, or "GoPro" when the telemetry does not give one.
