@@ -52,6 +52,13 @@ fn sheets_and_index_for_every_turn() {
             html.contains(&format!("<img src=\"{id}.png\"")),
             "{id} not on the page"
         );
+        // The turn's start in RFC 3339 (UTC), as times are shown everywhere.
+        let start = aigd::time::rfc3339(e["t_start"].as_f64().unwrap());
+        assert!(start.ends_with('Z') && start.contains('T'), "{start}");
+        assert!(
+            html.contains(&format!(" s from {start}, ")),
+            "{id}: no {start}"
+        );
         let img = image::open(review.join(format!("{id}.png")))
             .unwrap()
             .into_luma8();

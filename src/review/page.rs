@@ -189,7 +189,7 @@ fn section(i: usize, n: usize, t: &PageTurn, window_s: f64) -> String {
     format!(
         "<section class=\"turn\" id=\"{id}\" data-i=\"{i}\">\n\
 <h2><span class=\"num\">{} / {n}</span> {id} <span class=\"badge\"></span></h2>\n\
-<p class=\"facts\">{} {:.0}°, {:.1} s, frames {}–{}, session {}</p>\n\
+<p class=\"facts\">{} {:.0}°, {:.1} s from {}, frames {}–{}, session {}</p>\n\
 <div class=\"sheet\" title=\"Click to see the frames at 4× (key z)\"><img src=\"{id}.png\" width=\"{}\" height=\"{}\" alt=\"frames and heading of {id}\">{}</div>\n\
 <p class=\"covers\">{covers}</p>\n\
 <div class=\"controls\">{}{}{}<button type=\"button\" class=\"confirm\" title=\"key Enter\"><kbd>Enter</kbd> Confirm</button>\
@@ -199,6 +199,7 @@ fn section(i: usize, n: usize, t: &PageTurn, window_s: f64) -> String {
         t.direction,
         t.angle_deg,
         t.t_end - t.t_start,
+        crate::time::rfc3339(t.t_start),
         t.first_frame,
         t.last_frame,
         esc(&t.session_id),
