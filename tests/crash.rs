@@ -279,9 +279,12 @@ fn relabel_killed_never_leaves_labels_and_audit_disagreeing() {
         t0.elapsed().as_secs_f64()
     };
     let (mut killed, mut old, mut new) = (0, 0, 0);
+    // As in crash_loop: kill times scale with the fastest full run seen (a cold run found 14 of
+    // 20 relabels done before their kill, the clean run having been slowed by a busy machine).
+    let mut fastest_s = clean_s;
     for k in 0..kills() {
         reset();
-        let at = Duration::from_secs_f64(rng.unit() * 1.2 * clean_s);
+        let at = Duration::from_secs_f64(rng.unit() * 1.2 * fastest_s);
         killed += run_and_kill(&args(false), at) as usize;
         // Either nothing happened or all of it did: labels.parquet and its audit together
         // (a killed run's hidden temporary files are the rerun's to clean up, checked below).
@@ -295,15 +298,21 @@ fn relabel_killed_never_leaves_labels_and_audit_disagreeing() {
         };
         let now = visible(tree(&work));
         let (before, after) = (visible(before.clone()), visible(after.clone()));
-        if now == before {
+        let was_before = now == before;
+        if was_before {
             old += 1;
         } else if now == after {
             new += 1;
         } else {
             panic!("relabel kill {k} after {at:?}: the work dir is neither before nor after (labels and audit disagree, or a stray file)");
         }
-        // A rerun finishes the job (or repeats it): the clean result.
+        // A rerun finishes the job (or repeats it): the clean result. From the state before,
+        // it is a full run, which times the next kills.
+        let t1 = Instant::now();
         run_ok(&args(false));
+        if was_before {
+            fastest_s = fastest_s.min(t1.elapsed().as_secs_f64());
+        }
         assert_eq!(
             tree(&work),
             full_after,
@@ -312,7 +321,7 @@ fn relabel_killed_never_leaves_labels_and_audit_disagreeing() {
         assert_eq!(names(&parent), ["work"], "relabel kill {k}: stray files");
     }
     println!(
-        "relabel: clean run {clean_s:.2} s; {killed} of {} killed; {old} left before, {new} after; AIGD_CRASH_SEED={}",
+        "relabel: clean run {clean_s:.2} s, fastest {fastest_s:.2} s; {killed} of {} killed; {old} left before, {new} after; AIGD_CRASH_SEED={}",
         kills(),
         seed()
     );
