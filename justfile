@@ -22,9 +22,22 @@ demo: build
 install:
     cargo install --path . --locked
 
-# `just lint`, then the whole test suite: unit, property and integration tests, Python readers
-test: lint
-    cargo test --no-fail-fast
+# rustfmt --check, then the whole test suite (unit, property and integration tests, Python
+# readers), built once with clippy's lints, warnings as errors: clippy-driver compiles aigd's own
+# crates in place of rustc, so the lints cost no separate check build of every dependency (what
+# `just lint` does). CLIPPY_ARGS is how cargo-clippy passes lint flags to clippy-driver.
+# A canary with a clippy lint must be refused first, so that the lints can never be off silently.
+test:
+    cargo fmt --all -- --check
+    d="$(mktemp -d)"; printf 'fn main() { let v = vec![1]; if v.len() == 0 { println!(); } }\n' > "$d/canary.rs"; \
+        if CLIPPY_ARGS="{{clippy_deny}}" clippy-driver --edition 2021 --emit=metadata -o "$d/canary.rmeta" "$d/canary.rs" 2>/dev/null; then \
+            echo "just test: clippy-driver let a lint through, so the lints would not be enforced" >&2; exit 1; \
+        fi; rm -rf "$d"
+    RUSTC_WORKSPACE_WRAPPER="$(command -v clippy-driver)" CLIPPY_ARGS="{{clippy_deny}}" \
+        cargo test --no-fail-fast
+
+# clippy's "-D warnings", as cargo-clippy hands it to clippy-driver
+clippy_deny := "-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
 
 # Coverage-guided fuzzing (AFL++ through cargo-afl, installed when missing) of every parser and
 # reader, in-process: `just fuzz 60` runs each target 60 s, `just fuzz 300 gpmf validate` two
@@ -60,7 +73,7 @@ fixtures: build
     rm -rf fixtures/sessions
     fixtures/regenerate.sh "${CARGO_TARGET_DIR:-target}/debug/aigd" fixtures/sessions
 
-# Check formatting (rustfmt) and lints (clippy, warnings are errors)
+# Check formatting (rustfmt) and lints (clippy, warnings are errors), without building the tests
 lint:
     cargo fmt --all -- --check
     cargo clippy --all-targets -- -D warnings

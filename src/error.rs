@@ -58,12 +58,12 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    /// The input is malformed: `problem` says what was seen and what was expected, `fix` how to
-    /// repair it.
+    /// The input is malformed: `problem` says what was seen and what was expected, as values;
+    /// `fix` how to repair it (empty when there is nothing to add). Boxed: the problem is large.
     #[error("{loc}: {problem}{}", fix_suffix(fix))]
     Input {
         loc: Location,
-        problem: String,
+        problem: Box<Problem>,
         fix: String,
     },
     /// A table's cell holds a value its column does not allow (boxed: the variant is large).
@@ -140,6 +140,288 @@ fn fix_suffix(fix: &str) -> String {
     }
 }
 
+/// What is wrong with an input, as values: one variant per kind of problem. Its `Display` is the
+/// sentence the user reads; [`Error::to_json`] gives the fields.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Problem {
+    /// `what` is `seen` where `expected` was wanted; `note` (may be empty) says what `seen`
+    /// looks like ("which looks like g units").
+    Value {
+        what: String,
+        seen: String,
+        note: String,
+        expected: String,
+    },
+    /// The header has no column `column`; `header` is what it has.
+    MissingColumn { column: String, header: Vec<String> },
+    /// The header names `column` twice.
+    DuplicateColumn { column: String },
+    /// Time `seen` does not come after `previous` (of `previous_line`, when known).
+    OutOfOrder {
+        seen: String,
+        previous: String,
+        previous_line: Option<u64>,
+    },
+    /// Time `seen` repeats `previous_line` with other values.
+    RepeatedTime { seen: String, previous_line: u64 },
+    /// `count` `what` where at least `needed` are needed.
+    TooFew {
+        what: String,
+        count: u64,
+        needed: u64,
+    },
+    /// The file or entry is absent; `needed_for` (may be empty) says what needs it, `have` what
+    /// there is instead (may be empty).
+    Missing {
+        needed_for: String,
+        have: Vec<String>,
+    },
+    /// The input lacks `what` that it must hold ("a video track", "a START event"); `have`
+    /// what it holds instead (may be empty).
+    Lacks { what: String, have: Vec<String> },
+    /// A parser or decoder could not read the input as `expected` ("valid JSON", "a readable
+    /// Parquet file"); `detail` is its message.
+    Unreadable { expected: String, detail: String },
+    /// A work dir made from other inputs or parameters than those now given.
+    OutOfDate { why: String },
+    /// Several problems, each at its own place (a file checked whole before refusing).
+    Each(Vec<(Location, Problem)>),
+}
+
+impl Problem {
+    /// A [`Problem::Value`] without a note.
+    pub fn value(
+        what: impl Into<String>,
+        seen: impl fmt::Display,
+        expected: impl Into<String>,
+    ) -> Problem {
+        Problem::Value {
+            what: what.into(),
+            seen: seen.to_string(),
+            note: String::new(),
+            expected: expected.into(),
+        }
+    }
+    /// A [`Problem::Value`] with a note on what `seen` looks like.
+    pub fn value_noted(
+        what: impl Into<String>,
+        seen: impl fmt::Display,
+        note: impl Into<String>,
+        expected: impl Into<String>,
+    ) -> Problem {
+        Problem::Value {
+            what: what.into(),
+            seen: seen.to_string(),
+            note: note.into(),
+            expected: expected.into(),
+        }
+    }
+    /// A [`Problem::Unreadable`]: not `expected`, as `detail` says.
+    pub fn unreadable(expected: impl Into<String>, detail: impl fmt::Display) -> Problem {
+        Problem::Unreadable {
+            expected: expected.into(),
+            detail: detail.to_string(),
+        }
+    }
+    /// A [`Problem::Lacks`] without a list of what is there instead.
+    pub fn lacks(what: impl Into<String>) -> Problem {
+        Problem::Lacks {
+            what: what.into(),
+            have: Vec::new(),
+        }
+    }
+    /// A [`Problem::MissingColumn`].
+    pub fn missing_column<S: AsRef<str>>(
+        column: &str,
+        header: impl IntoIterator<Item = S>,
+    ) -> Problem {
+        Problem::MissingColumn {
+            column: column.into(),
+            header: header.into_iter().map(|h| h.as_ref().to_string()).collect(),
+        }
+    }
+    /// A [`Problem::OutOfOrder`].
+    pub fn out_of_order(
+        seen: impl fmt::Display,
+        previous: impl fmt::Display,
+        previous_line: Option<u64>,
+    ) -> Problem {
+        Problem::OutOfOrder {
+            seen: seen.to_string(),
+            previous: previous.to_string(),
+            previous_line,
+        }
+    }
+    /// The kind, as `to_json` names it.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Problem::Value { .. } => "value",
+            Problem::MissingColumn { .. } => "missing_column",
+            Problem::DuplicateColumn { .. } => "duplicate_column",
+            Problem::OutOfOrder { .. } => "out_of_order",
+            Problem::RepeatedTime { .. } => "repeated_time",
+            Problem::TooFew { .. } => "too_few",
+            Problem::Missing { .. } => "missing",
+            Problem::Lacks { .. } => "lacks",
+            Problem::Unreadable { .. } => "unreadable",
+            Problem::OutOfDate { .. } => "out_of_date",
+            Problem::Each(_) => "each",
+        }
+    }
+    /// `problem` (the kind) and the variant's fields, as JSON: every kind but `missing`, `lacks`
+    /// and `out_of_date` has `seen` and `expected`.
+    fn fields(&self) -> serde_json::Map<String, serde_json::Value> {
+        use serde_json::json;
+        let v = match self {
+            Problem::Value {
+                what,
+                seen,
+                note,
+                expected,
+            } => json!({"what": what, "seen": seen, "note": note, "expected": expected}),
+            Problem::MissingColumn { column, header } => json!({
+                "what": "header", "seen": header.join(","), "expected": format!("a column {column:?}"),
+                "column_name": column, "header": header,
+            }),
+            Problem::DuplicateColumn { column } => json!({
+                "what": "header", "seen": format!("{column:?} twice"), "expected": "each column once",
+                "column_name": column,
+            }),
+            Problem::OutOfOrder {
+                seen,
+                previous,
+                previous_line,
+            } => json!({
+                "what": "time", "seen": seen, "expected": format!("a time after {previous}"),
+                "previous": previous, "previous_line": previous_line,
+            }),
+            Problem::RepeatedTime {
+                seen,
+                previous_line,
+            } => json!({
+                "what": "time", "seen": seen, "expected": format!("a time after line {previous_line}'s"),
+                "previous_line": previous_line,
+            }),
+            Problem::TooFew {
+                what,
+                count,
+                needed,
+            } => json!({
+                "what": what, "seen": count, "expected": format!("at least {needed}"),
+                "count": count, "needed": needed,
+            }),
+            Problem::Missing { needed_for, have } => {
+                json!({"needed_for": needed_for, "have": have})
+            }
+            Problem::Lacks { what, have } => json!({"what": what, "have": have}),
+            Problem::Unreadable { expected, detail } => {
+                json!({"seen": detail, "expected": expected})
+            }
+            Problem::OutOfDate { why } => json!({"why": why}),
+            Problem::Each(all) => {
+                let each: Vec<serde_json::Value> = all
+                    .iter()
+                    .map(|(loc, p)| {
+                        let mut o = p.fields();
+                        o.insert("path".into(), loc.path.display().to_string().into());
+                        o.insert("line".into(), loc.line.into());
+                        o.insert("column".into(), loc.column.into());
+                        o.insert("message".into(), format!("{loc}: {p}").into());
+                        o.into()
+                    })
+                    .collect();
+                json!({ "each": each })
+            }
+        };
+        let mut m = serde_json::Map::new();
+        m.insert("problem".into(), self.kind().into());
+        if let serde_json::Value::Object(o) = v {
+            m.extend(o);
+        }
+        m
+    }
+}
+
+impl fmt::Display for Problem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Problem::Value {
+                what,
+                seen,
+                note,
+                expected,
+            } => {
+                write!(f, "{what} is {seen}")?;
+                if !note.is_empty() {
+                    write!(f, ", {note}")?;
+                }
+                write!(f, ", expected {expected}")
+            }
+            Problem::MissingColumn { column, header } => {
+                write!(
+                    f,
+                    "missing column {column:?}; the header has {}",
+                    header.join(",")
+                )
+            }
+            Problem::DuplicateColumn { column } => {
+                write!(f, "column {column:?} appears twice in the header")
+            }
+            Problem::OutOfOrder {
+                seen,
+                previous,
+                previous_line,
+            } => {
+                write!(f, "time {seen} does not increase after {previous}")?;
+                match previous_line {
+                    Some(l) => write!(f, " on line {l}"),
+                    None => Ok(()),
+                }
+            }
+            Problem::RepeatedTime {
+                seen,
+                previous_line,
+            } => write!(
+                f,
+                "time {seen} repeats line {previous_line} with different values"
+            ),
+            Problem::TooFew {
+                what,
+                count,
+                needed,
+            } => {
+                write!(f, "{count} {what}; at least {needed} are needed")
+            }
+            Problem::Missing { needed_for, have } => {
+                f.write_str("missing")?;
+                if !needed_for.is_empty() {
+                    write!(f, ": {needed_for}")?;
+                }
+                if !have.is_empty() {
+                    write!(f, " (there is {})", have.join(", "))?;
+                }
+                Ok(())
+            }
+            Problem::Lacks { what, have } => {
+                write!(f, "has no {what}")?;
+                if !have.is_empty() {
+                    write!(f, " (it has {})", have.join(", "))?;
+                }
+                Ok(())
+            }
+            Problem::Unreadable { expected, detail } => write!(f, "not {expected}: {detail}"),
+            Problem::OutOfDate { why } => write!(f, "work dir is out of date: {why}"),
+            Problem::Each(all) => {
+                write!(f, "{} problem(s):", all.len())?;
+                for (loc, p) in all {
+                    write!(f, "\n  {loc}: {p}")?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
 impl Error {
     pub fn io(path: &Path, source: std::io::Error) -> Error {
         Error::Io {
@@ -175,12 +457,61 @@ impl Error {
             fix: fix.into(),
         }))
     }
-    pub fn input(loc: Location, problem: impl Into<String>, fix: impl Into<String>) -> Error {
+    /// The input at `loc` has `problem`; `fix` says how to repair it.
+    pub fn input(loc: Location, problem: Problem, fix: impl Into<String>) -> Error {
         Error::Input {
             loc,
-            problem: problem.into(),
+            problem: Box::new(problem),
             fix: fix.into(),
         }
+    }
+    /// [`Error::input`] with a [`Problem::Value`]: `what` at `loc` is `seen`, where `expected`
+    /// was wanted.
+    pub fn value(
+        loc: Location,
+        what: impl Into<String>,
+        seen: impl fmt::Display,
+        expected: impl Into<String>,
+        fix: impl Into<String>,
+    ) -> Error {
+        Error::input(loc, Problem::value(what, seen, expected), fix)
+    }
+    /// Where the input error is, when this is one.
+    pub fn location(&self) -> Option<&Location> {
+        match self {
+            Error::Input { loc, .. } => Some(loc),
+            Error::Cell(c) => Some(&c.loc),
+            _ => None,
+        }
+    }
+    /// The error as JSON values for `--json` reports: `message` (what is displayed), and for an
+    /// input error its `path`, `line`, `column`, `problem` (the kind), the kind's fields (`what`,
+    /// `seen`, `expected`, ...) and `fix`. See schemas/error.schema.json.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut o = serde_json::Map::new();
+        o.insert("message".into(), self.to_string().into());
+        let (loc, fields, fix) = match self {
+            Error::Input { loc, problem, fix } => (loc, problem.fields(), fix.as_str()),
+            Error::Cell(c) => {
+                let mut f = serde_json::Map::new();
+                f.insert("problem".into(), "cell".into());
+                f.insert("what".into(), format!("column {:?}", c.column).into());
+                f.insert("column_name".into(), c.column.clone().into());
+                f.insert("seen".into(), c.seen.clone().into());
+                f.insert("expected".into(), c.expected.to_string().into());
+                (&c.loc, f, c.fix.as_str())
+            }
+            Error::Io { path, .. } | Error::Exists { path } | Error::Write { path, .. } => {
+                o.insert("path".into(), path.display().to_string().into());
+                return o.into();
+            }
+        };
+        o.insert("path".into(), loc.path.display().to_string().into());
+        o.insert("line".into(), loc.line.into());
+        o.insert("column".into(), loc.column.into());
+        o.extend(fields);
+        o.insert("fix".into(), fix.into());
+        o.into()
     }
 }
 
@@ -228,6 +559,78 @@ pub struct Panicked(pub String);
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
+    #[test]
+    fn an_input_error_reads_as_a_sentence_and_gives_its_values_as_fields() {
+        let p = Path::new("s/sensors.csv");
+        let e = Error::input(
+            Location::at(p, 32, 1),
+            Problem::out_of_order(1700000001.0, 1700000004.5, Some(31)),
+            "sort the rows by time",
+        );
+        assert_eq!(
+            e.to_string(),
+            "s/sensors.csv:32:1: time 1700000001 does not increase after 1700000004.5 on line 31\n  fix: sort the rows by time"
+        );
+        let j = e.to_json();
+        assert_eq!(j["problem"], "out_of_order");
+        assert_eq!(
+            (j["line"].as_u64(), j["column"].as_u64()),
+            (Some(32), Some(1))
+        );
+        assert_eq!(j["seen"], "1700000001");
+        assert_eq!(j["previous"], "1700000004.5");
+        assert_eq!(j["previous_line"], 31);
+        assert_eq!(j["message"], e.to_string());
+        let v = Error::input(
+            Location::file(p),
+            Problem::value_noted("median |a|", "1.000", "which looks like g units", "m/s²"),
+            "",
+        );
+        assert_eq!(
+            v.to_string(),
+            "s/sensors.csv: median |a| is 1.000, which looks like g units, expected m/s²"
+        );
+        let j = v.to_json();
+        assert_eq!(
+            (j["what"].as_str(), j["seen"].as_str()),
+            (Some("median |a|"), Some("1.000"))
+        );
+        assert_eq!(j["expected"], "m/s²");
+        assert_eq!(j["line"], serde_json::Value::Null);
+        assert_eq!(j["fix"], "");
+    }
+
+    #[test]
+    fn several_problems_each_keep_their_place() {
+        let p = Path::new("pins.csv");
+        let e = Error::input(
+            Location::file(p),
+            Problem::Each(vec![
+                (
+                    Location::at(p, 2, 2),
+                    Problem::value("split", "\"x\"", "one of train, val, test"),
+                ),
+                (
+                    Location::line(p, 5),
+                    Problem::missing_column("split", ["session_id"]),
+                ),
+            ]),
+            "",
+        );
+        assert_eq!(
+            e.to_string(),
+            "pins.csv: 2 problem(s):\n  pins.csv:2:2: split is \"x\", expected one of train, val, test\n  pins.csv:5: missing column \"split\"; the header has session_id"
+        );
+        let each = e.to_json()["each"].clone();
+        assert_eq!(each[0]["line"], 2);
+        assert_eq!(each[0]["column"], 2);
+        assert_eq!(each[1]["problem"], "missing_column");
+        assert_eq!(each[1]["column_name"], "split");
+        assert_eq!(each[1]["column"], serde_json::Value::Null);
+    }
+
     #[test]
     fn a_panic_in_a_dependency_becomes_its_message() {
         assert_eq!(super::catch_panic(|| 7), Ok(7));

@@ -1,7 +1,7 @@
 //! `aigd ingest` for one session: labels, then one decoding pass over the video, into a work
 //! directory that appears whole or not at all.
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use crate::labels::Frame;
 use crate::pipeline::{label_session, LabelOptions, LabelReport};
 use crate::session::{read_meta, read_session, SensorChecks, SessionMeta};
@@ -94,9 +94,10 @@ pub fn reassess(
     if meta.session_id != rec.session_id {
         return Err(Error::input(
             Location::file(&dir.join("session.json")),
-            format!(
-                "session_id {:?} is not the work dir's {:?}",
-                meta.session_id, rec.session_id
+            Problem::value(
+                "session_id",
+                format!("{:?}", meta.session_id),
+                format!("the work dir's {:?}", rec.session_id),
             ),
             "give the session directory that this work dir was ingested from",
         ));
@@ -111,7 +112,9 @@ pub fn reassess(
     ) {
         return Err(Error::input(
             Location::file(out),
-            format!("work dir is out of date: {why}"),
+            Problem::OutOfDate {
+                why: why.to_string(),
+            },
             "rerun aigd ingest first",
         ));
     }
@@ -298,7 +301,9 @@ pub fn ingest_session(
             Err(why) => {
                 return Err(Error::input(
                     Location::file(&out),
-                    format!("work dir exists but is out of date: {why}"),
+                    Problem::OutOfDate {
+                        why: why.to_string(),
+                    },
                     "pass --force to rebuild it",
                 ))
             }
@@ -344,8 +349,11 @@ pub fn ingest_session(
                 let (c, d) = (session.sensors.t[0], *session.sensors.t.last().unwrap());
                 return Err(Error::input(
                     Location::file(&path),
-                    format!(
-                        "video timestamps do not fit the sensor times: the video covers {a:.3}..{b:.3} and the labels {c:.3}..{d:.3} (Unix s)"
+                    Problem::value_noted(
+                        "the video's time span",
+                        format!("{a:.3}..{b:.3} (Unix s)"),
+                        "which does not fit the sensor times",
+                        format!("to overlap the labels' {c:.3}..{d:.3}"),
                     ),
                     "check video.start_time in session.json",
                 ));

@@ -1,6 +1,6 @@
 //! From a read session to labelled frames: the stages of `aigd label`, without I/O.
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use crate::heading::{compass, fused, gyro, FusedParams, HeadingMethod, HeadingTrack};
 use crate::intent::{frame_intents, gps::GpsCleaning, IntentReport};
 use crate::labels::{label_grid, LabelParams, Labelled};
@@ -61,9 +61,10 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
     if t_last - t_first < min_len {
         return Err(Error::input(
             Location::file(&sn.path),
-            format!(
-                "the recording lasts {:.2} s, shorter than 2·H = {min_len:.2} s",
-                t_last - t_first
+            Problem::value(
+                "the recording's length",
+                format!("{:.2} s", t_last - t_first),
+                format!("at least 2·H = {min_len:.2} s"),
             ),
             "record for longer; a label needs sensor data one horizon ahead",
         ));
@@ -83,7 +84,10 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
     if method == HeadingMethod::Os && s.orientation.is_none() {
         return Err(Error::input(
             Location::file(&s.dir.join(crate::session::orientation::FILE)),
-            "missing: --heading os needs the phone's own orientation",
+            Problem::Missing {
+                needed_for: "--heading os needs the phone's own orientation".into(),
+                have: Vec::new(),
+            },
             "import the session with aigd import sensorlogger from an export with Orientation.csv, or use --heading fused",
         ));
     }
@@ -93,7 +97,7 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         // Not session.json's video start, which the empty grid below would blame.
         return Err(Error::input(
             Location::file(&s.dir.join(crate::session::orientation::FILE)),
-            "no row gives a heading: none lies within the sensors' times, or the forward axis is within 11.5° of vertical in each",
+            Problem::lacks("row that gives a heading: none lies within the sensors' times, or the forward axis is within 11.5° of vertical in each"),
             "check its time column (Unix seconds, as in sensors.csv) and its quaternions (qw, qx, qy, qz), or use --heading fused",
         ));
     }
@@ -115,10 +119,15 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         // The frame index is a u32 (labels.parquet); the grid would overflow it.
         return Err(Error::input(
             Location::file(&s.dir.join("session.json")),
-            format!(
-                "video.start_time {start} is {:.0} s before the last sensor sample at {t_last}: more frames at {} fps than a frame index holds",
-                t_last - start,
-                o.labels.fps
+            Problem::value_noted(
+                "video.start_time",
+                start,
+                format!(
+                    "{:.0} s before the last sensor sample at {t_last}: more frames at {} fps than a frame index holds",
+                    t_last - start,
+                    o.labels.fps
+                ),
+                "a time near the sensor times",
             ),
             "check video.start_time against the sensor times, both in Unix seconds",
         ));
@@ -137,7 +146,7 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         };
         return Err(Error::input(
             Location::file(&s.dir.join("session.json")),
-            format!("no frame can be labelled: {why}"),
+            Problem::lacks(format!("frame that can be labelled: {why}")),
             "check video.start_time against the sensor times, both in Unix seconds",
         ));
     }
@@ -234,9 +243,11 @@ fn check_rate(s: &Session, o: &LabelOptions) -> Result<f64> {
     if rate * w < MIN_SAMPLES_PER_WINDOW {
         return Err(Error::input(
             Location::file(&s.sensors.path),
-            format!(
-                "median sampling rate is {rate:.2} Hz: {:.1} samples per W = {w} s window, fewer than the {MIN_SAMPLES_PER_WINDOW} needed to resolve a heading change over it",
-                rate * w
+            Problem::value_noted(
+                "the median sampling rate",
+                format!("{rate:.2} Hz"),
+                format!("{:.1} samples per W = {w} s window", rate * w),
+                format!("at least the {MIN_SAMPLES_PER_WINDOW} samples per window needed to resolve a heading change over it"),
             ),
             format!(
                 "record at {:.0} Hz or faster, or pass a longer --window",
@@ -272,9 +283,10 @@ fn resolve_method(
     if asked.needs_magnetometer() {
         return Err(Error::input(
             Location::file(&s.sensors.path),
-            format!(
-                "--heading {asked} needs a usable magnetometer, and this session's is {}",
-                mag.summary()
+            Problem::value(
+                format!("the magnetometer that --heading {asked} needs"),
+                mag.summary(),
+                "usable",
             ),
             "use --heading auto (gyro without a usable magnetometer) or --heading gyro",
         ));
@@ -298,9 +310,14 @@ fn check_forward(s: &Session, axis: &Axis, mean_acc: &Vector3<f64>) -> Result<()
     if c > 0.94 {
         return Err(Error::input(
             Location::file(&s.dir.join("session.json")),
-            format!(
-                "forward_axis {axis} points within {:.0}° of vertical, so it has no heading",
-                c.acos().to_degrees()
+            Problem::value_noted(
+                "forward_axis",
+                axis,
+                format!(
+                    "within {:.0}° of vertical, so it has no heading",
+                    c.acos().to_degrees()
+                ),
+                "an axis the walker faces along, roughly horizontal",
             ),
             "set forward_axis to the device axis the walker faces along (-z for a phone on the chest, +y for one held flat), or remove it to detect it",
         ));

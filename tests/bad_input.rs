@@ -135,7 +135,10 @@ fn ragged_row() {
     let short = lines[8].rsplit_once(',').unwrap().0.to_string();
     lines[8] = &short;
     write_csv(&sd, &(lines.join("\n") + "\n"));
-    fails(&sd, &["sensors.csv:9", "row has 10 fields, expected 11"]);
+    fails(
+        &sd,
+        &["sensors.csv:9", "the row's field count is 10, expected 11"],
+    );
 }
 
 #[test]
@@ -147,7 +150,7 @@ fn time_going_backwards() {
         &sd,
         &[
             "sensors.csv:32:1",
-            "time goes backwards: 1700000001 after",
+            "time 1700000001 does not increase after",
             "on line 31",
         ],
     );
@@ -163,11 +166,7 @@ fn duplicate_timestamp_with_different_values_is_refused() {
     write_csv(&sd, &dup);
     fails(
         &sd,
-        &[
-            "sensors.csv:22:1",
-            "duplicate timestamp",
-            "line 21 has the same time with different values",
-        ],
+        &["sensors.csv:22:1", "repeats line 21 with different values"],
     );
 }
 
@@ -288,7 +287,7 @@ fn magnetometer_out_of_range_falls_back_to_the_gyro() {
             &sd,
             &["--heading", "compass"],
             &[
-                "--heading compass needs a usable magnetometer",
+                "the magnetometer that --heading compass needs is",
                 hint,
                 "--heading gyro",
             ],
@@ -304,7 +303,11 @@ fn recording_shorter_than_two_horizons() {
     write_csv(&sd, &short);
     fails(
         &sd,
-        &["sensors.csv", "lasts 1.4", "shorter than 2·H = 2.00 s"],
+        &[
+            "sensors.csv",
+            "length is 1.4",
+            "expected at least 2·H = 2.00 s",
+        ],
     );
     // With a shorter horizon it is long enough.
     let out = d.path().join("out");
@@ -362,7 +365,7 @@ fn session_json_that_fails_the_schema() {
         ),
         (
             r#"{"format": "aigd-session/1", "session_id": "a", "scene": "s", "environment": "indoor", "forward_axis": "+y"}"#,
-            &["forward_axis +y points within", "of vertical"],
+            &["forward_axis is +y, within", "of vertical"],
         ),
     ];
     for (json, needles) in cases {
@@ -432,9 +435,109 @@ fn no_frame_fits_error_names_the_h_and_w_given_not_a_fixed_window() {
         &["--horizon", "3", "--window", "2"],
         &[
             "session.json",
-            "no frame can be labelled",
+            "has no frame that can be labelled",
             "from t+0.00 s to t+3.00 s (H = 3 s, W = 2 s)",
         ],
     );
     assert!(!err.contains("1.5 s"), "{err}");
+}
+
+/// `aigd ingest --json` gives each failed session's error as values, beside the message: the
+/// file, line and column, the kind of problem, what was seen and what was expected, and the
+/// fix; every one follows schemas/error.schema.json.
+#[test]
+fn ingest_json_gives_each_error_as_values_that_follow_their_schema() {
+    let d = tempfile::tempdir().unwrap();
+    let mk = |name: &str, seed: u64| {
+        let sd = synth(&d.path().join(name), seed, &["--duration", "20"]);
+        let t = std::fs::read_to_string(sd.join("sensors.csv")).unwrap();
+        (sd, t)
+    };
+    let (backwards, t) = mk("backwards", 31);
+    write_csv(&backwards, &set_cell(&t, 30, "time", "1700000001.000000"));
+    let (cell, t) = mk("cell", 32);
+    write_csv(&cell, &set_cell(&t, 5, "ay", "9;81"));
+    let (format, _) = mk("format", 33);
+    let meta = format.join("session.json");
+    let m = std::fs::read_to_string(&meta).unwrap();
+    std::fs::write(&meta, m.replace("aigd-session/1", "aigd-session/2")).unwrap();
+    let (column, t) = mk("column", 34);
+    write_csv(&column, &t.replacen("gz", "gyro_z", 1));
+    let work = d.path().join("work");
+    let dirs = [&backwards, &cell, &format, &column];
+    let mut args = vec!["ingest", "--json", "-o", work.to_str().unwrap()];
+    args.extend(dirs.iter().map(|p| p.to_str().unwrap()));
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["failed"], 4);
+    let detail = |k: usize| {
+        let s = &v["sessions"][k];
+        assert_eq!(s["status"], "error", "{s}");
+        // The message is the error as printed, and the fields are what it says.
+        assert_eq!(s["detail"]["message"], s["error"], "{s}");
+        s["detail"].clone()
+    };
+    let b = detail(0);
+    assert_eq!(b["problem"], "out_of_order", "{b}");
+    assert!(
+        b["path"]
+            .as_str()
+            .unwrap()
+            .ends_with("synth-31/sensors.csv"),
+        "{b}"
+    );
+    assert_eq!(
+        (b["line"].as_u64(), b["column"].as_u64()),
+        (Some(32), Some(1)),
+        "{b}"
+    );
+    assert_eq!(b["seen"], "1700000001", "{b}");
+    assert_eq!(b["previous_line"], 31, "{b}");
+    assert!(
+        b["fix"].as_str().unwrap().contains("sort the rows by time"),
+        "{b}"
+    );
+    let c = detail(1);
+    assert_eq!(c["problem"], "cell", "{c}");
+    assert_eq!(
+        (c["line"].as_u64(), c["column"].as_u64()),
+        (Some(7), Some(3)),
+        "{c}"
+    );
+    assert_eq!(c["seen"], "9;81", "{c}");
+    assert_eq!(c["expected"], "a number", "{c}");
+    let f = detail(2);
+    assert_eq!(f["problem"], "value", "{f}");
+    assert!(f["path"].as_str().unwrap().ends_with("session.json"), "{f}");
+    assert_eq!(f["what"], "format", "{f}");
+    assert_eq!(f["seen"], "\"aigd-session/2\"", "{f}");
+    assert_eq!(f["expected"], "\"aigd-session/1\"", "{f}");
+    let m = detail(3);
+    assert_eq!(m["problem"], "missing_column", "{m}");
+    assert_eq!(m["column_name"], "gz", "{m}");
+    assert!(
+        m["header"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|h| h == "gyro_z"),
+        "{m}"
+    );
+    assert_eq!(
+        (m["line"].as_u64(), m["column"].as_u64()),
+        (Some(1), None),
+        "{m}"
+    );
+    // Each follows the schema, and the schema can refuse: an unknown field fails it.
+    let schema = root().join("schemas/error.schema.json");
+    for (k, dt) in [b, c, f, m].iter().enumerate() {
+        let p = d.path().join(format!("detail-{k}.json"));
+        std::fs::write(&p, dt.to_string()).unwrap();
+        let r = reader("validate_json.py", &[&schema, &p]);
+        assert!(r.status.success(), "{dt}: {}", stderr(&r));
+    }
+    let p = d.path().join("detail-bad.json");
+    std::fs::write(&p, r#"{"message": "x", "seen_value": 3}"#).unwrap();
+    assert!(!reader("validate_json.py", &[&schema, &p]).status.success());
 }

@@ -234,7 +234,9 @@ fn units_are_read_from_the_headers() {
     assert_eq!(o.status.code(), Some(1));
     let e = stderr(&o);
     assert!(
-        e.contains("Accelerometer.csv:1:2: unit \"furlong/s^2\"") && e.contains("m/s^2, m/s², g"),
+        e.contains("Accelerometer.csv:1:2: the unit of column")
+            && e.contains("is \"furlong/s^2\"")
+            && e.contains("m/s^2, m/s², g"),
         "{e}"
     );
     assert!(!t.path().join("c").exists());
@@ -319,17 +321,29 @@ fn outdoor_location_becomes_gps_csv() {
 #[test]
 fn zip_attacks_are_refused_and_nothing_is_written() {
     for (kind, needle, extra) in [
-        ("dotdot", "is a path with `..`; refused", &[][..]),
-        ("absolute", "is an absolute path; refused", &[][..]),
-        ("symlink", "is a symbolic link; refused", &[][..]),
+        (
+            "dotdot",
+            "is a path with `..`, expected a relative path",
+            &[][..],
+        ),
+        (
+            "absolute",
+            "is an absolute path, expected a relative path",
+            &[][..],
+        ),
+        (
+            "symlink",
+            "is a symbolic link, expected a regular file",
+            &[][..],
+        ),
         (
             "many",
-            "entries; at most 20 are accepted",
+            "expected at most 20 (a zip bomb?)",
             &["--max-entries", "20"][..],
         ),
         (
             "bomb",
-            "unpack to more than 1048576 bytes",
+            "unpacked size is more than 1048576 bytes",
             &["--max-unzipped-mb", "1"][..],
         ),
         // Headers that claim 100 bytes: caught while inflating, or by the zip checks.
@@ -582,7 +596,7 @@ fn sensor_logger_signs_that_cannot_be_decided_are_refused() {
     let o = sensorlogger(&f, &t.path().join("o3"), "outdoor", &["--signs", "ios"]);
     assert!(
         stderr(&o)
-            .contains("Gravity.csv: missing; Accelerometer.csv holds acceleration without gravity"),
+            .contains("Gravity.csv: missing: Accelerometer.csv holds acceleration without gravity"),
         "{}",
         stderr(&o)
     );

@@ -232,7 +232,7 @@ fn bad_directions_and_gps() {
     fails_naming(
         &sd,
         "directions.json",
-        "route_index 3 is out of range: the response has 1 route(s)",
+        "route_index is 3, out of range: the response has 1 route(s)",
     );
 
     let sd = outdoor(&d.path().join("e"), 323);

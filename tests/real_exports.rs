@@ -278,7 +278,9 @@ fn the_real_sensor_logger_mall_walk_imports_with_signs_and_labels_with_the_gyro(
         let o = run(&["label", s(&out), "-o", s(&t.path().join(m)), "--heading", m]);
         let e = refused(&o, &t.path().join(m));
         assert!(
-            e.contains("needs a usable magnetometer, and this session's is absent"),
+            e.contains(&format!(
+                "the magnetometer that --heading {m} needs is absent"
+            )),
             "{e}"
         );
     }
@@ -408,7 +410,10 @@ fn a_miscalibrated_magnetometer_falls_back_to_the_gyro_and_is_never_refused() {
         "fused",
     ]);
     let e = refused(&o, &t.path().join("f"));
-    assert!(e.contains("--heading fused needs a usable magnetometer, and this session's is unusable (median |B| is"), "{e}");
+    assert!(
+        e.contains("the magnetometer that --heading fused needs is unusable (median |B| is"),
+        "{e}"
+    );
     // A field with the wrong sign: the dip contradicts Metadata.csv. Metadata.csv is trusted,
     // the import warns, and the labeller finds the field pointing up at a northern latitude.
     let f = t.path().join("f-export");
@@ -577,7 +582,7 @@ fn custom_phyphox_experiments_and_slow_recordings_are_refused_with_the_reason() 
     let out = t.path().join("o");
     let msg = refused(&import("phyphox", &e, &out, "indoor", &[]), &out);
     assert!(
-        msg.contains("Accelerometer.csv: missing, and the export holds")
+        msg.contains("Accelerometer.csv: missing: this looks like a custom phyphox experiment")
             && msg.contains("custom phyphox experiment"),
         "{msg}"
     );

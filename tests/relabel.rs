@@ -202,8 +202,8 @@ fn every_validation_problem_is_listed_and_nothing_is_written() {
         &err,
         &[
             (4, "t_end"),
-            (6, "unknown label \"UP\""),
-            (7, "empty label set"),
+            (6, "label is \"UP\", expected LEFT, RIGHT or FRONT"),
+            (7, "the label set is empty"),
         ],
     );
     assert!(std::fs::read(&labels).unwrap() == before);
@@ -220,15 +220,18 @@ fn every_validation_problem_is_listed_and_nothing_is_written() {
     assert_lines(
         &err,
         &[
-            (2, "unknown session \"nobody\""),
-            (3, "unknown turn_id \"synth-610-f9999\""),
+            (2, "session_id is \"nobody\", which no work dir given holds"),
+            (
+                3,
+                "turn_id is \"synth-610-f9999\", which session \"synth-610\" does not have",
+            ),
             (4, "is outside session"),
             (5, "drops the walker's actual direction"),
             (7, "overlaps line 6"),
         ],
     );
     assert!(
-        err.contains("warning: ") && err.contains("bad.csv:8: exact duplicate"),
+        err.contains("warning: ") && err.contains("bad.csv:8: the row is an exact duplicate"),
         "{err}"
     );
     assert!(std::fs::read(&labels).unwrap() == before, "nothing written");
@@ -396,6 +399,9 @@ fn relabel_json_gives_the_warnings_it_prints() {
     let w = v["warnings"].as_array().unwrap();
     assert_eq!(w.len(), 1, "{v}");
     let w = w[0].as_str().unwrap();
-    assert!(w.contains("dup.csv:3: exact duplicate"), "{w}");
+    assert!(
+        w.contains("dup.csv:3: the row is an exact duplicate"),
+        "{w}"
+    );
     assert_eq!(stderr(&o).matches(w).count(), 1, "{}", stderr(&o));
 }

@@ -447,7 +447,7 @@ fn damaged_videos_fail_clearly_and_the_others_finish() {
         ("cut/clip.mp4", "not a readable video container"),
         ("cutfast/clip.mp4", "truncated"),
         ("text/clip.mp4", "not a readable video container"),
-        ("codec/clip.mp4", "unsupported video codec"),
+        ("codec/clip.mp4", "unsupported: this FFmpeg has no decoder"),
         (
             "late/session.json",
             "video.start_time 1700005000.3 is after the last sensor sample",

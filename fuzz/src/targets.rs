@@ -350,7 +350,7 @@ fn relabel(file: &Path, sessions: &HashMap<String, aigd::labels::relabel::Sessio
             let (_, errors, warnings) = aigd::labels::relabel::plan(&rows, sessions, 2.0, false);
             for p in errors.iter().chain(&warnings) {
                 assert!(
-                    !p.message.is_empty(),
+                    !p.what.to_string().is_empty(),
                     "relabel: a problem without a message"
                 );
             }

@@ -118,7 +118,7 @@ fn report(
             .map(|(r, dir)| match r {
                 Ok(rep) => serde_json::to_value(rep).unwrap(),
                 Err(e) => {
-                    json!({ "session_dir": dir, "status": "error", "error": e.to_string() })
+                    json!({ "session_dir": dir, "status": "error", "error": e.to_string(), "detail": e.to_json() })
                 }
             })
             .collect();

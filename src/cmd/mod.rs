@@ -15,6 +15,15 @@ pub mod validate;
 
 use std::io::Write;
 
+/// An error as `--json` reports give it (schemas/error.schema.json): the library's typed fields
+/// when it is an [`aigd::Error`], else its message alone.
+pub fn error_json(e: &anyhow::Error) -> serde_json::Value {
+    match e.downcast_ref::<aigd::Error>() {
+        Some(a) => a.to_json(),
+        None => serde_json::json!({ "message": e.to_string() }),
+    }
+}
+
 /// Prints a result line on stdout. A closed pipe (`aigd … | head`) is not an error.
 pub fn emit(line: &str) -> anyhow::Result<()> {
     let mut out = std::io::stdout().lock();

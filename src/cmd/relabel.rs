@@ -1,4 +1,5 @@
 use crate::cli::RelabelArgs;
+use aigd::error::{Location, Problem};
 use aigd::labels::relabel::{parse_relabels, plan};
 use aigd::work::relabel;
 use anyhow::bail;
@@ -46,7 +47,7 @@ fn plan_file(
     let (changes, errors, warnings) = plan(&rows, sessions, a.window, a.allow_drop);
     let mut warned = Vec::new();
     for w in &warnings {
-        let line = format!("{}:{}: {}", file.display(), w.line, w.message);
+        let line = format!("{}:{}: {}", file.display(), w.line, w.what);
         eprintln!("warning: {line}");
         warned.push(line);
     }
@@ -98,13 +99,14 @@ fn report(a: &RelabelArgs, summary: &[serde_json::Value], warned: &[String]) -> 
 }
 
 fn problems(file: &Path, ps: &[aigd::labels::relabel::Problem]) -> anyhow::Error {
-    let lines: Vec<String> = ps
+    let each = ps
         .iter()
-        .map(|p| format!("{}:{}: {}", file.display(), p.line, p.message))
+        .map(|p| (Location::line(file, p.line), p.what.clone()))
         .collect();
-    anyhow::anyhow!(
-        "{} problem(s) in the relabel file; nothing was written:\n{}",
-        ps.len(),
-        lines.join("\n")
+    aigd::Error::input(
+        Location::file(file),
+        Problem::Each(each),
+        "nothing was written: correct these rows and run aigd relabel again",
     )
+    .into()
 }

@@ -27,7 +27,7 @@ pub fn run(a: &SyncArgs) -> anyhow::Result<bool> {
             Err(e) => {
                 failed += 1;
                 eprintln!("error: {e}");
-                rows.push(json!({ "session_dir": dir, "error": e.to_string() }));
+                rows.push(json!({ "session_dir": dir, "error": e.to_string(), "detail": super::error_json(&e) }));
             }
         }
     }

@@ -9,7 +9,7 @@ use super::examples::{Example, SessionLabels};
 use super::manifest::*;
 use super::mcap_out::{write_session_mcap, GrayFrame, McapCounts};
 use super::*;
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use crate::write::atomic::DirWriter;
 use crate::write::parquet::{frames_schema, METADATA_KEY};
 use polars::prelude::*;
@@ -80,7 +80,10 @@ fn exclude_by_verdict(
         let Some((v, reasons)) = &s.qa else {
             return Err(Error::input(
                 Location::file(&s.dir.join(crate::ingest::QA_FILE)),
-                "missing, so the session's curation verdict is unknown".to_string(),
+                Problem::Missing {
+                    needed_for: "split needs the session's curation verdict".into(),
+                    have: Vec::new(),
+                },
                 "rebuild the work dir with aigd ingest --force (which writes qa.json), or pass --exclude-verdict none",
             ));
         };
@@ -134,9 +137,13 @@ fn check_params(sessions: &[Scanned]) -> Result<()> {
                 .unwrap_or("params");
             return Err(Error::input(
                 Location::file(&labels_path(&s.dir)),
-                format!(
-                    "made with {k} = {} but {} was made with {k} = {}",
-                    s.params[k], first.session_id, first.params[k]
+                Problem::value(
+                    "its parameter",
+                    format!("{k} = {}", s.params[k]),
+                    format!(
+                        "{k} = {}, as {} was made with",
+                        first.params[k], first.session_id
+                    ),
                 ),
                 "ingest every session with the same parameters (aigd ingest --force)",
             ));
@@ -165,9 +172,10 @@ pub fn read_pins(
     if headers.iter().collect::<Vec<_>>() != [key, "split"] {
         return Err(Error::input(
             Location::line(path, 1),
-            format!(
-                "header is {:?}; expected \"{key},split\" (grouping by {group})",
-                headers.iter().collect::<Vec<_>>().join(",")
+            Problem::value(
+                "the header",
+                format!("{:?}", headers.iter().collect::<Vec<_>>().join(",")),
+                format!("\"{key},split\" (grouping by {group})"),
             ),
             "",
         ));
@@ -179,18 +187,30 @@ pub fn read_pins(
         let line = rec.position().map_or(0, |p| p.line());
         let (name, split) = (&rec[0], &rec[1]);
         match split.parse::<Split>() {
-            Err(e) => problems.push(format!("{}:{line}:2: {e}", path.display())),
+            Err(e) => problems.push((
+                Location::at(path, line, 2),
+                Problem::value(
+                    "split",
+                    format!("{:?}", e.seen),
+                    format!("one of {}", e.allowed.join(", ")),
+                ),
+            )),
             Ok(s) => {
                 if !known.contains(name) {
-                    problems.push(format!(
-                        "{}:{line}:1: {key} {name:?} is not in the inputs",
-                        path.display()
+                    problems.push((
+                        Location::at(path, line, 1),
+                        Problem::value(key, format!("{name:?}"), format!("a {key} of the inputs")),
                     ));
                 } else if let Some(prev) = pins.insert(name.to_string(), s) {
                     if prev != s {
-                        problems.push(format!(
-                            "{}:{line}: {key} {name:?} pinned to {prev} and to {s}",
-                            path.display()
+                        problems.push((
+                            Location::line(path, line),
+                            Problem::value_noted(
+                                format!("the split of {key} {name:?}"),
+                                s,
+                                format!("so it is pinned to {prev} and to {s}"),
+                                format!("{prev} on every line"),
+                            ),
                         ));
                     }
                 }
@@ -200,11 +220,7 @@ pub fn read_pins(
     if !problems.is_empty() {
         return Err(Error::input(
             Location::file(path),
-            format!(
-                "{} problem(s):\n  {}",
-                problems.len(),
-                problems.join("\n  ")
-            ),
+            Problem::Each(problems),
             "",
         ));
     }
@@ -230,7 +246,13 @@ fn prepare(
     let s: SessionLabels = read_session_labels(&labels_path(&sc.dir))?;
     let (ex, dropped): (Vec<Example>, usize) = build_examples(&s.rows, pad);
     let frames_path = sc.dir.join(crate::ingest::FRAMES_FILE);
-    let bad = |m: String| crate::work::frames::refuse(&frames_path, m);
+    let bad = |m: Problem| crate::work::frames::refuse(&frames_path, m);
+    let unreadable = |e: PolarsError| {
+        bad(Problem::unreadable(
+            "a frames table with frame_index, t and image",
+            e,
+        ))
+    };
     let df = crate::work::frames::read_frames(&frames_path)?;
     // Frames any example uses: the examples' own and their context.
     let mut used: BTreeSet<u32> = BTreeSet::new();
@@ -241,7 +263,7 @@ fn prepare(
     let fi = df
         .column("frame_index")
         .and_then(|c| c.u32().cloned())
-        .map_err(|e| bad(format!("frame_index: {e}")))?;
+        .map_err(unreadable)?;
     let mask: BooleanChunked = fi
         .iter()
         .map(|k| Some(k.is_some_and(|k| used.contains(&k))))
@@ -249,7 +271,7 @@ fn prepare(
     let frames = df
         .filter(&mask)
         .and_then(|d| d.sort(["frame_index"], Default::default()))
-        .map_err(|e| bad(e.to_string()))?;
+        .map_err(unreadable)?;
     if frames.height() != used.len() {
         let have: BTreeSet<u32> = frames
             .column("frame_index")
@@ -257,35 +279,35 @@ fn prepare(
             .map(|c| c.into_no_null_iter().collect())
             .unwrap_or_default();
         let missing = used.difference(&have).next().copied().unwrap_or(0);
-        return Err(bad(format!(
-            "labelled frame {missing} has no image ({} of {} needed frames found)",
+        return Err(bad(Problem::lacks(format!(
+            "image of labelled frame {missing} ({} of {} needed frames found)",
             frames.height(),
             used.len()
-        )));
+        ))));
     }
     // Gray pixels for the MCAP camera topic.
     let t = frames
         .column("t")
         .and_then(|c| c.f64().cloned())
-        .map_err(|e| bad(e.to_string()))?;
+        .map_err(unreadable)?;
     let idx = frames
         .column("frame_index")
         .and_then(|c| c.u32().cloned())
-        .map_err(|e| bad(e.to_string()))?;
+        .map_err(unreadable)?;
     let img = frames
         .column("image")
         .and_then(|c| c.struct_().cloned())
         .and_then(|s| s.field_by_name("bytes"))
-        .map_err(|e| bad(e.to_string()))?;
-    let bytes = img.binary().map_err(|e| bad(e.to_string()))?;
+        .map_err(unreadable)?;
+    let bytes = img.binary().map_err(unreadable)?;
     let mut gray = Vec::with_capacity(frames.height());
     for i in 0..frames.height() {
         let k = idx.get(i).unwrap_or(0);
         let png = bytes
             .get(i)
-            .ok_or_else(|| bad(format!("frame {k}: no image bytes")))?;
+            .ok_or_else(|| bad(Problem::lacks(format!("image bytes for frame {k}"))))?;
         let pic = image::load_from_memory_with_format(png, image::ImageFormat::Png)
-            .map_err(|e| bad(format!("frame {k}: not a PNG: {e}")))?
+            .map_err(|e| bad(Problem::unreadable(format!("a PNG in frame {k}"), e)))?
             .into_luma8();
         gray.push(GrayFrame {
             frame_index: k,
@@ -401,7 +423,12 @@ fn scan_all(dirs: &[PathBuf], o: &SplitOptions) -> Result<Scan> {
         if let Some(prev) = seen.insert(&s.session_id, &s.dir) {
             return Err(Error::input(
                 Location::file(&s.dir),
-                format!("session {} is also in {}", s.session_id, prev.display()),
+                Problem::value_noted(
+                    "session_id",
+                    format!("{:?}", s.session_id),
+                    format!("also that of {}", prev.display()),
+                    "each session once",
+                ),
                 "give each session once",
             ));
         }
@@ -427,20 +454,19 @@ fn scan_all(dirs: &[PathBuf], o: &SplitOptions) -> Result<Scan> {
     if sessions.is_empty() {
         let (problem, fix) = if excluded.is_empty() {
             (
-                "no session with frames: every input lacks frames.parquet",
+                "session with frames: every input lacks frames.parquet",
                 "ingest sessions that have video",
             )
         } else {
             (
-                "no session left: the others lack frames.parquet or were excluded by their verdict",
+                "session left: the others lack frames.parquet or were excluded by their verdict",
                 "see aigd qa, or pass --exclude-verdict none",
             )
         };
         // What was left out, and why, belongs in the refusal: there is no dataset to carry it.
-        let problem = if warnings.is_empty() {
-            problem.to_string()
-        } else {
-            format!("{problem} ({})", warnings.join("; "))
+        let problem = Problem::Lacks {
+            what: problem.into(),
+            have: warnings,
         };
         return Err(Error::input(
             Location::file(dirs.first().map(|p| p.as_path()).unwrap_or(Path::new("."))),
@@ -455,7 +481,12 @@ fn scan_all(dirs: &[PathBuf], o: &SplitOptions) -> Result<Scan> {
             if e != s.environment {
                 return Err(Error::input(
                     Location::file(&labels_path(&s.dir)),
-                    format!("scene {:?} has {e} and {} sessions", s.scene, s.environment),
+                    Problem::value_noted(
+                        format!("the environment of scene {:?}", s.scene),
+                        &s.environment,
+                        format!("where other sessions of it are {e}"),
+                        format!("{e}, one environment per scene"),
+                    ),
                     "give the indoor and outdoor parts different scene names in session.json",
                 ));
             }
@@ -532,7 +563,7 @@ fn manifest_params(first: &Scanned, o: &SplitOptions, pins: usize) -> Result<Par
     let p: crate::work::Params = serde_json::from_value(first.params.clone()).map_err(|e| {
         Error::input(
             Location::file(&labels_path(&first.dir)),
-            format!("the aigd metadata's params are not those aigd ingest records: {e}"),
+            Problem::unreadable("aigd metadata with the params aigd ingest records", e),
             "ingest the session again with this aigd (aigd ingest --force)",
         )
     })?;

@@ -2,7 +2,7 @@
 //! and the examples.parquet table (schemas/examples.parquet.json).
 
 use super::CONTEXT;
-use crate::error::Result;
+use crate::error::{Problem, Result};
 use crate::write::parquet::{timestamp_column, timestamp_type, TIMESTAMP};
 use polars::prelude::*;
 use std::path::Path;
@@ -41,7 +41,7 @@ pub struct SessionLabels {
 /// Reads every column the dataset needs from a labels.parquet.
 pub fn read_session_labels(path: &Path) -> Result<SessionLabels> {
     let table = crate::work::labels::LabelsTable::read(path)?;
-    let bad = |m: String| table.bad(m);
+    let bad = |m: Problem| table.bad(m);
     let (session_id, scene, environment) = (
         table.meta_str("session_id")?,
         table.meta_str("scene")?,
@@ -72,7 +72,7 @@ pub fn read_session_labels(path: &Path) -> Result<SessionLabels> {
         DataType::List(_) => {
             let lc = intent
                 .list()
-                .map_err(|e| bad(format!("column \"intent\": unexpected type: {e}")))?;
+                .map_err(|e| bad(Problem::unreadable("column \"intent\" as list<f32>", e)))?;
             (0..lc.len())
                 .map(|i| {
                     lc.get_as_series(i).map(|s| {
@@ -86,20 +86,32 @@ pub fn read_session_labels(path: &Path) -> Result<SessionLabels> {
         }
         DataType::Null => vec![None; table.height()],
         d => {
-            return Err(bad(format!(
-                "column \"intent\": {d} where list<f32> was expected"
+            return Err(bad(Problem::value(
+                "the type of column \"intent\"",
+                d,
+                "list<f32>",
             )))
         }
     };
     let mut rows = Vec::with_capacity(table.height());
     for (i, intent) in intent.into_iter().enumerate() {
         let need = |v: Option<bool>, n: &str| {
-            v.ok_or_else(|| bad(format!("row {}: column {n:?} is null", i + 1)))
+            v.ok_or_else(|| {
+                bad(Problem::value(
+                    format!("row {}'s column {n:?}", i + 1),
+                    "null",
+                    "true or false",
+                ))
+            })
         };
         rows.push(LabelRow {
-            frame_index: fi
-                .get(i)
-                .ok_or_else(|| bad(format!("row {}: frame_index is null", i + 1)))?,
+            frame_index: fi.get(i).ok_or_else(|| {
+                bad(Problem::value(
+                    format!("row {}'s frame_index", i + 1),
+                    "null",
+                    "a frame index",
+                ))
+            })?,
             t: t.get(i).unwrap_or(f64::NAN),
             left: need(l.get(i), "left")?,
             right: need(r.get(i), "right")?,
@@ -120,7 +132,15 @@ pub fn read_session_labels(path: &Path) -> Result<SessionLabels> {
         .windows(2)
         .any(|w| w[1].frame_index <= w[0].frame_index)
     {
-        return Err(bad("frame_index is not strictly increasing".into()));
+        let k = rows
+            .windows(2)
+            .position(|w| w[1].frame_index <= w[0].frame_index)
+            .unwrap_or(0);
+        return Err(bad(Problem::out_of_order(
+            format!("frame_index {}", rows[k + 1].frame_index),
+            rows[k].frame_index,
+            None,
+        )));
     }
     Ok(SessionLabels {
         session_id,

@@ -3,7 +3,7 @@
 
 use super::manifest::Manifest;
 use super::*;
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use crate::labels::turns::turn_runs;
 use polars::prelude::*;
 use serde::Serialize;
@@ -50,7 +50,7 @@ pub fn stats(root: &Path) -> Result<Stats> {
     let m: Manifest = serde_json::from_slice(&text).map_err(|e| {
         Error::input(
             Location::at(&mp, e.line() as u64, e.column() as u64),
-            format!("not a dataset manifest: {e}"),
+            Problem::unreadable("a dataset manifest", e),
             "run aigd validate on it",
         )
     })?;
@@ -63,8 +63,13 @@ pub fn stats(root: &Path) -> Result<Stats> {
     };
     for split in Split::ALL {
         let ep = root.join(split.name()).join(EXAMPLES_FILE);
-        let bad =
-            |m: String| Error::input(Location::file(&ep), m, "run aigd validate on the dataset");
+        let bad = |e: PolarsError| {
+            Error::input(
+                Location::file(&ep),
+                Problem::unreadable("an examples table", e),
+                "run aigd validate on the dataset",
+            )
+        };
         let f = std::fs::File::open(&ep).map_err(|e| Error::io(&ep, e))?;
         let df = ParquetReader::new(f)
             .with_columns(Some(
@@ -81,23 +86,15 @@ pub fn stats(root: &Path) -> Result<Stats> {
                 .to_vec(),
             ))
             .finish()
-            .map_err(|e| bad(e.to_string()))?;
-        let s = |n: &str| {
-            df.column(n)
-                .and_then(|c| c.str().cloned())
-                .map_err(|e| bad(e.to_string()))
-        };
-        let b = |n: &str| {
-            df.column(n)
-                .and_then(|c| c.bool().cloned())
-                .map_err(|e| bad(e.to_string()))
-        };
+            .map_err(bad)?;
+        let s = |n: &str| df.column(n).and_then(|c| c.str().cloned()).map_err(bad);
+        let b = |n: &str| df.column(n).and_then(|c| c.bool().cloned()).map_err(bad);
         let (sid, env, src) = (s("session_id")?, s("environment")?, s("label_source")?);
         let (l, r, fr) = (b("left")?, b("right")?, b("front")?);
         let fi = df
             .column("frame_index")
             .and_then(|c| c.u32().cloned())
-            .map_err(|e| bad(e.to_string()))?;
+            .map_err(bad)?;
         let mut by_env: BTreeMap<String, Row> = BTreeMap::new();
         let mut per_session: BTreeMap<(String, String), Vec<TurnFrame>> = BTreeMap::new();
         for i in 0..df.height() {

@@ -266,7 +266,7 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
     if !root.is_dir() {
         return Err(crate::Error::input(
             crate::error::Location::file(root),
-            "not a directory".to_string(),
+            crate::error::Problem::value("the path", "not a directory", "a dataset directory"),
             "give the DATASET_DIR that aigd split wrote",
         ));
     }

@@ -3,7 +3,7 @@
 //! total size) and then read into memory on demand, with the size cap enforced on the bytes
 //! actually inflated, not on what the archive claims.
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -38,7 +38,7 @@ pub enum Export {
     },
 }
 
-fn bad_zip(path: &Path, problem: String) -> Error {
+fn bad_zip(path: &Path, problem: Problem) -> Error {
     Error::input(
         Location::file(path),
         problem,
@@ -65,43 +65,63 @@ impl Export {
         }
         let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
         let mut archive = zip::ZipArchive::new(file)
-            .map_err(|e| bad_zip(path, format!("neither a folder nor a readable zip: {e}")))?;
+            .map_err(|e| bad_zip(path, Problem::unreadable("a folder or a readable zip", e)))?;
         if archive.len() > limits.max_entries {
             return Err(bad_zip(
                 path,
-                format!(
-                    "{} entries; at most {} are accepted (a zip bomb?)",
+                Problem::value(
+                    "its number of entries",
                     archive.len(),
-                    limits.max_entries
+                    format!("at most {} (a zip bomb?)", limits.max_entries),
                 ),
             ));
         }
         let mut names = Vec::new();
         let mut total = 0u64;
         for i in 0..archive.len() {
-            let e = archive
-                .by_index_raw(i)
-                .map_err(|e| bad_zip(path, format!("entry {i}: {e}")))?;
+            let e = archive.by_index_raw(i).map_err(|e| {
+                bad_zip(
+                    path,
+                    Problem::unreadable(format!("a readable entry {i}"), e),
+                )
+            })?;
             let name = e
                 .name()
-                .map_err(|err| bad_zip(path, format!("entry {i}: unreadable name: {err}")))?
+                .map_err(|err| {
+                    bad_zip(
+                        path,
+                        Problem::unreadable(format!("a readable name of entry {i}"), err),
+                    )
+                })?
                 .to_string();
             if let Some(why) = unsafe_name(&name) {
-                return Err(bad_zip(path, format!("entry {name:?} is {why}; refused")));
+                return Err(bad_zip(
+                    path,
+                    Problem::value(
+                        format!("entry {name:?}"),
+                        why,
+                        "a relative path inside the export",
+                    ),
+                ));
             }
             if e.is_symlink() {
                 return Err(bad_zip(
                     path,
-                    format!("entry {name:?} is a symbolic link; refused"),
+                    Problem::value(
+                        format!("entry {name:?}"),
+                        "a symbolic link",
+                        "a regular file",
+                    ),
                 ));
             }
             total = total.saturating_add(e.size());
             if total > limits.max_bytes {
                 return Err(bad_zip(
                     path,
-                    format!(
-                        "its entries unpack to more than {} bytes (a zip bomb?)",
-                        limits.max_bytes
+                    Problem::value(
+                        "its entries' unpacked size",
+                        format!("more than {} bytes", limits.max_bytes),
+                        format!("at most {} bytes (a zip bomb?)", limits.max_bytes),
                     ),
                 ));
             }
@@ -165,20 +185,28 @@ impl Export {
                 let Some(&i) = entries.get(name) else {
                     return Ok(None);
                 };
-                let e = archive
-                    .by_index(i)
-                    .map_err(|e| bad_zip(path, format!("{name}: {e}")))?;
+                let e = archive.by_index(i).map_err(|e| {
+                    bad_zip(
+                        path,
+                        Problem::unreadable(format!("a readable entry {name}"), e),
+                    )
+                })?;
                 let room = limits.max_bytes.saturating_sub(*read_so_far);
                 let mut buf = Vec::new();
-                e.take(room + 1)
-                    .read_to_end(&mut buf)
-                    .map_err(|e| bad_zip(path, format!("{name}: cannot inflate: {e}")))?;
+                e.take(room + 1).read_to_end(&mut buf).map_err(|e| {
+                    bad_zip(
+                        path,
+                        Problem::unreadable(format!("an entry {name} that inflates"), e),
+                    )
+                })?;
                 if buf.len() as u64 > room {
                     return Err(bad_zip(
                         path,
-                        format!(
-                            "{name} inflates past the {} byte cap (its header understates it: a zip bomb?)",
-                            limits.max_bytes
+                        Problem::value_noted(
+                            format!("entry {name}"),
+                            format!("more than {} bytes inflated", limits.max_bytes),
+                            "although its header says less: a zip bomb?",
+                            format!("at most {} bytes", limits.max_bytes),
                         ),
                     ));
                 }

@@ -21,7 +21,7 @@
 
 use super::gpmf::{self, Stream};
 use super::mp4::{self, Track};
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use crate::session::{gps, Sensors};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -84,7 +84,7 @@ pub struct GoproImport {
     pub warnings: Vec<String>,
 }
 
-fn bad(path: &Path, problem: impl Into<String>, fix: &str) -> Error {
+fn bad(path: &Path, problem: Problem, fix: &str) -> Error {
     Error::input(Location::file(path), problem, fix)
 }
 
@@ -118,11 +118,11 @@ pub fn order_chapters(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     if let Some(w) = v.windows(2).find(|w| w[0].1 != w[1].1) {
         return Err(bad(
             &w[1].2,
-            format!(
-                "is file {} but {} is file {}: chapters of different recordings",
-                w[1].1,
-                w[0].2.display(),
-                w[0].1
+            Problem::value_noted(
+                "its file number",
+                &w[1].1,
+                "so these are chapters of different recordings",
+                format!("{}, that of {}", w[0].1, w[0].2.display()),
             ),
             "import each recording (the last four digits of the name) as its own session",
         ));
@@ -132,7 +132,12 @@ pub fn order_chapters(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
         if *c != want {
             return Err(bad(
                 p,
-                format!("is chapter {c:02}, but chapter {want:02} is not among the files given"),
+                Problem::value_noted(
+                    "its chapter",
+                    format!("{c:02}"),
+                    format!("but chapter {want:02} is not among the files given"),
+                    format!("chapter {want:02} before it"),
+                ),
                 "pass every chapter of the recording",
             ));
         }
@@ -140,9 +145,11 @@ pub fn order_chapters(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     if v[0].0 != 1 {
         return Err(bad(
             &v[0].2,
-            format!(
-                "the first chapter given is {:02}; chapter 01 is missing",
-                v[0].0
+            Problem::value_noted(
+                "the first chapter given",
+                format!("{:02}", v[0].0),
+                "so chapter 01 is missing",
+                "01",
             ),
             "pass every chapter of the recording, from chapter 01",
         ));
@@ -176,37 +183,45 @@ pub fn import(paths: &[PathBuf], start_flag: Option<f64>) -> Result<GoproImport>
         let movie = mp4::read_movie(&mut r, path)?;
         creation_time = creation_time.or(movie.creation_time);
         let tracks = mp4::tracks(&movie.moov, path)?;
-        let (video, frame) = video_duration(&tracks)
-            .ok_or_else(|| bad(path, "has no video track", "pass the camera's MP4 files"))?;
+        let (video, frame) = video_duration(&tracks).ok_or_else(|| {
+            bad(
+                path,
+                Problem::lacks("video track"),
+                "pass the camera's MP4 files",
+            )
+        })?;
         let meta = tracks.iter().find(|t| &t.format == b"gpmd").ok_or_else(|| {
             bad(
                 path,
-                format!(
-                    "has no GPMF telemetry track (a 'gpmd' sample entry; tracks: {})",
-                    tracks
+                Problem::Lacks {
+                    what: "GPMF telemetry track (a 'gpmd' sample entry)".into(),
+                    have: tracks
                         .iter()
-                        .map(|t| format!(
-                            "{}/{}",
-                            String::from_utf8_lossy(&t.handler),
-                            String::from_utf8_lossy(&t.format)
-                        ))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
+                        .map(|t| {
+                            format!(
+                                "{}/{}",
+                                String::from_utf8_lossy(&t.handler),
+                                String::from_utf8_lossy(&t.format)
+                            )
+                        })
+                        .collect(),
+                },
                 "pass the file as the camera wrote it: editors and GoPro Quik exports drop the telemetry",
             )
         })?;
         let mut per: std::collections::BTreeMap<[u8; 4], Payloads> = Default::default();
         for s in &meta.samples {
             let bytes = mp4::read_sample(&mut r, s, movie.file_len, path)?;
-            let streams =
-                gpmf::parse_payload(&bytes).map_err(|e| {
-                    bad(
+            let streams = gpmf::parse_payload(&bytes).map_err(|e| {
+                bad(
                     path,
-                    format!("the GPMF payload at media time {:.3} s is malformed: {e}", s.time_s),
+                    Problem::unreadable(
+                        format!("a well-formed GPMF payload at media time {:.3} s", s.time_s),
+                        e,
+                    ),
                     "pass the camera's original file; a damaged card may need GoPro's repair tool",
                 )
-                })?;
+            })?;
             for st in streams {
                 if camera.is_empty() {
                     camera = st.device.clone().unwrap_or_default();
@@ -245,10 +260,10 @@ pub fn import(paths: &[PathBuf], start_flag: Option<f64>) -> Result<GoproImport>
         if a.is_empty() || g.is_empty() {
             return Err(bad(
                 path,
-                format!(
-                    "its telemetry has {} accelerometer and {} gyroscope samples; both are needed",
-                    a.len(),
-                    g.len()
+                Problem::value(
+                    "its telemetry's count of accelerometer and gyroscope samples",
+                    format!("{} and {}", a.len(), g.len()),
+                    "some of each",
                 ),
                 "turn on the camera's telemetry (GPS and sensors) and record again",
             ));
@@ -309,7 +324,7 @@ pub fn import(paths: &[PathBuf], start_flag: Option<f64>) -> Result<GoproImport>
     } else {
         return Err(bad(
             &paths[0],
-            "no GPS fix and no MP4 creation time: the start time is unknown",
+            Problem::lacks("GPS fix and no MP4 creation time, so the start time is unknown"),
             "pass --start-time TIME",
         ));
     };
@@ -409,7 +424,7 @@ fn axis_map(
     if s.elems != 3 {
         return Err(bad(
             path,
-            format!("{name} has {} values per sample; 3 were expected", s.elems),
+            Problem::value(format!("{name}'s values per sample"), s.elems, "3"),
             "",
         ));
     }
@@ -419,7 +434,11 @@ fn axis_map(
             .ok_or_else(|| {
                 bad(
                     path,
-                    format!("{name}'s ORIN {o:?} does not name each of X, Y and Z once"),
+                    Problem::value(
+                        format!("{name}'s ORIN"),
+                        format!("{o:?}"),
+                        "each of X, Y and Z once",
+                    ),
                     "",
                 )
             });
@@ -427,7 +446,12 @@ fn axis_map(
     let order = model_order(camera).ok_or_else(|| {
         bad(
             path,
-            format!("{name} has no ORIN, and the data order of the camera {camera:?} is not known"),
+            Problem::value_noted(
+                "the camera",
+                format!("{camera:?}"),
+                format!("whose data order is not known, and {name} has no ORIN"),
+                "a known camera (HERO5–7, Fusion) or an ORIN",
+            ),
             "report the camera model; HERO5–7 and Fusion are known",
         )
     })?;

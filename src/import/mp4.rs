@@ -5,7 +5,7 @@
 //!
 //! Edit lists are not applied: the tracks read here (telemetry) carry none in the files seen.
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
@@ -103,7 +103,7 @@ const QT_EPOCH: f64 = 2_082_844_800.0;
 /// The largest `moov` read into memory (a 4 GB chapter's is a few MB).
 const MAX_MOOV: u64 = 256 << 20;
 
-fn bad(path: &Path, problem: impl Into<String>) -> Error {
+fn bad(path: &Path, problem: Problem) -> Error {
     Error::input(
         Location::file(path),
         problem,
@@ -135,10 +135,17 @@ pub fn read_movie<R: Read + Seek>(r: &mut R, path: &Path) -> Result<Movie> {
         if size < hdr || size > file_len - off {
             return Err(bad(
                 path,
-                format!(
-                    "the {} box at byte {off} claims {size} bytes, but the file has {} from there: the file is truncated",
-                    String::from_utf8_lossy(&kind),
-                    file_len - off
+                Problem::value_noted(
+                    format!(
+                        "the size of the {} box at byte {off}",
+                        String::from_utf8_lossy(&kind)
+                    ),
+                    format!("{size} bytes"),
+                    "so the file is truncated",
+                    format!(
+                        "at most the {} bytes the file has from there",
+                        file_len - off
+                    ),
                 ),
             ));
         }
@@ -148,7 +155,11 @@ pub fn read_movie<R: Read + Seek>(r: &mut R, path: &Path) -> Result<Movie> {
             if len > MAX_MOOV {
                 return Err(bad(
                     path,
-                    format!("its moov box is {len} bytes, over the {MAX_MOOV} read"),
+                    Problem::value(
+                        "its moov box's size",
+                        format!("{len} bytes"),
+                        format!("at most the {MAX_MOOV} bytes read"),
+                    ),
                 ));
             }
             let mut moov = vec![0u8; len as usize];
@@ -191,12 +202,13 @@ pub fn read_movie<R: Read + Seek>(r: &mut R, path: &Path) -> Result<Movie> {
     Err(bad(
         path,
         if seen.is_empty() {
-            "is not an MP4 file: no boxes found".to_string()
+            Problem::lacks("MP4 boxes: it is not an MP4 file")
         } else {
-            format!(
-                "has no moov box (top-level boxes: {}): the recording was cut off before the camera finished the file",
-                seen.join(", ")
-            )
+            Problem::Lacks {
+                what: "moov box: the recording was cut off before the camera finished the file"
+                    .into(),
+                have: seen,
+            }
         },
     ))
 }
@@ -227,7 +239,11 @@ pub fn tracks(moov: &[u8], path: &Path) -> Result<Vec<Track>> {
         } else {
             return Err(bad(
                 path,
-                format!("track {} has a malformed or missing sample table", i + 1),
+                Problem::value(
+                    format!("track {}'s sample table", i + 1),
+                    "malformed or missing",
+                    "stts, stsz, stsc and stco or co64 boxes",
+                ),
             ));
         }
     }
@@ -359,11 +375,11 @@ pub fn read_sample<R: Read + Seek>(
     if s.offset.saturating_add(s.size as u64) > file_len {
         return Err(bad(
             path,
-            format!(
-                "a sample at media time {:.3} s lies at bytes {}..{}, past the file's end ({file_len} bytes): the file is truncated",
-                s.time_s,
-                s.offset,
-                s.offset + s.size as u64
+            Problem::value_noted(
+                format!("the sample at media time {:.3} s", s.time_s),
+                format!("at bytes {}..{}", s.offset, s.offset + s.size as u64),
+                "past the file's end: the file is truncated",
+                format!("within the file's {file_len} bytes"),
             ),
         ));
     }
@@ -403,8 +419,8 @@ mod tests {
         f.extend(boxed(b"mdat", &[0; 32]));
         let e = read_movie(&mut std::io::Cursor::new(f), Path::new("x.mp4")).unwrap_err();
         assert!(
-            e.to_string()
-                .contains("no moov box (top-level boxes: ftyp, mdat)"),
+            e.to_string().contains("has no moov box")
+                && e.to_string().contains("(it has ftyp, mdat)"),
             "{e}"
         );
         let mut t = b;

@@ -8,7 +8,7 @@
 //! interpolation, over the span all three cover. See docs/import.md.
 
 use super::archive::Export;
-use crate::error::{Error, Expected, Location, Result};
+use crate::error::{Error, Expected, Location, Problem, Result};
 use crate::sensors::filter::interp;
 use crate::session::csv_error;
 use crate::session::{gps, Sensors};
@@ -148,16 +148,22 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
         let (_, unit) = split_header(h).ok_or_else(|| {
             Error::input(
                 Location::at(path, 1, col as u64 + 1),
-                format!("header {h:?} carries no unit in parentheses, as a custom phyphox experiment writes it; aigd reads the CSV export of phyphox's built-in sensor experiments, whose headers carry units like \"X (m/s^2)\""),
+                Problem::value_noted(
+                    "the header",
+                    format!("{h:?}"),
+                    "which carries no unit in parentheses, as a custom phyphox experiment writes it",
+                    "a unit like \"X (m/s^2)\", as the CSV export of phyphox's built-in sensor experiments (which aigd reads) writes it",
+                ),
                 "record with the built-in \"Acceleration (with g)\", \"Gyroscope (rotation rate)\" and \"Magnetometer\" experiments (or a multi-sensor experiment writing Accelerometer.csv, Gyroscope.csv and Magnetometer.csv with units), and export as CSV",
             )
         })?;
         q.factor(unit).ok_or_else(|| {
             Error::input(
                 Location::at(path, 1, col as u64 + 1),
-                format!(
-                    "unit {unit:?} of column {h:?} is not one aigd knows; expected one of {}",
-                    q.known()
+                Problem::value(
+                    format!("the unit of column {h:?}"),
+                    format!("{unit:?}"),
+                    format!("one aigd knows: one of {}", q.known()),
                 ),
                 "",
             )
@@ -173,10 +179,7 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
         .ok_or_else(|| {
             Error::input(
                 Location::line(path, 1),
-                format!(
-                    "no \"Time (s)\" column among {:?}",
-                    headers.iter().collect::<Vec<_>>()
-                ),
+                Problem::missing_column("Time (s)", &headers),
                 "",
             )
         })?;
@@ -195,11 +198,7 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
             c.ok_or_else(|| {
                 Error::input(
                     Location::line(path, 1),
-                    format!(
-                        "no {} axis column among {:?}",
-                        ["x", "y", "z"][a],
-                        headers.iter().collect::<Vec<_>>()
-                    ),
+                    Problem::missing_column(&format!("{} axis", ["X", "Y", "Z"][a]), &headers),
                     "",
                 )
             })
@@ -243,7 +242,7 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
             if t <= last {
                 return Err(Error::input(
                     Location::at(path, line, time_col as u64 + 1),
-                    format!("time {t} does not increase after {last}"),
+                    Problem::out_of_order(t, last, None),
                     "the export must be in time order",
                 ));
             }
@@ -254,11 +253,11 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
     if tr.t.len() < 2 {
         return Err(Error::input(
             Location::file(path),
-            format!(
-                "{} samples ({} NaN rows dropped); at least 2 are needed",
-                tr.t.len(),
-                tr.nan_rows
-            ),
+            Problem::TooFew {
+                what: format!("samples ({} NaN rows dropped)", tr.nan_rows),
+                count: tr.t.len() as u64,
+                needed: 2,
+            },
             "",
         ));
     }
@@ -319,10 +318,7 @@ pub fn parse_time_csv(bytes: &[u8], path: &Path) -> Result<Timeline> {
             .ok_or_else(|| {
                 Error::input(
                     Location::line(path, 1),
-                    format!(
-                        "no {n:?} column among {:?}",
-                        headers.iter().collect::<Vec<_>>()
-                    ),
+                    Problem::missing_column(n, &headers),
                     "",
                 )
             })
@@ -354,7 +350,7 @@ pub fn parse_time_csv(bytes: &[u8], path: &Path) -> Result<Timeline> {
         if !crate::time::plausible(t - e) {
             return Err(Error::input(
                 Location::at(path, line, sys as u64 + 1),
-                format!("system time {t} is not Unix seconds between 1973 and 5138"),
+                Problem::value("the system time", t, "Unix seconds between 1973 and 5138"),
                 "pass --start-time",
             ));
         }
@@ -362,8 +358,11 @@ pub fn parse_time_csv(bytes: &[u8], path: &Path) -> Result<Timeline> {
             if e < pe || t - e < pt - pe - 1e-3 {
                 return Err(Error::input(
                     Location::at(path, line, exp as u64 + 1),
-                    format!(
-                        "START at experiment time {e}, system time {t} comes before the previous START ({pe}, {pt})"
+                    Problem::value_noted(
+                        "the START event",
+                        format!("at experiment time {e}, system time {t}"),
+                        format!("before the previous START ({pe}, {pt})"),
+                        "events in time order",
                     ),
                     "the events must be in time order",
                 ));
@@ -374,7 +373,7 @@ pub fn parse_time_csv(bytes: &[u8], path: &Path) -> Result<Timeline> {
     if starts.is_empty() {
         return Err(Error::input(
             Location::file(path),
-            "no START event".to_string(),
+            Problem::lacks("START event"),
             "pass --start-time",
         ));
     }
@@ -455,9 +454,15 @@ fn required(export: &mut Export, name: &str) -> Result<Vec<u8>> {
             .collect();
         let known = ["Accelerometer.csv", "Gyroscope.csv", "Magnetometer.csv", "Location.csv"];
         let problem = if others.iter().all(|n| known.contains(&n.as_str())) {
-            format!("missing; a phyphox export needs Accelerometer.csv and Gyroscope.csv (found {names:?})")
+            Problem::Missing {
+                needed_for: "a phyphox export needs Accelerometer.csv and Gyroscope.csv".into(),
+                have: names,
+            }
         } else {
-            format!("missing, and the export holds {others:?} instead: this looks like a custom phyphox experiment (or a single-sensor one, which writes \"Raw Data.csv\"); aigd reads the CSV export of phyphox's sensor experiments, with Accelerometer.csv (acceleration with g), Gyroscope.csv and optionally Magnetometer.csv, headers with units")
+            Problem::Missing {
+                needed_for: "this looks like a custom phyphox experiment (or a single-sensor one, which writes \"Raw Data.csv\"); aigd reads the CSV export of phyphox's sensor experiments, with Accelerometer.csv (acceleration with g), Gyroscope.csv and optionally Magnetometer.csv, headers with units".into(),
+                have: others.into_iter().cloned().collect(),
+            }
         };
         Error::input(
             Location::file(&export.location(name)),
@@ -517,7 +522,7 @@ pub fn import(export: &mut Export, start_flag: Option<f64>) -> Result<Imported> 
     if sensors.t.len() < 2 {
         return Err(Error::input(
             Location::file(&export.location("Gyroscope.csv")),
-            "the accelerometer, gyroscope and magnetometer do not overlap in time".to_string(),
+            Problem::lacks("time when the accelerometer, gyroscope and magnetometer all record"),
             "",
         ));
     }
@@ -644,7 +649,10 @@ mod tests {
         let e = parse_track(bad.as_bytes(), Path::new("A.csv"), Quantity::Acceleration)
             .unwrap_err()
             .to_string();
-        assert!(e.starts_with("A.csv:1:2: unit \"furlong/s\""), "{e}");
+        assert!(
+            e.starts_with("A.csv:1:2: the unit of column \"X (furlong/s)\" is \"furlong/s\""),
+            "{e}"
+        );
         assert!(e.contains("m/s^2, m/s², g"), "{e}");
     }
 

@@ -13,7 +13,7 @@
 //! See docs/import.md.
 
 use super::archive::Export;
-use crate::error::{Error, Expected, Location, Result};
+use crate::error::{Error, Expected, Location, Problem, Result};
 use crate::sensors::filter::interp;
 use crate::sensors::magnetometer::{self, MagLimits};
 use crate::session::{csv_error, gps, orientation, Axes, AxesSource, Sensors};
@@ -48,7 +48,10 @@ impl Table {
             have.sort();
             Error::input(
                 Location::line(path, 1),
-                format!("no {name:?} column (has time and {have:?})"),
+                Problem::missing_column(
+                    name,
+                    std::iter::once("time").chain(have.iter().map(|h| h.as_str())),
+                ),
                 "export from Sensor Logger as CSV",
             )
         })
@@ -77,10 +80,7 @@ pub fn parse_table(bytes: &[u8], path: &Path, numeric: &[&str], order: Order) ->
     let tc = headers.iter().position(|h| h == "time").ok_or_else(|| {
         Error::input(
             Location::line(path, 1),
-            format!(
-                "no \"time\" column (header {:?})",
-                headers.iter().collect::<Vec<_>>()
-            ),
+            Problem::missing_column("time", &headers),
             "Sensor Logger CSVs start with time (ns since the epoch) and seconds_elapsed",
         )
     })?;
@@ -101,7 +101,11 @@ pub fn parse_table(bytes: &[u8], path: &Path, numeric: &[&str], order: Order) ->
         let ns: i64 = cell.parse().map_err(|_| {
             Error::input(
                 Location::at(path, line, tc as u64 + 1),
-                format!("time {cell:?} is not an integer count of nanoseconds"),
+                Problem::value(
+                    "time",
+                    format!("{cell:?}"),
+                    "an integer count of nanoseconds",
+                ),
                 "",
             )
         })?;
@@ -109,7 +113,11 @@ pub fn parse_table(bytes: &[u8], path: &Path, numeric: &[&str], order: Order) ->
         let Some(ts) = crate::time::from_ns(ns) else {
             return Err(Error::input(
                 Location::at(path, line, tc as u64 + 1),
-                format!("time {ns} is not nanoseconds since the Unix epoch between 1973 and 5138"),
+                Problem::value(
+                    "time",
+                    ns,
+                    "nanoseconds since the Unix epoch between 1973 and 5138",
+                ),
                 "",
             ));
         };
@@ -117,7 +125,7 @@ pub fn parse_table(bytes: &[u8], path: &Path, numeric: &[&str], order: Order) ->
             if ts < last && order == Order::Strict {
                 return Err(Error::input(
                     Location::at(path, line, tc as u64 + 1),
-                    format!("time goes back from {last:.6} to {ts:.6}"),
+                    Problem::out_of_order(format!("{ts:.6}"), format!("{last:.6}"), None),
                     "the export must be in time order",
                 ));
             }
@@ -327,8 +335,11 @@ pub fn decide_signs(
     };
     Err(Error::input(
         Location::file(export),
-        format!(
-            "the sign convention is unknown: {said}, and the data cannot tell (the magnetic dip needs a plausible magnetometer and a Location.csv at least 25° from the equator)"
+        Problem::value_noted(
+            "the sign convention",
+            "unknown",
+            format!("as {said}, and the data cannot tell (the magnetic dip needs a plausible magnetometer and a Location.csv at least 25° from the equator)"),
+            "android or ios",
         ),
         "pass --signs android (Android, or iOS with \"Standardise Units & Frames\" on) or --signs ios",
     ))
@@ -413,7 +424,10 @@ fn need(t: Option<Table>, export: &Export, name: &str, what: &str) -> Result<Tab
 fn missing(export: &Export, name: &str, what: &str) -> Error {
     Error::input(
         Location::file(&export.location(name)),
-        format!("missing; {what} (the export has {:?})", export.names()),
+        Problem::Missing {
+            needed_for: what.into(),
+            have: export.names(),
+        },
         "enable the sensor in Sensor Logger and record again",
     )
 }
@@ -588,7 +602,11 @@ fn align(
         if t.t.len() < 2 {
             return Err(Error::input(
                 Location::file(&export.location(n)),
-                format!("{} rows; at least 2 are needed", t.t.len()),
+                Problem::TooFew {
+                    what: "rows".into(),
+                    count: t.t.len() as u64,
+                    needed: 2,
+                },
                 "",
             ));
         }
@@ -605,7 +623,12 @@ fn align(
     if keep.len() < 2 {
         return Err(Error::input(
             Location::file(export_path),
-            format!("the sensors do not overlap in time ({} .. {})", lo, hi),
+            Problem::value_noted(
+                "the time the sensors share",
+                format!("{lo} .. {hi}"),
+                "which is empty",
+                "an overlap in time",
+            ),
             "",
         ));
     }
@@ -789,11 +812,14 @@ fn camera_video(export: &mut Export, warnings: &mut Vec<String>) -> Result<Optio
             Some(t0) if (t0 - file_name_time).abs() > 30.0 => {
                 return Err(Error::input(
                     Location::file(&export.location(&n)),
-                    format!(
-                        "the timed-metadata track puts the first frame at {}, {:.1} s from the file name's time {}",
+                    Problem::value_noted(
+                        "the first frame's time in the timed-metadata track",
                         crate::time::show(t0),
-                        t0 - file_name_time,
-                        crate::time::rfc3339(file_name_time)
+                        format!("{:.1} s from the file name's time", t0 - file_name_time),
+                        format!(
+                            "within 30 s of the file name's time {}",
+                            crate::time::rfc3339(file_name_time)
+                        ),
                     ),
                     "check the file name and the phone's clock",
                 ));

@@ -3,6 +3,7 @@
 
 use super::turns::{LabelledFrame, TurnEvent};
 use super::Turn;
+use crate::error::Problem as What;
 use serde_json::Value;
 use std::collections::HashMap;
 
@@ -41,19 +42,17 @@ pub struct RelabelRow {
     pub note: Option<String>,
 }
 
-/// A problem with a row of the relabel file.
+/// A problem with a row of the relabel file: its 1-based line (1 for the header), and what is
+/// wrong, as values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Problem {
     pub line: u64,
-    pub message: String,
+    pub what: What,
 }
 
 impl Problem {
-    fn at(line: u64, message: impl Into<String>) -> Problem {
-        Problem {
-            line,
-            message: message.into(),
-        }
+    fn at(line: u64, what: What) -> Problem {
+        Problem { line, what }
     }
 }
 
@@ -67,7 +66,11 @@ fn parse_set(line: u64, s: &str) -> Result<LabelSet, Problem> {
             _ => {
                 return Err(Problem::at(
                     line,
-                    format!("unknown label {part:?}: use LEFT, RIGHT and FRONT joined by |"),
+                    What::value(
+                        "label",
+                        format!("{part:?}"),
+                        "LEFT, RIGHT or FRONT, several joined by |",
+                    ),
                 ))
             }
         }
@@ -75,7 +78,11 @@ fn parse_set(line: u64, s: &str) -> Result<LabelSet, Problem> {
     if set == [false; 3] {
         return Err(Problem::at(
             line,
-            "empty label set: give at least one of LEFT, RIGHT, FRONT",
+            What::value(
+                "the label set",
+                "empty",
+                "at least one of LEFT, RIGHT, FRONT",
+            ),
         ));
     }
     Ok(set)
@@ -84,27 +91,33 @@ fn parse_set(line: u64, s: &str) -> Result<LabelSet, Problem> {
 fn row_from(line: u64, get: &dyn Fn(&str) -> Option<String>) -> Result<RelabelRow, Problem> {
     let session_id = get("session_id")
         .filter(|s| !s.is_empty())
-        .ok_or(Problem::at(line, "session_id is empty"))?;
+        .ok_or_else(|| Problem::at(line, What::value("session_id", "empty", "a session's id")))?;
     let labels = parse_set(line, &get("labels").unwrap_or_default())?;
     let target = match get("turn_id").filter(|s| !s.is_empty()) {
         Some(id) => Target::Turn(id),
         None => {
-            let num =
-                |k: &str| -> Result<f64, Problem> {
-                    let v = get(k).unwrap_or_default();
-                    v.parse::<f64>()
-                        .ok()
-                        .filter(|x| x.is_finite())
-                        .ok_or_else(|| {
-                            Problem::at(
-                        line,
-                        format!("{k} {v:?} is not a number (give turn_id, or t_start and t_end)"),
-                    )
-                        })
-                };
+            let num = |k: &str| -> Result<f64, Problem> {
+                let v = get(k).unwrap_or_default();
+                v.parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| {
+                        Problem::at(
+                            line,
+                            What::value(
+                                k,
+                                format!("{v:?}"),
+                                "a number (give turn_id, or t_start and t_end)",
+                            ),
+                        )
+                    })
+            };
             let (a, b) = (num("t_start")?, num("t_end")?);
             if b <= a {
-                return Err(Problem::at(line, format!("t_end {b} <= t_start {a}")));
+                return Err(Problem::at(
+                    line,
+                    What::value("t_end", b, format!("more than t_start {a}")),
+                ));
             }
             Target::Range(a, b)
         }
@@ -134,10 +147,7 @@ pub fn parse_relabels(text: &str) -> Result<Vec<RelabelRow>, Vec<Problem>> {
             let v: Value = match serde_json::from_str(l) {
                 Ok(v) => v,
                 Err(e) => {
-                    problems.push(Problem {
-                        line,
-                        message: format!("not a JSON object: {e}"),
-                    });
+                    problems.push(Problem::at(line, What::unreadable("a JSON object", e)));
                     continue;
                 }
             };
@@ -165,28 +175,20 @@ pub fn parse_relabels(text: &str) -> Result<Vec<RelabelRow>, Vec<Problem>> {
             .from_reader(text.as_bytes());
         let headers = match rdr.headers() {
             Ok(h) => h.clone(),
-            Err(e) => {
-                return Err(vec![Problem {
-                    line: 1,
-                    message: e.to_string(),
-                }])
-            }
+            Err(e) => return Err(vec![Problem::at(1, What::unreadable("a CSV header", e))]),
         };
         for need in ["session_id", "labels"] {
             if !headers.iter().any(|h| h == need) {
-                problems.push(Problem {
-                    line: 1,
-                    message: format!("missing column {need:?}"),
-                });
+                problems.push(Problem::at(1, What::missing_column(need, &headers)));
             }
         }
         let has = |k: &str| headers.iter().any(|h| h == k);
         let targets = has("turn_id") || (has("t_start") && has("t_end"));
         if !targets {
-            problems.push(Problem {
-                line: 1,
-                message: "needs a turn_id column, or t_start and t_end".into(),
-            });
+            problems.push(Problem::at(
+                1,
+                What::lacks("turn_id column, nor t_start and t_end columns"),
+            ));
         }
         if !problems.is_empty() {
             return Err(problems);
@@ -196,10 +198,7 @@ pub fn parse_relabels(text: &str) -> Result<Vec<RelabelRow>, Vec<Problem>> {
                 Ok(r) => r,
                 Err(e) => {
                     let line = e.position().map(|p| p.line()).unwrap_or(0);
-                    problems.push(Problem {
-                        line,
-                        message: e.to_string(),
-                    });
+                    problems.push(Problem::at(line, What::unreadable("a CSV row", e)));
                     continue;
                 }
             };
@@ -263,17 +262,27 @@ pub fn plan(
             (&r.session_id, &r.target, &r.labels, &r.annotator, &r.note)
         );
         if !seen.insert(key) {
-            warnings.push(Problem {
-                line: r.line,
-                message: "exact duplicate of an earlier row; ignored".into(),
-            });
+            warnings.push(Problem::at(
+                r.line,
+                What::value_noted(
+                    "the row",
+                    "an exact duplicate of an earlier row",
+                    "so it is ignored",
+                    "each row once",
+                ),
+            ));
             continue;
         }
         let Some(s) = sessions.get(&r.session_id) else {
-            errors.push(Problem {
-                line: r.line,
-                message: format!("unknown session {:?}", r.session_id),
-            });
+            errors.push(Problem::at(
+                r.line,
+                What::value_noted(
+                    "session_id",
+                    format!("{:?}", r.session_id),
+                    "which no work dir given holds",
+                    "the session_id of a work dir given",
+                ),
+            ));
             continue;
         };
         let (a, b, direction) = match &r.target {
@@ -284,10 +293,15 @@ pub fn plan(
                     Some(e.direction),
                 ),
                 None => {
-                    errors.push(Problem {
-                        line: r.line,
-                        message: format!("unknown turn_id {id:?} in session {:?}", r.session_id),
-                    });
+                    errors.push(Problem::at(
+                        r.line,
+                        What::value_noted(
+                            "turn_id",
+                            format!("{id:?}"),
+                            format!("which session {:?} does not have", r.session_id),
+                            "a turn_id that aigd turns lists",
+                        ),
+                    ));
                     continue;
                 }
             },
@@ -299,13 +313,15 @@ pub fn plan(
         );
         if let (Some(f0), Some(f1)) = (first, last) {
             if a < f0 - 1e-6 || b > f1 + 1e-6 {
-                errors.push(Problem {
-                    line: r.line,
-                    message: format!(
-                        "range {a:.3}..{b:.3} is outside session {:?} ({f0:.3}..{f1:.3})",
-                        r.session_id
+                errors.push(Problem::at(
+                    r.line,
+                    What::value_noted(
+                        "the range",
+                        format!("{a:.3}..{b:.3}"),
+                        format!("which is outside session {:?}", r.session_id),
+                        format!("within {f0:.3}..{f1:.3}"),
                     ),
-                });
+                ));
                 continue;
             }
         }
@@ -315,10 +331,15 @@ pub fn plan(
             .filter(|f| f.t >= a - 1e-6 && f.t < b - 1e-6)
             .collect();
         if covered.is_empty() {
-            errors.push(Problem {
-                line: r.line,
-                message: format!("range {a:.3}..{b:.3} covers no frame"),
-            });
+            errors.push(Problem::at(
+                r.line,
+                What::value_noted(
+                    "the range",
+                    format!("{a:.3}..{b:.3}"),
+                    "which covers no frame",
+                    "a range holding a frame's time",
+                ),
+            ));
             continue;
         }
         let dropped = match direction {
@@ -337,20 +358,21 @@ pub fn plan(
             }),
         };
         if dropped {
-            let p = Problem {
-                line: r.line,
-                message: format!(
-                    "{} drops the walker's actual direction",
-                    set_name(&r.labels)
-                ),
+            let dropping = |note: &str| {
+                Problem::at(
+                    r.line,
+                    What::value_noted(
+                        "the label set",
+                        set_name(&r.labels),
+                        format!("which drops the walker's actual direction{note}"),
+                        "a set that keeps the automatic label's direction",
+                    ),
+                )
             };
             if allow_drop {
-                warnings.push(p);
+                warnings.push(dropping(""));
             } else {
-                errors.push(Problem {
-                    message: format!("{} (pass --allow-drop to accept)", p.message),
-                    ..p
-                });
+                errors.push(dropping(" (pass --allow-drop to accept)"));
                 continue;
             }
         }
@@ -358,13 +380,15 @@ pub fn plan(
         for f in &covered {
             match owner.get(&(r.session_id.clone(), f.frame_index)) {
                 Some((line, set)) if *set != r.labels => {
-                    errors.push(Problem {
-                        line: r.line,
-                        message: format!(
-                            "overlaps line {line} on frame {} with another label set",
-                            f.frame_index
+                    errors.push(Problem::at(
+                        r.line,
+                        What::value_noted(
+                            format!("the label set of frame {}", f.frame_index),
+                            set_name(&r.labels),
+                            format!("which overlaps line {line} with another label set"),
+                            format!("{}, as line {line} sets it", set_name(set)),
                         ),
-                    });
+                    ));
                     clash = true;
                     break;
                 }
@@ -413,8 +437,18 @@ mod tests {
         let p = parse_relabels(csv).unwrap_err();
         let lines: Vec<u64> = p.iter().map(|p| p.line).collect();
         assert_eq!(lines, vec![2, 3, 4]);
-        assert!(p[0].message.contains("t_end 10 <= t_start 12"));
-        assert!(p[1].message.contains("unknown label \"UP\""));
-        assert!(p[2].message.contains("empty label set"));
+        assert_eq!(
+            p[0].what.to_string(),
+            "t_end is 10, expected more than t_start 12"
+        );
+        assert_eq!(
+            p[1].what,
+            What::value(
+                "label",
+                "\"UP\"",
+                "LEFT, RIGHT or FRONT, several joined by |"
+            )
+        );
+        assert!(p[2].what.to_string().contains("the label set is empty"));
     }
 }

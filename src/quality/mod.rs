@@ -11,7 +11,7 @@ pub mod labels;
 pub mod placement;
 pub mod report;
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use crate::heading::HeadingMethod;
 use crate::intent::gps::clean;
 use crate::labels::Frame;
@@ -57,7 +57,7 @@ pub fn read_report(work_dir: &Path) -> Result<Option<QaReport>> {
     serde_json::from_slice(&bytes).map(Some).map_err(|e| {
         Error::input(
             Location::at(&path, e.line() as u64, e.column() as u64),
-            format!("not a qa.json of this aigd version: {e}"),
+            Problem::unreadable("a qa.json of this aigd version", e),
             "rebuild the work dir with aigd ingest --force",
         )
     })

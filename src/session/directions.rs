@@ -6,7 +6,7 @@
 //! on step k it is step k+1's maneuver, and `arrive` on the last step (`upcoming`).
 
 use super::polyline::{decode, LatLon};
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use geo::{Haversine, Length, LineString};
 use serde_json::Value;
 use std::path::Path;
@@ -152,14 +152,14 @@ pub fn parse_directions(path: &Path, text: &str, route_index: usize) -> Result<R
     let v: Value = serde_json::from_str(text).map_err(|e| {
         Error::input(
             Location::at(path, e.line() as u64, e.column() as u64),
-            format!(
-                "not valid JSON: {}",
-                e.to_string().split(" at line ").next().unwrap_or_default()
+            Problem::unreadable(
+                "valid JSON",
+                e.to_string().split(" at line ").next().unwrap_or_default(),
             ),
             "save the Directions API or Routes API response as it came",
         )
     })?;
-    let bad = |problem: String, fix: &str| Error::input(Location::file(path), problem, fix);
+    let bad = |problem: Problem, fix: &str| Error::input(Location::file(path), problem, fix);
     let mut r = Route {
         steps: Vec::new(),
         unknown_maneuvers: Vec::new(),
@@ -169,11 +169,15 @@ pub fn parse_directions(path: &Path, text: &str, route_index: usize) -> Result<R
     } else if let Some(e) = v.get("error") {
         let field = |k: &str| e.get(k).map_or_else(|| "(none)".into(), |x| x.to_string());
         return Err(bad(
-            format!(
-                "the Routes API returned an error: status {}, code {}, message {}",
-                field("status"),
-                field("code"),
-                field("message")
+            Problem::value(
+                "the Routes API's answer",
+                format!(
+                    "an error: status {}, code {}, message {}",
+                    field("status"),
+                    field("code"),
+                    field("message")
+                ),
+                "routes",
             ),
             "request the route again; only a successful response has a route",
         ));
@@ -182,22 +186,25 @@ pub fn parse_directions(path: &Path, text: &str, route_index: usize) -> Result<R
         routes_v2(&v, route_index, &bad, &mut r)?;
     } else {
         return Err(bad(
-            "neither a Directions API response (no \"status\" field) nor a Routes API response \
-             (no \"routes\" field)"
-                .into(),
+            Problem::value(
+                "the file",
+                "neither a Directions API response (no \"status\" field) nor a Routes API \
+                 response (no \"routes\" field)",
+                "one of the two",
+            ),
             "save the Directions API or Routes API response as it came",
         ));
     }
     if r.steps.is_empty() {
         return Err(bad(
-            format!("route {route_index} has no steps"),
+            Problem::lacks(format!("steps in route {route_index}")),
             "request the steps too (Routes API: a field mask with routes.legs.steps)",
         ));
     }
     Ok(r)
 }
 
-type Bad<'a> = dyn Fn(String, &str) -> Error + 'a;
+type Bad<'a> = dyn Fn(Problem, &str) -> Error + 'a;
 
 /// `routes[route_index]`, or an error saying how many there are.
 fn pick_route<'v>(v: &'v Value, route_index: usize, bad: &Bad) -> Result<&'v Value> {
@@ -208,15 +215,17 @@ fn pick_route<'v>(v: &'v Value, route_index: usize, bad: &Bad) -> Result<&'v Val
         .unwrap_or(&[]);
     if routes.is_empty() {
         return Err(bad(
-            "the response has no routes".into(),
+            Problem::lacks("routes"),
             "request walking directions between two reachable places",
         ));
     }
     routes.get(route_index).ok_or_else(|| {
         bad(
-            format!(
-                "route_index {route_index} is out of range: the response has {} route(s)",
-                routes.len()
+            Problem::value_noted(
+                "route_index",
+                route_index,
+                format!("out of range: the response has {} route(s)", routes.len()),
+                format!("0 to {}", routes.len() - 1),
             ),
             "set route_index in session.json to a route that exists (0-based)",
         )
@@ -284,13 +293,13 @@ fn legacy(v: &Value, route_index: usize, bad: &Bad, r: &mut Route) -> Result<()>
         Some("OK") => {}
         Some(s) => {
             return Err(bad(
-                format!("status is {s:?}, expected \"OK\""),
+                Problem::value("status", format!("{s:?}"), "\"OK\""),
                 "request the directions again; only a successful response has a route",
             ))
         }
         None => {
             return Err(bad(
-                format!("status is {}, expected \"OK\"", v["status"]),
+                Problem::value("status", &v["status"], "\"OK\""),
                 "save the Directions API response as it came",
             ))
         }
@@ -302,7 +311,11 @@ fn legacy(v: &Value, route_index: usize, bad: &Bad, r: &mut Route) -> Result<()>
         let mode = s.get("travel_mode").and_then(Value::as_str).unwrap_or("");
         if mode != "WALKING" {
             return Err(bad(
-                format!("{at}.travel_mode is {mode:?}, expected \"WALKING\""),
+                Problem::value(
+                    format!("{at}.travel_mode"),
+                    format!("{mode:?}"),
+                    "\"WALKING\"",
+                ),
                 "request directions with mode=walking",
             ));
         }
@@ -310,7 +323,9 @@ fn legacy(v: &Value, route_index: usize, bad: &Bad, r: &mut Route) -> Result<()>
         let end = s.get("end_location").and_then(latlon);
         let (Some(start), Some(end)) = (start, end) else {
             return Err(bad(
-                format!("{at} lacks a valid start_location or end_location {{lat, lng}}"),
+                Problem::lacks(format!(
+                    "valid start_location and end_location {{lat, lng}} in {at}"
+                )),
                 "",
             ));
         };
@@ -321,7 +336,12 @@ fn legacy(v: &Value, route_index: usize, bad: &Bad, r: &mut Route) -> Result<()>
             .unwrap_or("");
         let path = decode(points).map_err(|e| {
             bad(
-                format!("{at}.polyline.points is malformed: {e}"),
+                Problem::value_noted(
+                    format!("{at}.polyline.points"),
+                    "malformed",
+                    e.to_string(),
+                    "an encoded polyline",
+                ),
                 "save the response without editing the polylines",
             )
         })?;
@@ -355,14 +375,14 @@ fn routes_v2(v: &Value, route_index: usize, bad: &Bad, r: &mut Route) -> Result<
         let at = format!("routes[{route_index}].legs[{li}].steps[{si}]");
         let wrong = |field: &str, seen: &Value, expected: &str| {
             bad(
-                format!("{at}.{field} is {seen}, expected {expected}"),
+                Problem::value(format!("{at}.{field}"), seen, expected),
                 "save the Routes API response as it came",
             )
         };
         if let Some(m) = s.get("travelMode") {
             if !matches!(m.as_str(), Some("WALK" | "WALKING")) {
                 return Err(bad(
-                    format!("{at}.travelMode is {m}, expected \"WALK\""),
+                    Problem::value(format!("{at}.travelMode"), m, "\"WALK\""),
                     "request the route with travelMode WALK",
                 ));
             }
@@ -407,7 +427,12 @@ fn routes_v2(v: &Value, route_index: usize, bad: &Bad, r: &mut Route) -> Result<
                     .ok_or_else(|| wrong("polyline.encodedPolyline", e, "a string"))?;
                 decode(text).map_err(|err| {
                     bad(
-                        format!("{at}.polyline.encodedPolyline is malformed: {err}"),
+                        Problem::value_noted(
+                            format!("{at}.polyline.encodedPolyline"),
+                            "malformed",
+                            err.to_string(),
+                            "an encoded polyline",
+                        ),
                         "save the response without editing the polylines",
                     )
                 })?
@@ -800,7 +825,7 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(
-            e.contains("route_index 2 is out of range: the response has 1 route(s)"),
+            e.contains("route_index is 2, out of range: the response has 1 route(s)"),
             "{e}"
         );
         // Absent optional fields are allowed: a field mask may leave them out.

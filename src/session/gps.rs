@@ -1,6 +1,6 @@
 //! `gps.csv` of the canonical session format (docs/session-format.md): one fix per row.
 
-use crate::error::{Error, Expected, Location, Result};
+use crate::error::{Error, Expected, Location, Problem, Result};
 use crate::session::csv_error;
 use crate::session::table::Table;
 use std::path::Path;
@@ -45,10 +45,7 @@ pub fn read_gps_file(path: &Path) -> Result<GpsFile> {
         idx[k] = headers.iter().position(|h| h == *w).ok_or_else(|| {
             Error::input(
                 Location::line(path, 1),
-                format!(
-                    "missing column {w:?}; the header has {}",
-                    headers.iter().collect::<Vec<_>>().join(",")
-                ),
+                Problem::missing_column(w, &headers),
                 "gps.csv needs time,lat,lon,accuracy_m (see docs/session-format.md)",
             )
         })?;
@@ -85,9 +82,10 @@ pub fn read_gps_file(path: &Path) -> Result<GpsFile> {
         if !(-90.0..=90.0).contains(&fix.lat) || !(-180.0..=180.0).contains(&fix.lon) {
             return Err(Error::input(
                 Location::at(path, line, idx[1] as u64 + 1),
-                format!(
-                    "({}, {}) is not a latitude and longitude in degrees",
-                    fix.lat, fix.lon
+                Problem::value(
+                    "(lat, lon)",
+                    format!("({}, {})", fix.lat, fix.lon),
+                    "a latitude in -90..90 and a longitude in -180..180 degrees",
                 ),
                 "write lat and lon in decimal degrees (WGS 84)",
             ));
@@ -100,17 +98,17 @@ pub fn read_gps_file(path: &Path) -> Result<GpsFile> {
                 }
                 return Err(Error::input(
                     Location::at(path, line, idx[0] as u64 + 1),
-                    format!(
-                        "time {} repeats line {prev_line} with different values",
-                        fix.t
-                    ),
+                    Problem::RepeatedTime {
+                        seen: fix.t.to_string(),
+                        previous_line: *prev_line,
+                    },
                     "each time may appear once (a row that exactly repeats the one before is dropped)",
                 ));
             }
             if fix.t < last.t {
                 return Err(Error::input(
                     Location::at(path, line, idx[0] as u64 + 1),
-                    format!("time {} does not increase after {}", fix.t, last.t),
+                    Problem::out_of_order(fix.t, last.t, None),
                     "sort the fixes by time",
                 ));
             }

@@ -1,6 +1,6 @@
 //! `session.json`: the session's identity and optional pointers to video.
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::Path;
@@ -213,11 +213,10 @@ pub fn read_meta(dir: &Path) -> Result<SessionMeta> {
     let meta: SessionMeta = serde_json::from_str(&text).map_err(|e| {
         Error::input(
             Location::at(&path, e.line() as u64, e.column() as u64),
-            e.to_string()
-                .split(" at line ")
-                .next()
-                .unwrap_or_default()
-                .to_string(),
+            Problem::unreadable(
+                "a session.json",
+                e.to_string().split(" at line ").next().unwrap_or_default(),
+            ),
             "see schemas/session.schema.json for the fields and their types",
         )
     })?;
@@ -230,16 +229,21 @@ fn validate(meta: &SessionMeta, dir: &Path, path: &Path) -> Result<()> {
     if meta.format != FORMAT {
         return Err(Error::input(
             loc(),
-            format!("format is {:?}, expected {FORMAT:?}", meta.format),
+            Problem::value(
+                "format",
+                format!("{:?}", meta.format),
+                format!("{FORMAT:?}"),
+            ),
             format!("set \"format\": \"{FORMAT}\" or convert the session with this tool's version"),
         ));
     }
     if !is_safe_id(&meta.session_id) {
         return Err(Error::input(
             loc(),
-            format!(
-                "session_id {:?} is not 1-128 characters of A-Z a-z 0-9 . _ - (not starting with '.')",
-                meta.session_id
+            Problem::value(
+                "session_id",
+                format!("{:?}", meta.session_id),
+                "1-128 characters of A-Z a-z 0-9 . _ - (not starting with '.')",
             ),
             "the id names output directories, so keep it to those characters",
         ));
@@ -247,14 +251,19 @@ fn validate(meta: &SessionMeta, dir: &Path, path: &Path) -> Result<()> {
     if meta.scene.trim().is_empty() {
         return Err(Error::input(
             loc(),
-            "scene is empty",
+            Problem::value("scene", format!("{:?}", meta.scene), "a place name"),
             "name the place walked, e.g. \"Library 1\"",
         ));
     }
     if let (Some(_), Some(false)) = (&meta.video, meta.start_time_known) {
         return Err(Error::input(
             loc(),
-            "the session has a video but start_time_known is false: the sensor times start at a placeholder, so no video time can be aligned to them".to_string(),
+            Problem::value_noted(
+                "start_time_known",
+                false,
+                "so the sensor times start at a placeholder and no video time can be aligned to them",
+                "true in a session with a video",
+            ),
             "re-import the export with --start-time TIME (the recording's start), or remove the \"video\" entry",
         ));
     }
@@ -262,9 +271,10 @@ fn validate(meta: &SessionMeta, dir: &Path, path: &Path) -> Result<()> {
         if !crate::time::plausible(v.start_time) {
             return Err(Error::input(
                 loc(),
-                format!(
-                    "video.start_time is {}, expected Unix seconds (e.g. 1700000000.25) or an RFC 3339 time",
-                    v.start_time
+                Problem::value(
+                    "video.start_time",
+                    v.start_time,
+                    "Unix seconds (e.g. 1700000000.25) or an RFC 3339 time",
                 ),
                 "give the time of the first frame in seconds since 1970-01-01 UTC",
             ));
@@ -277,9 +287,10 @@ fn validate(meta: &SessionMeta, dir: &Path, path: &Path) -> Result<()> {
         {
             return Err(Error::input(
                 loc(),
-                format!(
-                    "video.path {:?} must be relative to the session directory, without '..'",
-                    v.path
+                Problem::value(
+                    "video.path",
+                    format!("{:?}", v.path),
+                    "a path relative to the session directory, without '..'",
                 ),
                 "move the video into the session directory",
             ));
@@ -288,7 +299,12 @@ fn validate(meta: &SessionMeta, dir: &Path, path: &Path) -> Result<()> {
         if !full.is_file() {
             return Err(Error::input(
                 loc(),
-                format!("video.path names {}, which does not exist", full.display()),
+                Problem::value_noted(
+                    "video.path",
+                    format!("{:?}", v.path),
+                    format!("naming {}, which does not exist", full.display()),
+                    "a video file",
+                ),
                 "fix the path or remove the \"video\" entry",
             ));
         }

@@ -1,7 +1,7 @@
 //! `orientation.csv` of the canonical session format (docs/session-format.md): the phone's own
 //! device-to-world rotation per sample, as a quaternion.
 
-use crate::error::{Error, Expected, Location, Result};
+use crate::error::{Error, Expected, Location, Problem, Result};
 use crate::session::csv_error;
 use crate::session::table::Table;
 use nalgebra::{Quaternion, UnitQuaternion};
@@ -27,8 +27,8 @@ pub fn read_orientation(path: &Path) -> Result<Vec<Sample>> {
         headers.iter().position(|h| h == n).ok_or_else(|| {
             Error::input(
                 Location::line(path, 1),
-                format!("no {n:?} column; orientation.csv needs time,qw,qx,qy,qz"),
-                "",
+                Problem::missing_column(n, &headers),
+                "orientation.csv needs time,qw,qx,qy,qz",
             )
         })
     };
@@ -65,9 +65,10 @@ pub fn read_orientation(path: &Path) -> Result<Vec<Sample>> {
         if q.norm() < 0.5 {
             return Err(Error::input(
                 Location::at(path, line, cols[1] as u64 + 1),
-                format!(
-                    "quaternion ({}, {}, {}, {}) is not a rotation",
-                    v[1], v[2], v[3], v[4]
+                Problem::value(
+                    "quaternion (qw, qx, qy, qz)",
+                    format!("({}, {}, {}, {})", v[1], v[2], v[3], v[4]),
+                    "a rotation (norm about 1)",
                 ),
                 "",
             ));
@@ -78,7 +79,7 @@ pub fn read_orientation(path: &Path) -> Result<Vec<Sample>> {
             Some(s) if v[0] < s.t => {
                 return Err(Error::input(
                     Location::at(path, line, cols[0] as u64 + 1),
-                    format!("time {} is before the previous row's {}", v[0], s.t),
+                    Problem::out_of_order(v[0], s.t, None),
                     "orientation.csv rows must be in time order",
                 ))
             }
@@ -135,9 +136,7 @@ mod tests {
         .unwrap();
         let e = read_orientation(&p).unwrap_err().to_string();
         assert!(
-            e.contains(
-                "orientation.csv:5:1: time 10.2 is before the previous row's 170000000000.5"
-            ),
+            e.contains("orientation.csv:5:1: time 10.2 does not increase after 170000000000.5"),
             "{e}"
         );
     }

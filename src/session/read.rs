@@ -2,7 +2,7 @@
 //! amount, whatever the file holds (a 2 GB line of a sparse file, a JSON document of
 //! gigabytes). The caps are far above anything a recording writes (docs/reliability.md).
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::Path;
@@ -60,7 +60,11 @@ pub fn read_text(path: &Path, max: u64) -> Result<String> {
     if len > max {
         return Err(Error::input(
             Location::file(path),
-            format!("is {len} bytes; at most {max} are read"),
+            Problem::value(
+                "its size",
+                format!("{len} bytes"),
+                format!("at most {max} bytes"),
+            ),
             "check that this is the right file",
         ));
     }

@@ -1,7 +1,7 @@
 //! `sensors.csv`: time-stamped accelerometer, gyroscope and magnetometer rows.
 
 use super::table::Table;
-use crate::error::{Error, Expected, Location, Result};
+use crate::error::{Error, Expected, Location, Problem, Result};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
@@ -57,7 +57,9 @@ pub fn read_sensors_with(path: &Path, checks: SensorChecks) -> Result<Sensors> {
         if names[..i].contains(n) {
             return Err(Error::input(
                 Location::at(path, 1, i as u64 + 1),
-                format!("column {n:?} appears twice in the header"),
+                Problem::DuplicateColumn {
+                    column: n.to_string(),
+                },
                 "keep one column of each name",
             ));
         }
@@ -116,7 +118,7 @@ pub fn read_sensors_with(path: &Path, checks: SensorChecks) -> Result<Sensors> {
             if t < last {
                 return Err(Error::input(
                     Location::at(path, line, idx[0] as u64 + 1),
-                    format!("time goes backwards: {t} after {last} on line {prev_line}"),
+                    Problem::out_of_order(t, last, Some(prev_line)),
                     "sort the rows by time; rows from several loggers must be merged in time order",
                 ));
             }
@@ -132,7 +134,10 @@ pub fn read_sensors_with(path: &Path, checks: SensorChecks) -> Result<Sensors> {
                 }
                 return Err(Error::input(
                     Location::at(path, line, idx[0] as u64 + 1),
-                    format!("duplicate timestamp {t}: line {prev_line} has the same time with different values"),
+                    Problem::RepeatedTime {
+                        seen: t.to_string(),
+                        previous_line: prev_line,
+                    },
                     "each time may appear once; merge sensors onto one time base (exact repeats of a row are dropped)",
                 ));
             }
@@ -162,18 +167,22 @@ pub(crate) fn csv_error(path: &Path, e: csv::Error) -> Error {
         None => Location::file(path),
     };
     match e.kind() {
-        csv::ErrorKind::Io(_) => Error::input(loc, format!("could not read: {e}"), ""),
+        csv::ErrorKind::Io(_) => Error::input(loc, Problem::unreadable("readable", e), ""),
         csv::ErrorKind::UnequalLengths {
             expected_len, len, ..
-        } => Error::input(
+        } => Error::value(
             loc,
-            format!("row has {len} fields, expected {expected_len} like the header"),
+            "the row's field count",
+            len,
+            format!("{expected_len}, like the header"),
             "every row needs one value per header column",
         ),
-        csv::ErrorKind::Utf8 { .. } => {
-            Error::input(loc, "not valid UTF-8", "save the file as UTF-8 CSV")
-        }
-        _ => Error::input(loc, e.to_string(), ""),
+        csv::ErrorKind::Utf8 { .. } => Error::input(
+            loc,
+            Problem::unreadable("valid UTF-8", e),
+            "save the file as UTF-8 CSV",
+        ),
+        _ => Error::input(loc, Problem::unreadable("valid CSV", e), ""),
     }
 }
 
@@ -219,10 +228,7 @@ fn missing_column(path: &Path, want: &str, names: &[&str]) -> Error {
     };
     Error::input(
         Location::line(path, 1),
-        format!(
-            "missing column {want:?}; the header has {}",
-            names.join(",")
-        ),
+        Problem::missing_column(want, names),
         fix,
     )
 }
@@ -271,7 +277,11 @@ fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
     if s.t.len() < 2 {
         return Err(Error::input(
             loc(),
-            format!("{} data rows, expected at least 2", s.t.len()),
+            Problem::TooFew {
+                what: "data rows".into(),
+                count: s.t.len() as u64,
+                needed: 2,
+            },
             "",
         ));
     }
@@ -279,8 +289,11 @@ fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
     if t0 < crate::time::PLAUSIBLE_S.start {
         return Err(Error::input(
             loc(),
-            format!(
-                "time starts at {t0}, which looks relative, expected Unix seconds (about 1.7e9)"
+            Problem::value_noted(
+                "the first time",
+                t0,
+                "which looks relative",
+                "Unix seconds (about 1.7e9)",
             ),
             "add the recording's start time in Unix seconds to every time value",
         ));
@@ -288,7 +301,12 @@ fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
     if t0 >= crate::time::PLAUSIBLE_S.end {
         return Err(Error::input(
             loc(),
-            format!("time starts at {t0}, which looks like milliseconds or nanoseconds, expected Unix seconds"),
+            Problem::value_noted(
+                "the first time",
+                t0,
+                "which looks like milliseconds or nanoseconds",
+                "Unix seconds",
+            ),
             "divide time by 1e3 (ms) or 1e9 (ns)",
         ));
     }
@@ -296,8 +314,11 @@ fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
     if (0.5..2.0).contains(&amag) {
         return Err(Error::input(
             loc(),
-            format!(
-                "median |a| is {amag:.3}, which looks like g units, expected m/s² (about 9.81)"
+            Problem::value_noted(
+                "median |a|",
+                format!("{amag:.3}"),
+                "which looks like g units",
+                "m/s² (about 9.81)",
             ),
             "multiply ax, ay, az by 9.80665",
         ));
@@ -305,7 +326,11 @@ fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
     if !(7.0..13.0).contains(&amag) {
         return Err(Error::input(
             loc(),
-            format!("median |a| is {amag:.3} m/s², expected about 9.81 with gravity included"),
+            Problem::value(
+                "median |a|",
+                format!("{amag:.3} m/s²"),
+                "about 9.81 with gravity included",
+            ),
             "use the accelerometer with gravity (total acceleration), in m/s²",
         ));
     }
@@ -315,9 +340,11 @@ fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
         let axis = ["x", "y", "z"][up];
         return Err(Error::input(
             loc(),
-            format!(
-                "the up axis is -{axis} (mean a{axis} = {:.2} m/s²): at rest the axis that points up must read +9.81",
-                mean[up]
+            Problem::value_noted(
+                format!("mean a{axis}"),
+                format!("{:.2} m/s²", mean[up]),
+                format!("so the up axis is -{axis}"),
+                "+9.81 on the axis that points up at rest",
             ),
             "this is the iOS sign convention: negate ax, ay, az; if the phone really was upside down or face down, pass --allow-inverted",
         ));
@@ -328,7 +355,12 @@ fn check_whole(s: &Sensors, checks: SensorChecks) -> Result<()> {
     if gmag > 4.0 {
         return Err(Error::input(
             loc(),
-            format!("median |gyro| is {gmag:.1}, which looks like deg/s, expected rad/s"),
+            Problem::value_noted(
+                "median |gyro|",
+                format!("{gmag:.1}"),
+                "which looks like deg/s",
+                "rad/s",
+            ),
             "multiply gx, gy, gz by pi/180 (0.0174533)",
         ));
     }

@@ -11,7 +11,7 @@ use super::nal::{self, Framing};
 use super::picture::{centre_crop, orient, orientation_from_display_matrix, Gray, Orientation};
 use super::plan::{self, Codec, Packet, Plan, Unit};
 use super::sample::{Pick, Sampler};
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use ff::packet::Ref as _;
 use ffmpeg_next as ff;
 use serde::Serialize;
@@ -106,14 +106,14 @@ pub struct DecodeReport {
     pub packets_sent: u64,
 }
 
-fn bad(path: &Path, problem: String, fix: &str) -> Error {
+fn bad(path: &Path, problem: Problem, fix: &str) -> Error {
     Error::input(Location::file(path), problem, fix)
 }
 
 fn corrupt(path: &Path, e: ff::Error) -> Error {
     bad(
         path,
-        format!("corrupt or truncated video data ({e})"),
+        Problem::unreadable("intact video data (it is corrupt or truncated)", e),
         "re-export or re-copy the video; the file is damaged",
     )
 }
@@ -138,11 +138,20 @@ pub fn sample_video(
     want: impl Fn(u32) -> bool,
     mut sink: impl FnMut(u32, Gray) -> Result<()>,
 ) -> Result<VideoReport> {
-    ff::init().map_err(|e| bad(path, format!("ffmpeg failed to initialise: {e}"), ""))?;
+    ff::init().map_err(|e| {
+        bad(
+            path,
+            Problem::unreadable("decodable: ffmpeg failed to initialise", e),
+            "",
+        )
+    })?;
     if !path.is_file() {
         return Err(bad(
             path,
-            "video file does not exist".into(),
+            Problem::Missing {
+                needed_for: "the session's video".into(),
+                have: Vec::new(),
+            },
             "fix video.path in session.json",
         ));
     }
@@ -176,7 +185,7 @@ fn finish(path: &Path, report: VideoReport) -> Result<VideoReport> {
     if report.first_pts_s.is_none() {
         return Err(bad(
             path,
-            "no frame could be decoded".into(),
+            Problem::lacks("frame that decodes"),
             "the video is empty or damaged",
         ));
     }
@@ -185,8 +194,11 @@ fn finish(path: &Path, report: VideoReport) -> Result<VideoReport> {
         if last + 1.0 < d {
             return Err(bad(
                 path,
-                format!(
-                    "truncated video: frames stop at {last:.2} s but the container says {d:.2} s"
+                Problem::value_noted(
+                    "the last frame's time",
+                    format!("{last:.2} s"),
+                    "so the video is truncated",
+                    format!("the {d:.2} s the container says"),
                 ),
                 "re-copy the complete file",
             ));
@@ -224,14 +236,14 @@ impl Source {
         let ictx = ff::format::input(path).map_err(|e| {
             bad(
                 path,
-                format!("not a readable video container ({e})"),
+                Problem::unreadable("a readable video container", e),
                 "check that the file is a complete MP4/MOV/MKV video",
             )
         })?;
         let stream = ictx.streams().best(ff::media::Type::Video).ok_or_else(|| {
             bad(
                 path,
-                "the file has no video stream".into(),
+                Problem::lacks("video stream"),
                 "name a video file in session.json",
             )
         })?;
@@ -259,7 +271,12 @@ impl Source {
         if ff::codec::decoder::find(codec_id).is_none() {
             return Err(bad(
                 path,
-                format!("unsupported video codec {codec_id:?}: this FFmpeg has no decoder for it"),
+                Problem::value_noted(
+                    "the video codec",
+                    format!("{codec_id:?}"),
+                    "unsupported: this FFmpeg has no decoder for it",
+                    "one FFmpeg decodes (H.264, HEVC, ...)",
+                ),
                 "re-encode the video to H.264 or HEVC",
             ));
         }
@@ -296,8 +313,14 @@ impl Source {
 
     fn decoder(&self, path: &Path) -> Result<ff::decoder::Video> {
         let codec_id = self.codec_id;
-        let mut ctx = ff::codec::context::Context::from_parameters(self.params.clone())
-            .map_err(|e| bad(path, format!("cannot read the codec parameters: {e}"), ""))?;
+        let mut ctx =
+            ff::codec::context::Context::from_parameters(self.params.clone()).map_err(|e| {
+                bad(
+                    path,
+                    Problem::unreadable("readable codec parameters", e),
+                    "",
+                )
+            })?;
         ctx.set_threading(ff::codec::threading::Config {
             kind: ff::codec::threading::Type::Frame,
             count: 0,
@@ -306,7 +329,7 @@ impl Source {
         ctx.decoder().video().map_err(|e| {
             bad(
                 path,
-                format!("cannot open the {codec_id:?} decoder: {e}"),
+                Problem::unreadable(format!("a stream the {codec_id:?} decoder opens"), e),
                 "re-encode the video to H.264",
             )
         })
@@ -428,9 +451,11 @@ fn full(
             Some(&(_, had)) if had == ts => Ok(()),
             Some(&(_, had)) => Err(bad(
                 path,
-                format!(
-                    "decoding only the needed frames gave grid frame {k} the frame at pts {had}, \
-                     a full decode the one at pts {ts}"
+                Problem::value_noted(
+                    format!("the pts of grid frame {k}"),
+                    had,
+                    "when decoding only the needed frames",
+                    format!("{ts}, as a full decode gives"),
                 ),
                 "rerun with --decode all",
             )),
@@ -467,7 +492,16 @@ fn full(
     };
     let stop = |s: Stop| match s {
         Stop::Fail(e) => e,
-        Stop::Diverged(why) => bad(path, why, ""),
+        Stop::Diverged(why) => bad(
+            path,
+            Problem::value_noted(
+                "the frames decoded so far",
+                "different from a full decode's",
+                why,
+                "those of a full decode",
+            ),
+            "rerun with --decode all",
+        ),
     };
     while let Some(packet) = src.next(path)? {
         report_packet(&mut report.decode, true);
@@ -676,7 +710,7 @@ impl Scaler {
             .map_err(|e| {
                 bad(
                     path,
-                    format!("cannot scale {fmt:?} {w}x{h} frames: {e}"),
+                    Problem::unreadable(format!("{fmt:?} {w}x{h} frames that scale"), e),
                     "",
                 )
             })?;
@@ -684,7 +718,7 @@ impl Scaler {
         }
         let (_, _, _, ctx) = self.ctx.as_mut().unwrap();
         ctx.run(f, &mut self.out)
-            .map_err(|e| bad(path, format!("scaling failed: {e}"), ""))?;
+            .map_err(|e| bad(path, Problem::unreadable("frames that scale", e), ""))?;
         let stride = self.out.stride(0);
         let data = self.out.data(0);
         let mut g = Gray::new(tw as usize, th as usize);

@@ -2,11 +2,11 @@
 //! re-encoding: packets are copied, each file's timestamps offset by the end of the ones
 //! before, so that the joined video's media time runs on across chapter boundaries.
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use ffmpeg_next as ff;
 use std::path::{Path, PathBuf};
 
-fn bad(path: &Path, problem: String) -> Error {
+fn bad(path: &Path, problem: Problem) -> Error {
     Error::input(
         Location::file(path),
         problem,
@@ -17,7 +17,12 @@ fn bad(path: &Path, problem: String) -> Error {
 /// Writes the video stream of `inputs`, one after the other, to `out` (an `.mp4`). Returns
 /// each input's media offset in the joined video (s). All inputs must share a codec and size.
 pub fn concat_video(inputs: &[PathBuf], out: &Path) -> Result<Vec<f64>> {
-    ff::init().map_err(|e| bad(out, format!("ffmpeg failed to initialise: {e}")))?;
+    ff::init().map_err(|e| {
+        bad(
+            out,
+            Problem::unreadable("writable: ffmpeg failed to initialise", e),
+        )
+    })?;
     let mut octx = ff::format::output(&out)
         .map_err(|e| Error::write_doing(out, "cannot create the MP4", e))?;
     let mut offsets = Vec::new();
@@ -26,11 +31,11 @@ pub fn concat_video(inputs: &[PathBuf], out: &Path) -> Result<Vec<f64>> {
     let mut out_tb = ff::Rational(1, 90_000);
     for (k, path) in inputs.iter().enumerate() {
         let mut ictx = ff::format::input(path)
-            .map_err(|e| bad(path, format!("not a readable video container ({e})")))?;
+            .map_err(|e| bad(path, Problem::unreadable("a readable video container", e)))?;
         let ist = ictx
             .streams()
             .best(ff::media::Type::Video)
-            .ok_or_else(|| bad(path, "has no video stream".into()))?;
+            .ok_or_else(|| bad(path, Problem::lacks("video stream")))?;
         let (index, in_tb, par) = (ist.index(), ist.time_base(), ist.parameters());
         let shape = {
             let p = unsafe { &*par.as_ptr() };
@@ -38,9 +43,9 @@ pub fn concat_video(inputs: &[PathBuf], out: &Path) -> Result<Vec<f64>> {
         };
         match first {
             None => {
-                let mut ost = octx.add_stream(ff::encoder::find(ff::codec::Id::None)).map_err(
-                    |e| Error::write_doing(out, "cannot add the video stream", e),
-                )?;
+                let mut ost = octx
+                    .add_stream(ff::encoder::find(ff::codec::Id::None))
+                    .map_err(|e| Error::write_doing(out, "cannot add the video stream", e))?;
                 ost.set_parameters(par);
                 ost.set_time_base(in_tb);
                 octx.write_header()
@@ -51,9 +56,11 @@ pub fn concat_video(inputs: &[PathBuf], out: &Path) -> Result<Vec<f64>> {
             Some(f) if f != shape => {
                 return Err(bad(
                     path,
-                    format!(
-                        "its video is {:?} {}x{}, but the first chapter's is {:?} {}x{}: not one recording",
-                        shape.0, shape.1, shape.2, f.0, f.1, f.2
+                    Problem::value_noted(
+                        "its video",
+                        format!("{:?} {}x{}", shape.0, shape.1, shape.2),
+                        "so the chapters are not one recording",
+                        format!("{:?} {}x{}, as the first chapter's", f.0, f.1, f.2),
                     ),
                 ))
             }
@@ -79,14 +86,14 @@ pub fn concat_video(inputs: &[PathBuf], out: &Path) -> Result<Vec<f64>> {
             packet.write_interleaved(&mut octx).map_err(|e| {
                 bad(
                     path,
-                    format!("a packet of chapter {} could not be copied: {e}", k + 1),
+                    Problem::unreadable(format!("a packet of chapter {} that copies", k + 1), e),
                 )
             })?;
         }
         next_start = end;
     }
     if first.is_none() {
-        return Err(bad(out, "no input files".into()));
+        return Err(bad(out, Problem::lacks("input files")));
     }
     octx.write_trailer()
         .map_err(|e| Error::write_doing(out, "cannot finish the MP4", e))?;

@@ -1,12 +1,12 @@
 //! frames.parquet read back (schemas/frames.parquet.json): the one reader that `aigd split` and
 //! `aigd review` use. The Parquet reader's panics on a damaged file become a refusal naming it.
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use polars::prelude::*;
 use std::path::Path;
 
 /// The refusal of the frames.parquet at `path`.
-pub fn refuse(path: &Path, problem: String) -> Error {
+pub fn refuse(path: &Path, problem: Problem) -> Error {
     Error::input(
         Location::file(path),
         problem,
@@ -18,8 +18,13 @@ pub fn refuse(path: &Path, problem: String) -> Error {
 pub fn read_frames(path: &Path) -> Result<DataFrame> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     crate::error::catch_panic(|| ParquetReader::new(file).finish())
-        .map_err(|p| refuse(path, format!("the Parquet reader failed on it: {p}")))?
-        .map_err(|e| refuse(path, format!("not a readable Parquet file: {e}")))
+        .map_err(|p| {
+            refuse(
+                path,
+                Problem::unreadable("a Parquet file the reader takes", p),
+            )
+        })?
+        .map_err(|e| refuse(path, Problem::unreadable("a readable Parquet file", e)))
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 //! review, relabelling and the dataset use. Each takes the columns it needs, typed; a file aigd
 //! did not write, or one that lacks a column, is refused naming the file and the column.
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Location, Problem, Result};
 use crate::write::parquet::METADATA_KEY;
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
@@ -20,7 +20,7 @@ pub struct LabelsTable {
 impl LabelsTable {
     /// Reads `path`. The Parquet reader's panics on damaged files become refusals.
     pub fn read(path: &Path) -> Result<LabelsTable> {
-        let bad = |m: String| refuse(path, m);
+        let bad = |m: Problem| refuse(path, m);
         let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
         let (df, meta_text) = crate::error::catch_panic(|| -> PolarsResult<(DataFrame, _)> {
             let mut reader = ParquetReader::new(file);
@@ -35,12 +35,12 @@ impl LabelsTable {
                 });
             Ok((reader.finish()?, meta))
         })
-        .map_err(|p| bad(format!("the Parquet reader failed on it: {p}")))?
-        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
+        .map_err(|p| bad(Problem::unreadable("a Parquet file the reader takes", p)))?
+        .map_err(|e| bad(Problem::unreadable("a readable Parquet file", e)))?;
         let meta_text =
-            meta_text.ok_or_else(|| bad("no aigd metadata: not written by aigd".into()))?;
+            meta_text.ok_or_else(|| bad(Problem::lacks("aigd metadata: not written by aigd")))?;
         let meta = serde_json::from_str(&meta_text)
-            .map_err(|e| bad(format!("its aigd metadata is not JSON: {e}")))?;
+            .map_err(|e| bad(Problem::unreadable("aigd metadata in JSON", e)))?;
         Ok(LabelsTable {
             path: path.to_path_buf(),
             df,
@@ -58,19 +58,25 @@ impl LabelsTable {
     }
 
     /// The refusal of this file: `problem`, and how to get a readable one.
-    pub fn bad(&self, problem: String) -> Error {
+    pub fn bad(&self, problem: Problem) -> Error {
         refuse(&self.path, problem)
     }
 
     /// Column `name`, or the refusal naming it.
     pub fn column(&self, name: &str) -> Result<&Column> {
-        self.df
-            .column(name)
-            .map_err(|_| self.bad(format!("no column {name:?}")))
+        self.df.column(name).map_err(|_| {
+            self.bad(Problem::missing_column(
+                name,
+                self.df.get_column_names().iter().map(|n| n.as_str()),
+            ))
+        })
     }
 
     fn typed(&self, name: &str, e: PolarsError) -> Error {
-        self.bad(format!("column {name:?}: unexpected type: {e}"))
+        self.bad(Problem::unreadable(
+            format!("column {name:?} of the type aigd writes"),
+            e,
+        ))
     }
 
     pub fn u32(&self, name: &str) -> Result<UInt32Chunked> {
@@ -96,14 +102,14 @@ impl LabelsTable {
     /// A text field of the metadata (`session_id`, `scene`, `environment`).
     pub fn meta_str(&self, key: &str) -> Result<String> {
         self.meta[key].as_str().map(str::to_string).ok_or_else(|| {
-            self.bad(format!(
-                "its metadata has no {key:?} (written by an aigd before 0.1's dataset support)"
-            ))
+            self.bad(Problem::lacks(format!(
+                "{key:?} in its metadata (written by an aigd before 0.1's dataset support)"
+            )))
         })
     }
 }
 
-fn refuse(path: &Path, problem: String) -> Error {
+fn refuse(path: &Path, problem: Problem) -> Error {
     Error::input(
         Location::file(path),
         problem,
@@ -143,8 +149,8 @@ mod tests {
         assert_eq!(t.u32("frame_index").unwrap().get(1), Some(1));
         assert_eq!(t.meta_str("session_id").unwrap(), "s");
         let e = t.f64("t").err().unwrap().to_string();
-        assert!(e.contains("no column \"t\""), "{e}");
+        assert!(e.contains("missing column \"t\""), "{e}");
         let e = t.f64("frame_index").err().unwrap().to_string();
-        assert!(e.contains("unexpected type"), "{e}");
+        assert!(e.contains("of the type aigd writes"), "{e}");
     }
 }

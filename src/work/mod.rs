@@ -51,7 +51,7 @@ pub fn label_files(dirs: &[std::path::PathBuf]) -> crate::error::Result<Vec<std:
         if subs.is_empty() {
             return Err(Error::input(
                 Location::file(d),
-                "no labels.parquet in it or in its subdirectories",
+                crate::error::Problem::lacks("labels.parquet in it or in its subdirectories"),
                 "run aigd ingest first",
             ));
         }
@@ -90,7 +90,7 @@ impl IngestRecord {
         serde_json::from_slice(&bytes).map_err(|e| {
             crate::error::Error::input(
                 crate::error::Location::at(&path, e.line() as u64, e.column() as u64),
-                format!("not an ingest.json of this aigd version: {e}"),
+                crate::error::Problem::unreadable("an ingest.json of this aigd version", e),
                 "rebuild the work dir with aigd ingest --force",
             )
         })
@@ -101,7 +101,11 @@ impl IngestRecord {
         serde_json::from_value(self.params.clone()).map_err(|e| {
             crate::error::Error::input(
                 crate::error::Location::file(&work_dir.join(INGEST_FILE)),
-                format!("its params are not those this aigd records: {e}"),
+                crate::error::Problem::value(
+                    "its params",
+                    "other than those this aigd records",
+                    e.to_string(),
+                ),
                 "rebuild the work dir with aigd ingest --force",
             )
         })
@@ -222,7 +226,7 @@ impl LabelRecord {
         serde_json::from_value(meta["params"].clone()).map_err(|e| {
             crate::error::Error::input(
                 crate::error::Location::file(path),
-                format!("its metadata has no complete labelling parameters: {e}"),
+                crate::error::Problem::unreadable("metadata with complete labelling parameters", e),
                 "rebuild it with aigd label or aigd ingest",
             )
         })

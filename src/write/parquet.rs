@@ -329,27 +329,29 @@ pub fn labelled_frames(
 
 /// The PNG of every frame in frames.parquet, by frame index.
 pub fn read_frame_pngs(path: &Path) -> Result<Vec<(u32, Vec<u8>)>> {
-    let bad = |m: String| crate::work::frames::refuse(path, m);
+    let bad = |e: PolarsError| {
+        crate::work::frames::refuse(
+            path,
+            crate::error::Problem::unreadable("a frames table with frame_index and image", e),
+        )
+    };
     let df = crate::work::frames::read_frames(path)?;
     let fi = df
         .column("frame_index")
-        .map_err(|e| bad(e.to_string()))?
+        .map_err(bad)?
         .as_materialized_series()
         .clone();
     let img = df
         .column("image")
-        .map_err(|e| bad(e.to_string()))?
+        .map_err(bad)?
         .as_materialized_series()
         .clone();
     let bytes = img
         .struct_()
-        .map_err(|e| bad(e.to_string()))?
+        .map_err(bad)?
         .field_by_name("bytes")
-        .map_err(|e| bad(e.to_string()))?;
-    let (fi, bytes) = (
-        fi.u32().map_err(|e| bad(e.to_string()))?,
-        bytes.binary().map_err(|e| bad(e.to_string()))?,
-    );
+        .map_err(bad)?;
+    let (fi, bytes) = (fi.u32().map_err(bad)?, bytes.binary().map_err(bad)?);
     Ok((0..df.height())
         .filter_map(|i| Some((fi.get(i)?, bytes.get(i)?.to_vec())))
         .collect())
