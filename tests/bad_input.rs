@@ -349,7 +349,7 @@ fn session_json_that_fails_the_schema() {
         ),
         (
             r#"{"format": "aigd-session/1", "session_id": "a/../b", "scene": "s", "environment": "indoor"}"#,
-            &["session_id \"a/../b\""],
+            &["session_id is \"a/../b\""],
         ),
         (
             r#"{"format": "aigd-session/1", "session_id": "a", "scene": "s", "environment": "indoor", "video": {"path": "none.mp4", "start_time": 1700000000}}"#,

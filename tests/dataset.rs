@@ -338,11 +338,12 @@ fn pins_from_assign_are_kept_and_bad_pins_are_listed() {
     let e = stderr(&o);
     assert!(
         e.contains("pins.csv:2:2")
-            && e.contains("split \"testing\" is not one of train, val, test"),
+            && e.contains("split is \"testing\", expected one of train, val, test"),
         "{e}"
     );
     assert!(
-        e.contains("pins.csv:3:1") && e.contains("\"no such hall\" is not in the inputs"),
+        e.contains("pins.csv:3:1")
+            && e.contains("scene is \"no such hall\", expected a scene of the inputs"),
         "{e}"
     );
     assert!(

@@ -502,7 +502,7 @@ fn bad_routes_api_directions_and_repeated_gps_times() {
 
     let (sd, _, _) = session_on_route(&d.path().join("c"), 343, &out_and_back(), routes_v2_json);
     std::fs::write(sd.join("directions.json"), "{}").unwrap();
-    fails_naming(&sd, "directions.json", "the response has no routes");
+    fails_naming(&sd, "directions.json", "directions.json: has no routes");
 
     // The same time with other values is refused, naming the line.
     let (sd, _, _) = session_on_route(&d.path().join("e"), 344, &out_and_back(), legacy_json);

@@ -673,7 +673,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("t.csv:3:2: START at experiment time 5"),
+            e.starts_with("t.csv:3:2: the START event is at experiment time 5, system time 1586340400, before the previous START (10, 1586340434)"),
             "{e}"
         );
     }

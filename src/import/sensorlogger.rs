@@ -865,7 +865,9 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("G.csv:2:1: time 1700000000 is not nanoseconds"),
+            e.starts_with(
+                "G.csv:2:1: time is 1700000000, expected nanoseconds since the Unix epoch"
+            ),
             "{e}"
         );
     }

@@ -592,7 +592,7 @@ mod tests {
             .contains("status is \"ZERO_RESULTS\""));
         assert!(err(r#"{"status": "OK", "routes": []}"#, 0).contains("no routes"));
         assert!(err(&response(vec![step(None, "", "WALKING")]), 1)
-            .contains("route_index 1 is out of range"));
+            .contains("route_index is 1, out of range"));
         assert!(err(&response(vec![step(None, "", "DRIVING")]), 0)
             .contains("travel_mode is \"DRIVING\""));
         assert!(err(&response(vec![step(None, "_p~iF", "WALKING")]), 0)
@@ -787,7 +787,7 @@ mod tests {
             ),
             (
                 Box::new(|v| v["routes"][0]["legs"][0]["steps"][1]["polyline"]["encodedPolyline"] = "_p~iF".into()),
-                format!("{at}.polyline.encodedPolyline is malformed: a latitude without its longitude"),
+                format!("{at}.polyline.encodedPolyline is malformed, a latitude without its longitude"),
             ),
             (
                 Box::new(|v| v["routes"][0]["legs"][0]["steps"][1]["polyline"] = serde_json::json!({"geoJsonLinestring": {"coordinates": [[-80.0]]}})),
@@ -795,15 +795,15 @@ mod tests {
             ),
             (
                 Box::new(|v| v["routes"][0]["legs"] = serde_json::json!([{"distanceMeters": 3}])),
-                "route 0 has no steps".to_string(),
+                "has no steps in route 0".to_string(),
             ),
             (
                 Box::new(|v| *v = serde_json::json!({})),
-                "the response has no routes".to_string(),
+                "d.json: has no routes".to_string(),
             ),
             (
                 Box::new(|v| *v = serde_json::json!({"error": {"code": 403, "message": "API key not valid", "status": "PERMISSION_DENIED"}})),
-                "the Routes API returned an error: status \"PERMISSION_DENIED\", code 403, message \"API key not valid\"".to_string(),
+                "the Routes API's answer is an error: status \"PERMISSION_DENIED\", code 403, message \"API key not valid\"".to_string(),
             ),
             (
                 Box::new(|v| *v = serde_json::json!({"geocoded_waypoints": []})),
