@@ -26,15 +26,18 @@ install:
 # readers), built once with clippy's lints, warnings as errors: clippy-driver compiles aigd's own
 # crates in place of rustc, so the lints cost no separate check build of every dependency (what
 # `just lint` does). CLIPPY_ARGS is how cargo-clippy passes lint flags to clippy-driver.
-# A canary with a clippy lint must be refused first, so that the lints can never be off silently.
+# A canary with a clippy lint must be refused for that lint first, so that the lints can never be
+# off silently (no clippy-driver, or a clippy that ignores CLIPPY_ARGS, fails here).
 test:
     cargo fmt --all -- --check
-    d="$(mktemp -d)"; printf 'fn main() { let v = vec![1]; if v.len() == 0 { println!(); } }\n' > "$d/canary.rs"; \
-        if CLIPPY_ARGS="{{clippy_deny}}" clippy-driver --edition 2021 --emit=metadata -o "$d/canary.rmeta" "$d/canary.rs" 2>/dev/null; then \
-            echo "just test: clippy-driver let a lint through, so the lints would not be enforced" >&2; exit 1; \
-        fi; rm -rf "$d"
-    RUSTC_WORKSPACE_WRAPPER="$(command -v clippy-driver)" CLIPPY_ARGS="{{clippy_deny}}" \
-        cargo test --no-fail-fast
+    w="$(command -v clippy-driver)" || { echo "just test: no clippy-driver on PATH (rustup component add clippy)" >&2; exit 1; }; \
+        d="$(mktemp -d)"; trap 'rm -rf "$d"' EXIT; \
+        printf 'fn main() { let v = vec![1]; if v.len() == 0 { println!(); } }\n' > "$d/canary.rs"; \
+        if out="$(CLIPPY_ARGS="{{clippy_deny}}" "$w" --edition 2021 --emit=metadata -o "$d/canary.rmeta" "$d/canary.rs" 2>&1)" \
+            || ! grep -q "len_zero" <<<"$out"; then \
+            echo "just test: clippy-driver did not refuse the canary's clippy::len_zero, so lints would not be enforced:" >&2; echo "$out" >&2; exit 1; \
+        fi; \
+        RUSTC_WORKSPACE_WRAPPER="$w" CLIPPY_ARGS="{{clippy_deny}}" cargo test --no-fail-fast
 
 # clippy's "-D warnings", as cargo-clippy hands it to clippy-driver
 clippy_deny := "-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"

@@ -171,7 +171,7 @@ pub enum Problem {
         needed: u64,
     },
     /// The file or entry is absent; `needed_for` (may be empty) says what needs it, `have` what
-    /// there is instead (may be empty).
+    /// the export holds instead (may be empty).
     Missing {
         needed_for: String,
         have: Vec<String>,
@@ -268,8 +268,8 @@ impl Problem {
             Problem::Each(_) => "each",
         }
     }
-    /// `problem` (the kind) and the variant's fields, as JSON: every kind but `missing`, `lacks`
-    /// and `out_of_date` has `seen` and `expected`.
+    /// `problem` (the kind) and the variant's fields, as JSON: every kind but `missing`, `lacks`,
+    /// `out_of_date` and `each` has `seen` and `expected`.
     fn fields(&self) -> serde_json::Map<String, serde_json::Value> {
         use serde_json::json;
         let v = match self {
@@ -398,7 +398,7 @@ impl fmt::Display for Problem {
                     write!(f, ": {needed_for}")?;
                 }
                 if !have.is_empty() {
-                    write!(f, " (there is {})", have.join(", "))?;
+                    write!(f, " (the export has {})", have.join(", "))?;
                 }
                 Ok(())
             }

@@ -244,10 +244,10 @@ fn check_rate(s: &Session, o: &LabelOptions) -> Result<f64> {
         return Err(Error::input(
             Location::file(&s.sensors.path),
             Problem::value_noted(
-                "the median sampling rate",
-                format!("{rate:.2} Hz"),
-                format!("{:.1} samples per W = {w} s window", rate * w),
-                format!("at least the {MIN_SAMPLES_PER_WINDOW} samples per window needed to resolve a heading change over it"),
+                format!("the samples per W = {w} s window"),
+                format!("{:.1}", rate * w),
+                format!("at a median sampling rate of {rate:.2} Hz"),
+                format!("at least {MIN_SAMPLES_PER_WINDOW}, to resolve a heading change over it"),
             ),
             format!(
                 "record at {:.0} Hz or faster, or pass a longer --window",

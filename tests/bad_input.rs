@@ -287,7 +287,7 @@ fn magnetometer_out_of_range_falls_back_to_the_gyro() {
             &sd,
             &["--heading", "compass"],
             &[
-                "the magnetometer that --heading compass needs is",
+                "the magnetometer that --heading compass needs is unusable (",
                 hint,
                 "--heading gyro",
             ],

@@ -347,7 +347,8 @@ fn pins_from_assign_are_kept_and_bad_pins_are_listed() {
         "{e}"
     );
     assert!(
-        e.contains("pins.csv:5") && e.contains("pinned to train and to val"),
+        e.contains("pins.csv:5")
+            && e.contains("split of scene \"hall 2\" is val, but an earlier line pins it to train"),
         "{e}"
     );
     assert!(!bad.exists());

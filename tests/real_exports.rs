@@ -582,7 +582,8 @@ fn custom_phyphox_experiments_and_slow_recordings_are_refused_with_the_reason() 
     let out = t.path().join("o");
     let msg = refused(&import("phyphox", &e, &out, "indoor", &[]), &out);
     assert!(
-        msg.contains("Accelerometer.csv: missing: this looks like a custom phyphox experiment")
+        msg.contains("Accelerometer.csv: missing: a phyphox export needs Accelerometer.csv")
+            && msg.contains("(the export has ")
             && msg.contains("custom phyphox experiment"),
         "{msg}"
     );
@@ -602,7 +603,8 @@ fn custom_phyphox_experiments_and_slow_recordings_are_refused_with_the_reason() 
     let o = run(&["label", s(&slow), "-o", s(&t.path().join("l"))]);
     let msg = refused(&o, &t.path().join("l"));
     assert!(
-        msg.contains("median sampling rate is 5.0") && msg.contains("record at 8 Hz or faster"),
+        msg.contains("at a median sampling rate of 5.0")
+            && msg.contains("record at 8 Hz or faster"),
         "{msg}"
     );
     // …which a longer window resolves.

@@ -208,7 +208,7 @@ pub fn read_pins(
                             Problem::value_noted(
                                 format!("the split of {key} {name:?}"),
                                 s,
-                                format!("so it is pinned to {prev} and to {s}"),
+                                format!("but an earlier line pins it to {prev}"),
                                 format!("{prev} on every line"),
                             ),
                         ));
@@ -464,9 +464,11 @@ fn scan_all(dirs: &[PathBuf], o: &SplitOptions) -> Result<Scan> {
             )
         };
         // What was left out, and why, belongs in the refusal: there is no dataset to carry it.
-        let problem = Problem::Lacks {
-            what: problem.into(),
-            have: warnings,
+        // What was left out, and why, goes with it: "s1: no frames.parquet (no video); ...".
+        let problem = if warnings.is_empty() {
+            Problem::lacks(problem)
+        } else {
+            Problem::lacks(format!("{problem} ({})", warnings.join("; ")))
         };
         return Err(Error::input(
             Location::file(dirs.first().map(|p| p.as_path()).unwrap_or(Path::new("."))),

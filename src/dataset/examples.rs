@@ -136,10 +136,10 @@ pub fn read_session_labels(path: &Path) -> Result<SessionLabels> {
             .windows(2)
             .position(|w| w[1].frame_index <= w[0].frame_index)
             .unwrap_or(0);
-        return Err(bad(Problem::out_of_order(
-            format!("frame_index {}", rows[k + 1].frame_index),
-            rows[k].frame_index,
-            None,
+        return Err(bad(Problem::value(
+            format!("row {}'s frame_index", k + 2),
+            rows[k + 1].frame_index,
+            format!("more than row {}'s {}", k + 1, rows[k].frame_index),
         )));
     }
     Ok(SessionLabels {

@@ -205,7 +205,7 @@ impl Export {
                         Problem::value_noted(
                             format!("entry {name}"),
                             format!("more than {} bytes inflated", limits.max_bytes),
-                            "although its header says less: a zip bomb?",
+                            "although its header says less (a zip bomb?)",
                             format!("at most {} bytes", limits.max_bytes),
                         ),
                     ));

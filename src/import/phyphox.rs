@@ -198,7 +198,10 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
             c.ok_or_else(|| {
                 Error::input(
                     Location::line(path, 1),
-                    Problem::missing_column(&format!("{} axis", ["X", "Y", "Z"][a]), &headers),
+                    Problem::Lacks {
+                        what: format!("{} axis column", ["x", "y", "z"][a]),
+                        have: headers.iter().map(String::from).collect(),
+                    },
                     "",
                 )
             })
@@ -460,7 +463,7 @@ fn required(export: &mut Export, name: &str) -> Result<Vec<u8>> {
             }
         } else {
             Problem::Missing {
-                needed_for: "this looks like a custom phyphox experiment (or a single-sensor one, which writes \"Raw Data.csv\"); aigd reads the CSV export of phyphox's sensor experiments, with Accelerometer.csv (acceleration with g), Gyroscope.csv and optionally Magnetometer.csv, headers with units".into(),
+                needed_for: "a phyphox export needs Accelerometer.csv and Gyroscope.csv, and this looks like a custom phyphox experiment (or a single-sensor one, which writes \"Raw Data.csv\"); aigd reads the CSV export of phyphox's sensor experiments, with Accelerometer.csv (acceleration with g), Gyroscope.csv and optionally Magnetometer.csv, headers with units".into(),
                 have: others.into_iter().cloned().collect(),
             }
         };

@@ -330,7 +330,7 @@ pub fn decide_signs(
     let platform = meta.and_then(|m| m.platform.clone());
     let said = match platform.as_deref() {
         Some("ios") => "an iOS export whose Metadata.csv does not say whether \"Standardise Units & Frames\" was on".to_string(),
-        Some(p) => format!("Metadata.csv names platform {p:?}, expected ios or android"),
+        Some(p) => format!("Metadata.csv names platform {p:?}, neither ios nor android"),
         None => "no Metadata.csv says the platform".to_string(),
     };
     Err(Error::input(

@@ -324,7 +324,7 @@ fn legacy(v: &Value, route_index: usize, bad: &Bad, r: &mut Route) -> Result<()>
         let (Some(start), Some(end)) = (start, end) else {
             return Err(bad(
                 Problem::lacks(format!(
-                    "valid start_location and end_location {{lat, lng}} in {at}"
+                    "valid start_location or end_location {{lat, lng}} in {at}"
                 )),
                 "",
             ));

@@ -141,7 +141,7 @@ pub fn sample_video(
     ff::init().map_err(|e| {
         bad(
             path,
-            Problem::unreadable("decodable: ffmpeg failed to initialise", e),
+            Problem::unreadable("decodable", format!("ffmpeg failed to initialise: {e}")),
             "",
         )
     })?;
@@ -494,11 +494,9 @@ fn full(
         Stop::Fail(e) => e,
         Stop::Diverged(why) => bad(
             path,
-            Problem::value_noted(
-                "the frames decoded so far",
-                "different from a full decode's",
+            Problem::unreadable(
+                "decoded twice alike: the frames given differ from a full decode's",
                 why,
-                "those of a full decode",
             ),
             "rerun with --decode all",
         ),

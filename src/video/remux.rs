@@ -17,12 +17,7 @@ fn bad(path: &Path, problem: Problem) -> Error {
 /// Writes the video stream of `inputs`, one after the other, to `out` (an `.mp4`). Returns
 /// each input's media offset in the joined video (s). All inputs must share a codec and size.
 pub fn concat_video(inputs: &[PathBuf], out: &Path) -> Result<Vec<f64>> {
-    ff::init().map_err(|e| {
-        bad(
-            out,
-            Problem::unreadable("writable: ffmpeg failed to initialise", e),
-        )
-    })?;
+    ff::init().map_err(|e| Error::write_doing(out, "ffmpeg failed to initialise", e))?;
     let mut octx = ff::format::output(&out)
         .map_err(|e| Error::write_doing(out, "cannot create the MP4", e))?;
     let mut offsets = Vec::new();

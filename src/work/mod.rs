@@ -101,11 +101,7 @@ impl IngestRecord {
         serde_json::from_value(self.params.clone()).map_err(|e| {
             crate::error::Error::input(
                 crate::error::Location::file(&work_dir.join(INGEST_FILE)),
-                crate::error::Problem::value(
-                    "its params",
-                    "other than those this aigd records",
-                    e.to_string(),
-                ),
+                crate::error::Problem::unreadable("params this aigd records", e),
                 "rebuild the work dir with aigd ingest --force",
             )
         })
