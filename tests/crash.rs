@@ -278,7 +278,7 @@ fn relabel_killed_never_leaves_labels_and_audit_disagreeing() {
         run_ok(&args(false));
         t0.elapsed().as_secs_f64()
     };
-    let (mut killed, mut old, mut new) = (0, 0, 0);
+    let (mut killed, mut old, mut new, mut mid) = (0, 0, 0, 0);
     // As in crash_loop: kill times scale with the fastest full run seen (a cold run found 14 of
     // 20 relabels done before their kill, the clean run having been slowed by a busy machine).
     let mut fastest_s = clean_s;
@@ -299,12 +299,25 @@ fn relabel_killed_never_leaves_labels_and_audit_disagreeing() {
         let now = visible(tree(&work));
         let (before, after) = (visible(before.clone()), visible(after.clone()));
         let was_before = now == before;
+        // Killed between the commit's renames (a window of microseconds): some files are new,
+        // and a complete journal says which. The next run rolls it forward, checked below.
+        let journal_complete = || {
+            std::fs::read_dir(work.join("synth-11"))
+                .unwrap()
+                .flatten()
+                .filter(|e| e.file_name().to_string_lossy().starts_with(".aigd-commit-"))
+                .any(|e| {
+                    std::fs::read_to_string(e.path()).is_ok_and(|t| t.lines().last() == Some("end"))
+                })
+        };
         if was_before {
             old += 1;
         } else if now == after {
             new += 1;
+        } else if journal_complete() {
+            mid += 1;
         } else {
-            panic!("relabel kill {k} after {at:?}: the work dir is neither before nor after (labels and audit disagree, or a stray file)");
+            panic!("relabel kill {k} after {at:?}: the work dir is neither before nor after, and no complete commit journal says how to finish it (labels and audit disagree, or a stray file)");
         }
         // A rerun finishes the job (or repeats it): the clean result. From the state before,
         // it is a full run, which times the next kills.
@@ -321,7 +334,7 @@ fn relabel_killed_never_leaves_labels_and_audit_disagreeing() {
         assert_eq!(names(&parent), ["work"], "relabel kill {k}: stray files");
     }
     println!(
-        "relabel: clean run {clean_s:.2} s, fastest {fastest_s:.2} s; {killed} of {} killed; {old} left before, {new} after; AIGD_CRASH_SEED={}",
+        "relabel: clean run {clean_s:.2} s, fastest {fastest_s:.2} s; {killed} of {} killed; {old} left before, {new} after, {mid} mid-commit (rolled forward by the rerun); AIGD_CRASH_SEED={}",
         kills(),
         seed()
     );

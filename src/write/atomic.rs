@@ -158,9 +158,12 @@ pub fn commit_files(files: Vec<StagedFile>, force: bool) -> Result<()> {
 
 /// Name prefix of a multi-file commit's journal: `.aigd-commit-<host>-<pid>-<random>`.
 const JOURNAL: &str = ".aigd-commit-";
+/// The last line of a complete journal. The renames start only after it is written and synced,
+/// so a journal without it (its writer was killed while writing it) has renamed nothing.
+const JOURNAL_END: &str = "end";
 
 /// Writes the journal of a commit of `files` (all staged and synced) beside the first: this
-/// process's pid and host, then `tmp<TAB>dest` per file.
+/// process's pid and host, then `tmp<TAB>dest` per file, then [`JOURNAL_END`].
 fn write_journal(files: &[StagedFile]) -> Result<PathBuf> {
     let dir = parent_of(&files[0].dest)?;
     let path = dir.join(format!("{JOURNAL}{}", unique_tag()));
@@ -168,6 +171,8 @@ fn write_journal(files: &[StagedFile]) -> Result<PathBuf> {
     for f in files {
         text.push_str(&format!("{}\t{}\n", f.tmp.display(), f.dest.display()));
     }
+    text.push_str(JOURNAL_END);
+    text.push('\n');
     let mut file = File::create(&path).map_err(|e| Error::io(&path, e))?;
     file.write_all(text.as_bytes())
         .and_then(|_| file.sync_all())
@@ -176,10 +181,11 @@ fn write_journal(files: &[StagedFile]) -> Result<PathBuf> {
     Ok(path)
 }
 
-/// Finishes or clears what killed writers left in `dir`. A commit journal whose process is
-/// gone means that every file it lists was complete and synced before the first rename, so each
-/// one still staged is renamed into place (rolled forward: the files land together), and the
-/// copies of what they replaced are removed. Staged files (`.<name>.tmp-<pid>`,
+/// Finishes or clears what killed writers left in `dir`. A complete commit journal whose process
+/// is gone means that every file it lists was complete and synced before the first rename, so
+/// each one still staged is renamed into place (rolled forward: the files land together), and
+/// the copies of what they replaced are removed. An incomplete journal (its writer was killed
+/// while writing it, before any rename) is judged by the tag in its name and removed. Staged files (`.<name>.tmp-<pid>`,
 /// `.<name>.old-<pid>`) of processes that are gone are removed. Best effort; returns how many
 /// entries it acted on.
 pub fn recover(dir: &Path) -> usize {
@@ -196,13 +202,21 @@ pub fn recover(dir: &Path) -> usize {
         let Ok(text) = std::fs::read_to_string(&path) else {
             continue;
         };
-        if !owner_gone(&text) {
+        let complete = text.lines().last() == Some(JOURNAL_END);
+        let gone = if complete {
+            owner_gone(&text)
+        } else {
+            tag_gone(&n[JOURNAL.len()..])
+        };
+        if !gone {
             continue;
         }
-        for line in text.lines().filter(|l| l.contains('\t')) {
-            let (tmp, dest) = line.split_once('\t').expect("a tab");
-            if Path::new(tmp).is_file() && std::fs::rename(tmp, dest).is_ok() {
-                acted += 1;
+        if complete {
+            for line in text.lines().filter(|l| l.contains('\t')) {
+                let (tmp, dest) = line.split_once('\t').expect("a tab");
+                if Path::new(tmp).is_file() && std::fs::rename(tmp, dest).is_ok() {
+                    acted += 1;
+                }
             }
         }
         let _ = sync_dir(dir);
@@ -958,7 +972,7 @@ mod tests {
         std::fs::write(
             d.path().join(format!("{JOURNAL}{tag}")),
             format!(
-                "pid {pid}\nhost {}\n{}\t{}\n{}\t{}\n",
+                "pid {pid}\nhost {}\n{}\t{}\n{}\t{}\n{JOURNAL_END}\n",
                 host(),
                 ta.display(),
                 a.display(),
@@ -1004,5 +1018,51 @@ mod tests {
         std::fs::write(&j, format!("pid {}\nhost {}\n", std::process::id(), host())).unwrap();
         recover(d.path());
         assert!(j.exists());
+    }
+
+    /// A relabel killed in CI between creating its journal and writing it left an empty
+    /// `.aigd-commit-…` that no rerun removed. An incomplete journal renamed nothing: it is
+    /// judged by its name, removed, and rolls nothing forward, even when part of it was written.
+    #[test]
+    fn a_journal_killed_while_being_written_is_removed_and_rolls_nothing_forward() {
+        let d = tempfile::tempdir().unwrap();
+        let (a, b) = (
+            d.path().join("labels.parquet"),
+            d.path().join("audit.jsonl"),
+        );
+        std::fs::write(&a, "old labels").unwrap();
+        std::fs::write(&b, "old audit").unwrap();
+        let pid = dead_pid();
+        let tag = format!("{}-{pid}-0123456789ab", host_tag());
+        let ta = d.path().join(format!(".labels.parquet.tmp-{tag}"));
+        std::fs::write(&ta, "new labels").unwrap();
+        // Empty, and cut after its first file's line (no end line): both from dead writers.
+        let empty = d.path().join(format!("{JOURNAL}{tag}"));
+        std::fs::write(&empty, "").unwrap();
+        let tag2 = format!("{}-{pid}-ba9876543210", host_tag());
+        let partial = d.path().join(format!("{JOURNAL}{tag2}"));
+        std::fs::write(
+            &partial,
+            format!(
+                "pid {pid}\nhost {}\n{}\t{}\n",
+                host(),
+                ta.display(),
+                a.display()
+            ),
+        )
+        .unwrap();
+        // A live writer's journal, being written, is left alone.
+        let live = d.path().join(format!(
+            "{JOURNAL}{}-{}-0123456789ab",
+            host_tag(),
+            std::process::id()
+        ));
+        std::fs::write(&live, "").unwrap();
+        recover(d.path());
+        assert!(!empty.exists() && !partial.exists());
+        assert!(live.exists());
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "old labels");
+        assert_eq!(std::fs::read_to_string(&b).unwrap(), "old audit");
+        assert!(!ta.exists(), "a dead writer's staged file is removed");
     }
 }
