@@ -476,14 +476,6 @@ impl Error {
     ) -> Error {
         Error::input(loc, Problem::value(what, seen, expected), fix)
     }
-    /// Where the input error is, when this is one.
-    pub fn location(&self) -> Option<&Location> {
-        match self {
-            Error::Input { loc, .. } => Some(loc),
-            Error::Cell(c) => Some(&c.loc),
-            _ => None,
-        }
-    }
     /// The error as JSON values for `--json` reports: `message` (what is displayed), and for an
     /// input error its `path`, `line`, `column`, `problem` (the kind), the kind's fields (`what`,
     /// `seen`, `expected`, ...) and `fix`. See schemas/error.schema.json.

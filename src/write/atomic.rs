@@ -948,10 +948,9 @@ mod tests {
         assert!(!owner_gone("garbage"));
     }
 
-    /// tests/crash.rs kills relabel at random points, but the window between its two renames
-    /// is too short to hit by chance: the state it leaves is made here.
-    #[test]
-    fn a_commit_killed_between_its_renames_is_finished_by_the_next_writer() {
+    /// labels.parquet and audit.jsonl as a commit of both found them, and a dead writer's pid
+    /// and name tag.
+    fn committed_pair() -> (tempfile::TempDir, PathBuf, PathBuf, u32, String) {
         let d = tempfile::tempdir().unwrap();
         let (a, b) = (
             d.path().join("labels.parquet"),
@@ -961,6 +960,14 @@ mod tests {
         std::fs::write(&b, "old audit").unwrap();
         let pid = dead_pid();
         let tag = format!("{}-{pid}-0123456789ab", host_tag());
+        (d, a, b, pid, tag)
+    }
+
+    /// tests/crash.rs kills relabel at random points, but the window between its two renames
+    /// is hit about once in a thousand kills: the state it leaves is made here.
+    #[test]
+    fn a_commit_killed_between_its_renames_is_finished_by_the_next_writer() {
+        let (d, a, b, pid, tag) = committed_pair();
         // Staged both, renamed the first, then killed: new labels beside the old audit.
         let (ta, tb) = (
             d.path().join(format!(".labels.parquet.tmp-{tag}")),
@@ -1025,15 +1032,7 @@ mod tests {
     /// judged by its name, removed, and rolls nothing forward, even when part of it was written.
     #[test]
     fn a_journal_killed_while_being_written_is_removed_and_rolls_nothing_forward() {
-        let d = tempfile::tempdir().unwrap();
-        let (a, b) = (
-            d.path().join("labels.parquet"),
-            d.path().join("audit.jsonl"),
-        );
-        std::fs::write(&a, "old labels").unwrap();
-        std::fs::write(&b, "old audit").unwrap();
-        let pid = dead_pid();
-        let tag = format!("{}-{pid}-0123456789ab", host_tag());
+        let (d, a, b, pid, tag) = committed_pair();
         let ta = d.path().join(format!(".labels.parquet.tmp-{tag}"));
         std::fs::write(&ta, "new labels").unwrap();
         // Empty, and cut after its first file's line (no end line): both from dead writers.
