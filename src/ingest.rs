@@ -6,15 +6,16 @@ use crate::labels::Frame;
 use crate::pipeline::{label_session, LabelOptions, LabelReport};
 use crate::session::{read_meta, read_session, SensorChecks, SessionMeta};
 use crate::video::{picture::png, sample_video, SampleOptions, VideoReport};
+use crate::work::labels::labels_frame;
 use crate::write::atomic::DirWriter;
-use crate::write::parquet::{labels_frame, write_parquet, FramesWriter};
+use crate::write::parquet::{write_parquet, FramesWriter};
 use serde::Serialize;
 use serde_json::{json, Value};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::time::{Instant, SystemTime};
 
-pub use crate::work::{IngestRecord, FRAMES_FILE, INGEST_FILE, LABELS_FILE, QA_FILE};
+use crate::work::{IngestRecord, Params, FRAMES_FILE, INGEST_FILE, LABELS_FILE, QA_FILE};
 
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct IngestOptions {
@@ -34,6 +35,62 @@ pub struct IngestOptions {
     /// The shard this run took (`--shard`, `--shard-from-env`); recorded in ingest.json
     /// outside `params`, so that a rerun with another shard count finds the work dir up to date.
     pub shard: Option<crate::shard::Shard>,
+}
+
+impl IngestOptions {
+    /// The parameters that ingest.json records for these options.
+    pub fn params(&self) -> Params {
+        let o = self;
+        Params {
+            label: crate::work::LabelRecord::of(&o.label),
+            allow_inverted: o.checks.allow_inverted,
+            image_size: o.video.size,
+            fit: o.video.fit,
+            max_frame_offset_s: o.video.max_offset_s,
+        }
+    }
+
+    /// The options these parameters stand for (the rest at their defaults, which no flag
+    /// changes), judged by `qa`.
+    pub fn from_params(p: &Params, qa: crate::quality::QaLimits) -> IngestOptions {
+        let d = IngestOptions::default();
+        IngestOptions {
+            label: LabelOptions {
+                labels: crate::labels::LabelParams {
+                    horizon_s: p.label.horizon_s,
+                    window_s: p.label.window_s,
+                    threshold_deg: p.label.threshold_deg,
+                    fps: p.label.fps,
+                },
+                method: p.label.heading,
+                fused: crate::heading::FusedParams {
+                    smooth_hz: p.label.smooth_hz,
+                    gravity_hz: p.label.gravity_hz,
+                    mag_median_s: p.label.mag_median_s,
+                    mag_mean_s: p.label.mag_mean_s,
+                },
+                gps: crate::intent::gps::GpsCleaning {
+                    max_accuracy_m: p.label.gps_max_accuracy_m,
+                    max_speed_mps: p.label.gps_max_speed_mps,
+                    max_gap_s: p.label.gps_max_gap_s,
+                    ..d.label.gps
+                },
+                mag: d.label.mag,
+            },
+            checks: SensorChecks {
+                allow_inverted: p.allow_inverted,
+            },
+            video: SampleOptions {
+                fps: p.label.fps,
+                size: p.image_size,
+                fit: p.fit,
+                max_offset_s: p.max_frame_offset_s,
+                ..d.video
+            },
+            qa,
+            ..d
+        }
+    }
 }
 
 /// Whether the session in `dir` belongs to `shard` (all do without one). A session whose
@@ -73,11 +130,9 @@ pub struct IngestReport {
     pub waited_for: Option<String>,
 }
 
-pub use crate::work::Params;
-
 /// The parameters as recorded in ingest.json.
 pub fn params_json(o: &IngestOptions) -> Value {
-    serde_json::to_value(Params::of(o)).expect("params serialise")
+    serde_json::to_value(o.params()).expect("params serialise")
 }
 
 /// Measures and judges the curation figures of the up-to-date work dir `out` again, from the
@@ -107,7 +162,7 @@ pub fn reassess(
         dir,
         &meta,
         out,
-        &params_json(&params.options(*lim)),
+        &params_json(&IngestOptions::from_params(&params, *lim)),
         correction,
     ) {
         return Err(Error::input(
@@ -118,7 +173,7 @@ pub fn reassess(
             "rerun aigd ingest first",
         ));
     }
-    let o = params.options(*lim);
+    let o = IngestOptions::from_params(&params, *lim);
     let mut session = read_session(dir, o.checks)?;
     correct_start(&mut session.meta, correction);
     let (labelled, label_report) = label_session(&session, &o.label)?;
@@ -217,14 +272,14 @@ fn up_to_date(
 /// Re-judges the qa.json of an up-to-date work dir when it was judged by other thresholds (they
 /// change no label or frame, so nothing else is rebuilt). Whether it was rewritten.
 fn rejudge(out: &Path, lim: &crate::quality::QaLimits) -> Result<bool> {
-    let Some(mut qa) = crate::quality::read_report(out)? else {
+    let Some(mut qa) = crate::work::qa::read_report(out)? else {
         return Ok(false);
     };
     if qa.limits == *lim {
         return Ok(false);
     }
     crate::quality::judge(&mut qa, lim);
-    crate::quality::write_report(out, &qa)?;
+    crate::work::qa::write_report(out, &qa)?;
     Ok(true)
 }
 
@@ -403,7 +458,7 @@ pub fn ingest_session(
     };
     write_record(&tmp, &meta, &params, &report, &label_report, v)?;
     let p = tmp.join(QA_FILE);
-    std::fs::write(&p, crate::quality::to_json(&qa)).map_err(|e| Error::io(&p, e))?;
+    std::fs::write(&p, crate::work::qa::to_json(&qa)).map_err(|e| Error::io(&p, e))?;
     dir_writer.commit()?;
     Ok(report)
 }

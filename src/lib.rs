@@ -13,6 +13,7 @@ pub mod num;
 pub mod pipeline;
 pub mod quality;
 pub mod review;
+pub mod rng;
 pub mod sensors;
 pub mod session;
 pub mod shard;

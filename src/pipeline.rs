@@ -5,13 +5,10 @@ use crate::heading::{compass, fused, gyro, FusedParams, HeadingMethod, HeadingTr
 use crate::intent::{frame_intents, gps::GpsCleaning, IntentReport};
 use crate::labels::{label_grid, LabelParams, Labelled};
 use crate::sensors::magnetometer::{self, MagHealth, MagLimits, MagStatus};
-use crate::sensors::{resample, segments, working_rate, world::detect_forward};
+use crate::sensors::{resample, segments, working_rate, world::detect_forward, MAX_GAP_S};
 use crate::session::{Axis, Session};
 use nalgebra::Vector3;
 use serde::Serialize;
-
-/// Gaps longer than this split the recording into segments that are processed apart.
-pub const MAX_GAP_S: f64 = 1.0;
 
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LabelOptions {

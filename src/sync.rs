@@ -99,7 +99,7 @@ impl RateTrack {
 /// The yaw rate about gravity of each gap-free segment of `s`.
 pub fn yaw_rates(s: &Sensors, p: &FusedParams) -> Vec<RateTrack> {
     let fs = working_rate(&s.t);
-    segments(&s.t, crate::pipeline::MAX_GAP_S)
+    segments(&s.t, crate::sensors::MAX_GAP_S)
         .into_iter()
         .filter(|seg| seg.len() >= 2)
         .map(|seg| {

@@ -315,11 +315,11 @@ fn label(dir: &Path, method: aigd::heading::HeadingMethod) -> aigd::Result<()> {
 fn relabel_sessions(work: &Path) -> HashMap<String, aigd::labels::relabel::SessionInfo> {
     let mut out = HashMap::new();
     for d in std::fs::read_dir(work).unwrap() {
-        let f = d.unwrap().path().join(aigd::ingest::LABELS_FILE);
+        let f = d.unwrap().path().join(aigd::work::LABELS_FILE);
         if !f.is_file() {
             continue;
         }
-        let (id, frames, meta) = aigd::write::parquet::read_labels(&f).unwrap();
+        let (id, frames, meta) = aigd::work::labels::read_labels(&f).unwrap();
         let rec = aigd::work::LabelRecord::from_metadata(&f, &meta).unwrap();
         let events = aigd::labels::turns::turn_events(&id, &frames, rec.fps, rec.window_s);
         out.insert(

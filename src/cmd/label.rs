@@ -73,7 +73,8 @@ pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
     }
     let params = aigd::work::LabelRecord::of(&opts);
     let meta = aigd::work::label_metadata(&session.meta, &params, &report);
-    let mut df = parquet::labels_frame(id, &report.heading_source.to_string(), &labelled.frames)?;
+    let mut df =
+        aigd::work::labels::labels_frame(id, &report.heading_source.to_string(), &labelled.frames)?;
     parquet::write_parquet(&out, a.force, &mut df, &meta)?;
     let c = TurnCounts::of(&labelled.frames);
     let frames = labelled.frames.len();

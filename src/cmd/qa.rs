@@ -1,7 +1,9 @@
 use crate::cli::QaArgs;
-use aigd::ingest::{reassess, QA_FILE};
-use aigd::quality::{judge, read_report, to_json, write_report, QaReport};
-use aigd::write::parquet::read_qa_series;
+use aigd::ingest::reassess;
+use aigd::quality::{judge, report, QaReport};
+use aigd::work::labels::read_qa_series;
+use aigd::work::qa::{read_report, to_json, write_report};
+use aigd::work::{LABELS_FILE, QA_FILE};
 use anyhow::Context;
 use serde_json::json;
 use std::collections::BTreeMap;
@@ -40,9 +42,9 @@ pub fn run(a: &QaArgs) -> anyhow::Result<()> {
     if let Some(html) = &a.html {
         let mut pages = Vec::with_capacity(judged.len());
         for (dir, r) in &judged {
-            pages.push((r.clone(), read_qa_series(&dir.join("labels.parquet"))?));
+            pages.push((r.clone(), read_qa_series(&dir.join(LABELS_FILE))?));
         }
-        aigd::write::qa_html::write(html, &pages, a.force)?;
+        aigd::write::atomic::write_dir(html, a.force, &report::files(&pages))?;
         eprintln!("qa: wrote {}", html.join("index.html").display());
     }
     let reports: Vec<&QaReport> = judged.iter().map(|(_, r)| r).collect();

@@ -1,8 +1,8 @@
 use crate::cli::ReviewArgs;
 use aigd::labels::turns::turn_events;
 use aigd::review::{index_html, page_turn, sheet};
+use aigd::work::{frames::read_frame_pngs, labels::read_labels};
 use aigd::write::atomic::DirWriter;
-use aigd::write::parquet::{read_frame_pngs, read_labels};
 use aigd::Error;
 use anyhow::Context;
 use std::collections::HashMap;

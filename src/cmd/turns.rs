@@ -1,6 +1,7 @@
 use crate::cli::TurnsArgs;
 use aigd::labels::turns::{turn_events, TurnEvent};
-use aigd::write::{atomic::write_atomic, parquet::read_labels};
+use aigd::work::labels::read_labels;
+use aigd::write::atomic::write_atomic;
 use std::fmt::Write as _;
 use std::io::Write as _;
 

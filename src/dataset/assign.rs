@@ -4,7 +4,7 @@
 //! with a subset-sum lower bound on what any assignment could reach.
 
 use super::Split;
-use crate::synth::rng::Rng;
+use crate::rng::Rng;
 use serde::Serialize;
 
 /// Target shares in tenths: 6 : 2 : 2.

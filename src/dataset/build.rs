@@ -46,7 +46,7 @@ struct Scanned {
 }
 
 fn labels_path(dir: &Path) -> PathBuf {
-    dir.join(crate::ingest::LABELS_FILE)
+    dir.join(crate::work::LABELS_FILE)
 }
 
 fn scan(dir: &Path, pad: bool) -> Result<Scanned> {
@@ -58,10 +58,10 @@ fn scan(dir: &Path, pad: bool) -> Result<Scanned> {
         scene: s.scene,
         environment: s.environment,
         params: s.meta["params"].clone(),
-        has_frames: dir.join(crate::ingest::FRAMES_FILE).is_file(),
+        has_frames: dir.join(crate::work::FRAMES_FILE).is_file(),
         examples: ex.len() as u64,
         dropped: dropped as u64,
-        qa: crate::quality::read_verdict(dir)?,
+        qa: crate::work::qa::read_verdict(dir)?,
     })
 }
 
@@ -79,7 +79,7 @@ fn exclude_by_verdict(
     for s in scanned {
         let Some((v, reasons)) = &s.qa else {
             return Err(Error::input(
-                Location::file(&s.dir.join(crate::ingest::QA_FILE)),
+                Location::file(&s.dir.join(crate::work::QA_FILE)),
                 Problem::Missing {
                     needed_for: "split needs the session's curation verdict".into(),
                     have: Vec::new(),
@@ -245,7 +245,7 @@ fn prepare(
 ) -> Result<Prepared> {
     let s: SessionLabels = read_session_labels(&labels_path(&sc.dir))?;
     let (ex, dropped): (Vec<Example>, usize) = build_examples(&s.rows, pad);
-    let frames_path = sc.dir.join(crate::ingest::FRAMES_FILE);
+    let frames_path = sc.dir.join(crate::work::FRAMES_FILE);
     let bad = |m: Problem| crate::work::frames::refuse(&frames_path, m);
     let unreadable = |e: PolarsError| {
         bad(Problem::unreadable(

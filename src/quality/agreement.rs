@@ -10,9 +10,9 @@
 use crate::angle::wrap180;
 use crate::heading::{HeadingMethod, HeadingTrack};
 use crate::labels::Frame;
-use crate::pipeline::{heading_tracks, LabelOptions, MAX_GAP_S};
+use crate::pipeline::{heading_tracks, LabelOptions};
 use crate::sensors::magnetometer::MagStatus;
-use crate::sensors::segments;
+use crate::sensors::{segments, MAX_GAP_S};
 use crate::session::Session;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};

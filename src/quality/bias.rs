@@ -83,7 +83,7 @@ pub fn stationary(s: &Sensors, fused: &FusedParams, p: &BiasParams) -> Option<Gy
     let fs = working_rate(&s.t);
     let bin = fs.round().max(1.0) as usize;
     let mut rates = Vec::new();
-    for seg in segments(&s.t, crate::pipeline::MAX_GAP_S) {
+    for seg in segments(&s.t, crate::sensors::MAX_GAP_S) {
         if seg.len() < 2 {
             continue;
         }
@@ -116,7 +116,7 @@ pub fn against_compass(
 ) -> Option<GyroBias> {
     let fs = working_rate(&s.t);
     let (mut sxx, mut sxy, mut span) = (0.0, 0.0, 0.0);
-    for seg in segments(&s.t, crate::pipeline::MAX_GAP_S) {
+    for seg in segments(&s.t, crate::sensors::MAX_GAP_S) {
         if seg.len() < 2 {
             continue;
         }

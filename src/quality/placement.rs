@@ -128,7 +128,7 @@ pub fn class_of(from_z: f64, swing_deg: f64, lim: &PlacementLimits) -> Placement
 fn swing(s: &Sensors) -> f64 {
     let fs = working_rate(&s.t);
     let mut angles = Vec::new();
-    for seg in segments(&s.t, crate::pipeline::MAX_GAP_S) {
+    for seg in segments(&s.t, crate::sensors::MAX_GAP_S) {
         if seg.len() < 2 {
             continue;
         }

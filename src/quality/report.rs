@@ -147,6 +147,20 @@ fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// The files of the report directory of `sessions`: one `<session_id>.png` plot per session,
+/// in the order given, then `index.html`.
+pub fn files(sessions: &[(QaReport, Series)]) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::with_capacity(sessions.len() + 1);
+    let mut rows = Vec::with_capacity(sessions.len());
+    for (r, s) in sessions {
+        let png = format!("{}.png", r.session_id);
+        out.push((png.clone(), plot_png(r, s)));
+        rows.push((r.clone(), png));
+    }
+    out.push(("index.html".to_string(), page(&rows).into_bytes()));
+    out
+}
+
 /// The page: one row per session, `(report, png file name)`, in the order given.
 pub fn page(rows: &[(QaReport, String)]) -> String {
     let count = |v: Verdict| rows.iter().filter(|(r, _)| r.verdict == v).count();

@@ -9,6 +9,9 @@ use crate::session::Sensors;
 use nalgebra::Vector3;
 use std::ops::Range;
 
+/// Gaps longer than this split the recording into segments that are processed apart.
+pub const MAX_GAP_S: f64 = 1.0;
+
 /// Splits sample indices into runs with no gap longer than `max_gap_s`.
 pub fn segments(t: &[f64], max_gap_s: f64) -> Vec<Range<usize>> {
     let mut out = Vec::new();

@@ -8,10 +8,10 @@
 
 pub mod files;
 pub mod outdoor;
-pub(crate) mod rng;
+
 pub mod video;
 
-pub use rng::Rng;
+pub use crate::rng::Rng;
 
 use crate::angle::{wrap180, wrap360};
 use crate::labels::{classify, frame_time, LabelParams, Turn};

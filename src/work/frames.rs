@@ -27,6 +27,36 @@ pub fn read_frames(path: &Path) -> Result<DataFrame> {
         .map_err(|e| refuse(path, Problem::unreadable("a readable Parquet file", e)))
 }
 
+/// The PNG of every frame in frames.parquet, by frame index.
+pub fn read_frame_pngs(path: &Path) -> Result<Vec<(u32, Vec<u8>)>> {
+    let bad = |e: PolarsError| {
+        refuse(
+            path,
+            Problem::unreadable("a frames table with frame_index and image", e),
+        )
+    };
+    let df = read_frames(path)?;
+    let fi = df
+        .column("frame_index")
+        .map_err(bad)?
+        .as_materialized_series()
+        .clone();
+    let img = df
+        .column("image")
+        .map_err(bad)?
+        .as_materialized_series()
+        .clone();
+    let bytes = img
+        .struct_()
+        .map_err(bad)?
+        .field_by_name("bytes")
+        .map_err(bad)?;
+    let (fi, bytes) = (fi.u32().map_err(bad)?, bytes.binary().map_err(bad)?);
+    Ok((0..df.height())
+        .filter_map(|i| Some((fi.get(i)?, bytes.get(i)?.to_vec())))
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,9 +1,10 @@
-//! labels.parquet read back (schemas/labels.parquet.json): the one reader that the worklist,
-//! review, relabelling and the dataset use. Each takes the columns it needs, typed; a file aigd
+//! labels.parquet (schemas/labels.parquet.json): the table built from the labelled frames, and
+//! the one reader that the worklist, review, relabelling, `aigd qa --html` and the dataset use. Each takes the columns it needs, typed; a file aigd
 //! did not write, or one that lacks a column, is refused naming the file and the column.
 
 use crate::error::{Error, Location, Problem, Result};
-use crate::write::parquet::METADATA_KEY;
+use crate::labels::{turns::LabelledFrame, Frame, Turn};
+use crate::write::parquet::{timestamp_column, METADATA_KEY};
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -115,6 +116,158 @@ fn refuse(path: &Path, problem: Problem) -> Error {
         problem,
         "rebuild it with aigd label or aigd ingest --force",
     )
+}
+
+/// The labels table of one session, in frame order. `heading_source` names the estimator used.
+pub fn labels_frame(
+    session_id: &str,
+    heading_source: &str,
+    frames: &[Frame],
+) -> PolarsResult<DataFrame> {
+    let n = frames.len();
+    let is = |d: Turn| frames.iter().map(|f| f.turn == d).collect::<Vec<bool>>();
+    DataFrame::new(
+        n,
+        vec![
+            Column::new("session_id".into(), vec![session_id; n]),
+            Column::new(
+                "frame_index".into(),
+                frames.iter().map(|f| f.frame_index).collect::<Vec<u32>>(),
+            ),
+            Column::new("t".into(), frames.iter().map(|f| f.t).collect::<Vec<f64>>()),
+            timestamp_column(&frames.iter().map(|f| f.t).collect::<Vec<f64>>()),
+            Column::new(
+                "heading_deg".into(),
+                frames.iter().map(|f| f.heading_deg).collect::<Vec<f64>>(),
+            ),
+            Column::new("heading_source".into(), vec![heading_source; n]),
+            Column::new(
+                "delta_deg".into(),
+                frames.iter().map(|f| f.delta_deg).collect::<Vec<f64>>(),
+            ),
+            Column::new("left".into(), is(Turn::Left)),
+            Column::new("right".into(), is(Turn::Right)),
+            Column::new("front".into(), is(Turn::Front)),
+            Column::new("label_source".into(), vec!["auto"; n]),
+            Column::new("auto_left".into(), is(Turn::Left)),
+            Column::new("auto_right".into(), is(Turn::Right)),
+            Column::new("auto_front".into(), is(Turn::Front)),
+            Column::new(
+                "gps_lat".into(),
+                frames
+                    .iter()
+                    .map(|f| f.intent.gps.map(|g| g.0))
+                    .collect::<Vec<Option<f64>>>(),
+            ),
+            Column::new(
+                "gps_lon".into(),
+                frames
+                    .iter()
+                    .map(|f| f.intent.gps.map(|g| g.1))
+                    .collect::<Vec<Option<f64>>>(),
+            ),
+            Column::new(
+                "gps_accuracy_m".into(),
+                frames
+                    .iter()
+                    .map(|f| f.intent.gps.map(|g| g.2))
+                    .collect::<Vec<Option<f64>>>(),
+            ),
+            Column::new(
+                "step_index".into(),
+                frames
+                    .iter()
+                    .map(|f| f.intent.step_index)
+                    .collect::<Vec<Option<u32>>>(),
+            ),
+            Column::new(
+                "maneuver".into(),
+                frames
+                    .iter()
+                    .map(|f| f.intent.maneuver)
+                    .collect::<Vec<Option<&str>>>(),
+            ),
+            Column::new(
+                "dist_to_step_end_m".into(),
+                frames
+                    .iter()
+                    .map(|f| f.intent.dist_to_step_end_m)
+                    .collect::<Vec<Option<f64>>>(),
+            ),
+            intent_column(frames).into(),
+        ],
+    )
+}
+
+/// `intent` as list<f32>, null where a frame has no step.
+fn intent_column(frames: &[Frame]) -> Series {
+    let dtype = DataType::List(Box::new(DataType::Float32));
+    if frames.iter().all(|f| f.intent.intent.is_none()) {
+        return Series::full_null("intent".into(), frames.len(), &dtype);
+    }
+    let lists: ListChunked = frames
+        .iter()
+        .map(|f| {
+            f.intent
+                .intent
+                .as_ref()
+                .map(|v| Series::new("".into(), v.as_slice()))
+        })
+        .collect();
+    lists.into_series().with_name("intent".into())
+}
+
+/// Reads labels.parquet back: the session id, the frames (in file order, with their automatic
+/// labels, so turn ids survive relabelling) and the `aigd`
+/// metadata (parameters), for the worklist and relabelling.
+pub fn read_labels(path: &Path) -> Result<(String, Vec<LabelledFrame>, serde_json::Value)> {
+    let t = LabelsTable::read(path)?;
+    let frames = labelled_frames(&t)?;
+    let id = t.meta["session_id"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    Ok((id, frames, t.meta))
+}
+
+/// The frames of a labels table with their automatic labels.
+pub fn labelled_frames(t: &LabelsTable) -> Result<Vec<LabelledFrame>> {
+    let (fi, tt, h, d) = (
+        t.u32("frame_index")?,
+        t.f64("t")?,
+        t.f64("heading_deg")?,
+        t.f64("delta_deg")?,
+    );
+    let (l, r) = (t.bool("auto_left")?, t.bool("auto_right")?);
+    Ok((0..t.height())
+        .map(|i| LabelledFrame {
+            frame_index: fi.get(i).unwrap_or(0),
+            t: tt.get(i).unwrap_or(f64::NAN),
+            heading_deg: h.get(i).unwrap_or(f64::NAN),
+            delta_deg: d.get(i).unwrap_or(0.0),
+            turn: match (l.get(i), r.get(i)) {
+                (Some(true), _) => Turn::Left,
+                (_, Some(true)) => Turn::Right,
+                _ => Turn::Front,
+            },
+        })
+        .collect())
+}
+
+/// Reads what the `aigd qa --html` plot of a session needs from its labels.parquet: per frame,
+/// the time, heading, automatic label and GPS position.
+pub fn read_qa_series(path: &Path) -> Result<crate::quality::report::Series> {
+    let t = LabelsTable::read(path)?;
+    let frames = labelled_frames(&t)?;
+    let (lat, lon) = (t.f64("gps_lat")?, t.f64("gps_lon")?);
+    Ok(crate::quality::report::Series {
+        t: frames.iter().map(|f| f.t).collect(),
+        heading_deg: frames.iter().map(|f| f.heading_deg).collect(),
+        turn: frames.iter().map(|f| f.turn).collect(),
+        position: (0..t.height())
+            .map(|i| lat.get(i).zip(lon.get(i)))
+            .collect(),
+    })
 }
 
 #[cfg(test)]

@@ -1,14 +1,12 @@
 //! The work-dir format (docs/video.md, "The work directory"): the files of a session's work
 //! dir, and the parameter records that say what made them, written once and read back typed.
 
-use crate::ingest::IngestOptions;
 use crate::pipeline::LabelOptions;
-use crate::session::SensorChecks;
-use crate::video::SampleOptions;
 use serde::{Deserialize, Serialize};
 
 pub mod frames;
 pub mod labels;
+pub mod qa;
 pub mod relabel;
 
 pub const LABELS_FILE: &str = "labels.parquet";
@@ -120,60 +118,6 @@ pub struct Params {
     pub image_size: u32,
     pub fit: crate::video::Fit,
     pub max_frame_offset_s: f64,
-}
-
-impl Params {
-    pub fn of(o: &IngestOptions) -> Params {
-        Params {
-            label: LabelRecord::of(&o.label),
-            allow_inverted: o.checks.allow_inverted,
-            image_size: o.video.size,
-            fit: o.video.fit,
-            max_frame_offset_s: o.video.max_offset_s,
-        }
-    }
-
-    /// The options these parameters stand for (the rest at their defaults, which no flag
-    /// changes), judged by `qa`.
-    pub fn options(&self, qa: crate::quality::QaLimits) -> IngestOptions {
-        let d = IngestOptions::default();
-        IngestOptions {
-            label: LabelOptions {
-                labels: crate::labels::LabelParams {
-                    horizon_s: self.label.horizon_s,
-                    window_s: self.label.window_s,
-                    threshold_deg: self.label.threshold_deg,
-                    fps: self.label.fps,
-                },
-                method: self.label.heading,
-                fused: crate::heading::FusedParams {
-                    smooth_hz: self.label.smooth_hz,
-                    gravity_hz: self.label.gravity_hz,
-                    mag_median_s: self.label.mag_median_s,
-                    mag_mean_s: self.label.mag_mean_s,
-                },
-                gps: crate::intent::gps::GpsCleaning {
-                    max_accuracy_m: self.label.gps_max_accuracy_m,
-                    max_speed_mps: self.label.gps_max_speed_mps,
-                    max_gap_s: self.label.gps_max_gap_s,
-                    ..d.label.gps
-                },
-                mag: d.label.mag,
-            },
-            checks: SensorChecks {
-                allow_inverted: self.allow_inverted,
-            },
-            video: SampleOptions {
-                fps: self.label.fps,
-                size: self.image_size,
-                fit: self.fit,
-                max_offset_s: self.max_frame_offset_s,
-                ..d.video
-            },
-            qa,
-            ..d
-        }
-    }
 }
 
 /// The labelling parameters recorded in a labels.parquet's metadata (`params`), by `aigd label`

@@ -23,7 +23,7 @@ pub fn sessions(
 ) -> Result<(HashMap<String, PathBuf>, HashMap<String, SessionInfo>)> {
     let (mut paths, mut sessions) = (HashMap::new(), HashMap::new());
     for f in files {
-        let (id, frames, meta) = crate::write::parquet::read_labels(f)?;
+        let (id, frames, meta) = super::labels::read_labels(f)?;
         let rec = super::LabelRecord::from_metadata(f, &meta)?;
         let events = turn_events(&id, &frames, rec.fps, rec.window_s);
         paths.insert(id.clone(), f.clone());

@@ -329,6 +329,17 @@ const OUT: &str = "out";
 /// file, or it is being created right now) is left alone for this long.
 const UNOWNED_GRACE: Duration = Duration::from_secs(3600);
 
+/// Writes `files` (name, bytes) into the directory `dir`, which appears whole or not at all;
+/// an existing `dir` is replaced only with `force`.
+pub fn write_dir(dir: &Path, force: bool, files: &[(String, Vec<u8>)]) -> Result<()> {
+    let out = DirWriter::create(dir, force)?;
+    for (name, bytes) in files {
+        let p = out.path().join(name);
+        std::fs::write(&p, bytes).map_err(|e| Error::io(&p, e))?;
+    }
+    out.commit()
+}
+
 /// A directory written whole or not at all. [`DirWriter::create`] makes a temporary directory
 /// beside `dest` (`.<name>.tmp-XXXXXX.aigd/`, holding `owner` and `out/`); fill [`DirWriter::path`];
 /// [`DirWriter::commit`] syncs it and renames it to `dest`. Dropped uncommitted, it is removed.

@@ -1,6 +1,6 @@
-//! Writers: atomic file creation and Parquet.
+//! Writers: atomic files and directories, Parquet, session directories. They take what they
+//! write as arguments and read nothing back (the work-dir files' readers are in `work/`).
 
 pub mod atomic;
 pub mod parquet;
-pub mod qa_html;
 pub mod session;

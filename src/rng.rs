@@ -1,5 +1,5 @@
-//! A small seeded generator (SplitMix64), kept in-tree so synthetic sessions are bit-stable
-//! across dependency upgrades.
+//! A small seeded generator (SplitMix64), kept in-tree so that synthetic sessions and the
+//! split search are bit-stable across dependency upgrades.
 
 #[derive(Debug, Clone)]
 pub struct Rng(u64);
