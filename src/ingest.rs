@@ -319,50 +319,15 @@ pub fn ingest_session(
 ) -> Result<IngestReport> {
     let mut meta = read_meta(dir)?;
     correct_start(&mut meta, o.video_start_correction_s);
-    let id = meta.session_id.clone();
-    let out = work.join(&id);
+    let out = work.join(&meta.session_id);
     let params = params_json(o);
-    let mut report = IngestReport {
-        session_id: id.clone(),
-        status: "done",
-        out_dir: out.clone(),
-        frames: 0,
-        has_video: meta.video.is_some(),
-        dropped_outside_coverage: 0,
-        dropped_no_video: 0,
-        dropped_no_sensors: 0,
-        label_seconds: 0.0,
-        video_seconds: 0.0,
-        warnings: Vec::new(),
-        waited_for: None,
-    };
+    let mut report = IngestReport::new(&meta, &out);
     // Writers of one session take turns (ingest runs sharing a work dir); the one that waited
     // then finds the other's outputs up to date.
     let (_lock, waited_for) = crate::write::atomic::lock_dest(&out)?;
     report.waited_for = waited_for;
     if out.exists() && !force {
-        match up_to_date(dir, &meta, &out, &params, o.video_start_correction_s) {
-            Ok(rec) => {
-                report.status = "skipped";
-                if rejudge(&out, &o.qa)? {
-                    report.status = "rejudged";
-                }
-                report.frames = rec.frames;
-                report.dropped_outside_coverage = rec.dropped_outside_coverage;
-                report.dropped_no_video = rec.dropped_no_video;
-                report.dropped_no_sensors = rec.dropped_no_sensors;
-                return Ok(report);
-            }
-            Err(why) => {
-                return Err(Error::input(
-                    Location::file(&out),
-                    Problem::OutOfDate {
-                        why: why.to_string(),
-                    },
-                    "pass --force to rebuild it",
-                ))
-            }
-        }
+        return skip(dir, &meta, &out, &params, o, report);
     }
 
     let started = Instant::now();
@@ -380,39 +345,16 @@ pub fn ingest_session(
 
     // An existing `out` was refused above unless `force`.
     let dir_writer = DirWriter::create(&out, force)?;
-    let tmp = dir_writer.path().to_path_buf();
+    let stage = Stage {
+        tmp: dir_writer.path(),
+        id: &meta.session_id,
+        o,
+        params: &params,
+    };
     let (kept, video) = match &meta.video {
         None => (labelled.frames.clone(), None),
         Some(v) => {
-            let t0 = Instant::now();
-            let path = dir.join(&v.path);
-            let (kept, vr) =
-                frames_for(&path, v.start_time, &labelled.frames, &tmp, &id, o, &params)?;
-            report.video_seconds = t0.elapsed().as_secs_f64();
-            let label_set: HashSet<u32> = labelled.frames.iter().map(|f| f.frame_index).collect();
-            report.dropped_no_video = labelled.frames.len() - kept.len();
-            report.dropped_no_sensors = vr
-                .grid_with_frame
-                .iter()
-                .filter(|k| !label_set.contains(k))
-                .count();
-            if kept.is_empty() {
-                let (a, b) = (
-                    v.start_time + vr.first_pts_s.unwrap_or(0.0),
-                    v.start_time + vr.last_pts_s.unwrap_or(0.0),
-                );
-                let (c, d) = (session.sensors.t[0], *session.sensors.t.last().unwrap());
-                return Err(Error::input(
-                    Location::file(&path),
-                    Problem::value_noted(
-                        "the video's time span",
-                        format!("{a:.3}..{b:.3} (Unix s)"),
-                        "which does not fit the sensor times",
-                        format!("to overlap the labels' {c:.3}..{d:.3}"),
-                    ),
-                    "check video.start_time in session.json",
-                ));
-            }
+            let (kept, vr) = video_pass(dir, v, &session, &labelled.frames, &stage, &mut report)?;
             (kept, Some(vr))
         }
     };
@@ -439,28 +381,149 @@ pub fn ingest_session(
         }),
         &o.qa,
     );
-    let label_meta = crate::work::label_metadata(&meta, &params, &label_report);
-    let source = label_report.heading_source.to_string();
-    let mut df =
-        labels_frame(&id, &source, &kept).map_err(|e| Error::write(&tmp.join(LABELS_FILE), e))?;
-    write_parquet(
-        &tmp.join(LABELS_FILE),
-        true,
-        &mut df,
-        &label_meta.to_string(),
-    )?;
-    let v = VideoRecord {
+    let record = VideoRecord {
         inputs: input_files(dir, &meta),
         report: video.as_ref(),
         sync: sync.as_ref(),
         start_correction_s: o.video_start_correction_s,
         shard: o.shard,
     };
-    write_record(&tmp, &meta, &params, &report, &label_report, v)?;
-    let p = tmp.join(QA_FILE);
-    std::fs::write(&p, crate::work::qa::to_json(&qa)).map_err(|e| Error::io(&p, e))?;
+    stage.write_outputs(&meta, &kept, &report, &label_report, record, &qa)?;
     dir_writer.commit()?;
     Ok(report)
+}
+
+impl IngestReport {
+    /// The report of a session about to be ingested into `out`: nothing counted yet.
+    fn new(meta: &SessionMeta, out: &Path) -> IngestReport {
+        IngestReport {
+            session_id: meta.session_id.clone(),
+            status: "done",
+            out_dir: out.to_path_buf(),
+            frames: 0,
+            has_video: meta.video.is_some(),
+            dropped_outside_coverage: 0,
+            dropped_no_video: 0,
+            dropped_no_sensors: 0,
+            label_seconds: 0.0,
+            video_seconds: 0.0,
+            warnings: Vec::new(),
+            waited_for: None,
+        }
+    }
+}
+
+/// The existing work dir `out`, without `--force`: skipped when up to date (judged again when
+/// the `--qa-*` thresholds changed), else refused with the reason.
+fn skip(
+    dir: &Path,
+    meta: &SessionMeta,
+    out: &Path,
+    params: &Value,
+    o: &IngestOptions,
+    mut report: IngestReport,
+) -> Result<IngestReport> {
+    match up_to_date(dir, meta, out, params, o.video_start_correction_s) {
+        Ok(rec) => {
+            report.status = if rejudge(out, &o.qa)? {
+                "rejudged"
+            } else {
+                "skipped"
+            };
+            report.frames = rec.frames;
+            report.dropped_outside_coverage = rec.dropped_outside_coverage;
+            report.dropped_no_video = rec.dropped_no_video;
+            report.dropped_no_sensors = rec.dropped_no_sensors;
+            Ok(report)
+        }
+        Err(why) => Err(Error::input(
+            Location::file(out),
+            Problem::OutOfDate {
+                why: why.to_string(),
+            },
+            "pass --force to rebuild it",
+        )),
+    }
+}
+
+/// Where and how one session's outputs are staged: the writer's temporary directory, the
+/// session, the options and their recorded parameters.
+struct Stage<'a> {
+    tmp: &'a Path,
+    id: &'a str,
+    o: &'a IngestOptions,
+    params: &'a Value,
+}
+
+impl Stage<'_> {
+    /// labels.parquet (the `kept` frames), ingest.json and qa.json, into the temporary
+    /// directory.
+    fn write_outputs(
+        &self,
+        meta: &SessionMeta,
+        kept: &[Frame],
+        report: &IngestReport,
+        label_report: &LabelReport,
+        record: VideoRecord,
+        qa: &crate::quality::QaReport,
+    ) -> Result<()> {
+        let tmp = self.tmp;
+        let label_meta = crate::work::label_metadata(meta, self.params, label_report);
+        let source = label_report.heading_source.to_string();
+        let mut df = labels_frame(self.id, &source, kept)
+            .map_err(|e| Error::write(&tmp.join(LABELS_FILE), e))?;
+        write_parquet(
+            &tmp.join(LABELS_FILE),
+            true,
+            &mut df,
+            &label_meta.to_string(),
+        )?;
+        write_record(tmp, meta, self.params, report, label_report, record)?;
+        let p = tmp.join(QA_FILE);
+        std::fs::write(&p, crate::work::qa::to_json(qa)).map_err(|e| Error::io(&p, e))
+    }
+}
+
+/// The video pass of a session with video: frames.parquet staged, the counts of frames
+/// without video or without labels in `report`. Returns the labelled frames that got a video
+/// frame, and the pass's report; none getting one is an error naming both time spans.
+fn video_pass(
+    dir: &Path,
+    v: &crate::session::VideoRef,
+    session: &crate::session::Session,
+    labelled: &[Frame],
+    stage: &Stage,
+    report: &mut IngestReport,
+) -> Result<(Vec<Frame>, VideoReport)> {
+    let t0 = Instant::now();
+    let path = dir.join(&v.path);
+    let (kept, vr) = frames_for(&path, v.start_time, labelled, stage)?;
+    report.video_seconds = t0.elapsed().as_secs_f64();
+    let label_set: HashSet<u32> = labelled.iter().map(|f| f.frame_index).collect();
+    report.dropped_no_video = labelled.len() - kept.len();
+    report.dropped_no_sensors = vr
+        .grid_with_frame
+        .iter()
+        .filter(|k| !label_set.contains(k))
+        .count();
+    if kept.is_empty() {
+        let (a, b) = (
+            v.start_time + vr.first_pts_s.unwrap_or(0.0),
+            v.start_time + vr.last_pts_s.unwrap_or(0.0),
+        );
+        let (c, d) = (session.sensors.t[0], *session.sensors.t.last().unwrap());
+        return Err(Error::input(
+            Location::file(&path),
+            Problem::value_noted(
+                "the video's time span",
+                format!("{a:.3}..{b:.3} (Unix s)"),
+                "which does not fit the sensor times",
+                format!("to overlap the labels' {c:.3}..{d:.3}"),
+            ),
+            "check video.start_time in session.json",
+        ));
+    }
+    Ok((kept, vr))
 }
 
 /// Decodes the video once, writing the frames of labelled grid indices to frames.parquet in
@@ -469,11 +532,9 @@ fn frames_for(
     path: &Path,
     start_time: f64,
     labelled: &[Frame],
-    tmp: &Path,
-    id: &str,
-    o: &IngestOptions,
-    params: &Value,
+    stage: &Stage,
 ) -> Result<(Vec<Frame>, VideoReport)> {
+    let (tmp, id, o, params) = (stage.tmp, stage.id, stage.o, stage.params);
     let wanted: HashSet<u32> = labelled.iter().map(|f| f.frame_index).collect();
     let frames_path = tmp.join(FRAMES_FILE);
     let meta = json!({ "tool": crate::TOOL, "session_id": id, "params": params }).to_string();

@@ -3,7 +3,7 @@
 use crate::error::{Error, Location, Problem, Result};
 use crate::heading::{compass, fused, gyro, FusedParams, HeadingMethod, HeadingTrack};
 use crate::intent::{frame_intents, gps::GpsCleaning, IntentReport};
-use crate::labels::{label_grid, LabelParams, Labelled};
+use crate::labels::{label_grid, Frame, LabelParams, Labelled};
 use crate::sensors::magnetometer::{self, MagHealth, MagLimits, MagStatus};
 use crate::sensors::{resample, segments, working_rate, world::detect_forward, MAX_GAP_S};
 use crate::session::{Axis, Session};
@@ -53,19 +53,7 @@ pub struct LabelReport {
 /// else from the first sensor sample.
 pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelReport)> {
     let sn = &s.sensors;
-    let (t_first, t_last) = (sn.t[0], sn.t[sn.t.len() - 1]);
-    let min_len = 2.0 * o.labels.horizon_s;
-    if t_last - t_first < min_len {
-        return Err(Error::input(
-            Location::file(&sn.path),
-            Problem::value(
-                "the recording's length",
-                format!("{:.2} s", t_last - t_first),
-                format!("at least 2·H = {min_len:.2} s"),
-            ),
-            "record for longer; a label needs sensor data one horizon ahead",
-        ));
-    }
+    let (t_first, t_last) = check_length(s, o)?;
     let mean_acc = sn.acc.iter().sum::<Vector3<f64>>() / sn.acc.len() as f64;
     let (axis, detected) = match s.meta.forward_axis {
         Some(a) => (a, false),
@@ -105,50 +93,107 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         .map(|v| v.start_time)
         .unwrap_or(t_first);
     if method == HeadingMethod::Gyro {
-        // A relative heading: 0 at the first frame time of each gap-free stretch.
-        for tr in &mut tracks {
-            let k = ((tr.start() - start) * o.labels.fps).ceil().max(0.0);
-            let zero = tr.at(start + k / o.labels.fps);
-            tr.psi.iter_mut().for_each(|p| *p -= zero);
-        }
+        zero_at_first_frame(&mut tracks, start, o.labels.fps);
     }
-    if (t_last - start) * o.labels.fps >= u32::MAX as f64 {
-        // The frame index is a u32 (labels.parquet); the grid would overflow it.
-        return Err(Error::input(
-            Location::file(&s.dir.join("session.json")),
-            Problem::value_noted(
-                "video.start_time",
-                start,
-                format!(
-                    "{:.0} s before the last sensor sample at {t_last}: more frames at {} fps than a frame index holds",
-                    t_last - start,
-                    o.labels.fps
-                ),
-                "a time near the sensor times",
-            ),
-            "check video.start_time against the sensor times, both in Unix seconds",
-        ));
-    }
+    check_grid_fits(s, start, t_last, o)?;
     let mut labelled = label_grid(&tracks, start, t_last, &o.labels);
     if labelled.frames.is_empty() {
-        let why = if start > t_last {
-            format!("video.start_time {start} is after the last sensor sample at {t_last}")
-        } else {
-            let p = &o.labels;
-            let (from, to) = p.span();
-            format!(
-                "no frame's heading from t{from:+.2} s to t{to:+.2} s (H = {} s, W = {} s) fits in one gap-free stretch of sensor data",
-                p.horizon_s, p.window_s
-            )
-        };
+        return Err(no_frame_labelled(s, start, t_last, o));
+    }
+    let intent = add_intent(s, &mut labelled.frames, o);
+    let report = LabelReport {
+        forward_axis: axis.to_string(),
+        forward_axis_detected: detected,
+        sensor_rows: sn.t.len(),
+        duplicate_rows: sn.duplicate_rows,
+        segments: segs.len(),
+        gaps: segs.len() - 1,
+        working_rate_hz: working_rate(&sn.t),
+        native_rate_hz,
+        heading_source: method,
+        magnetometer: mag,
+        warnings,
+        hard_iron_applied,
+        ignored_columns: sn.ignored_columns.clone(),
+        intent,
+    };
+    Ok((labelled, report))
+}
+
+/// The sensors' first and last times, when the recording is long enough for a label (twice
+/// the horizon).
+fn check_length(s: &Session, o: &LabelOptions) -> Result<(f64, f64)> {
+    let sn = &s.sensors;
+    let (t_first, t_last) = (sn.t[0], sn.t[sn.t.len() - 1]);
+    let min_len = 2.0 * o.labels.horizon_s;
+    if t_last - t_first < min_len {
         return Err(Error::input(
-            Location::file(&s.dir.join("session.json")),
-            Problem::lacks(format!("frame that can be labelled: {why}")),
-            "check video.start_time against the sensor times, both in Unix seconds",
+            Location::file(&sn.path),
+            Problem::value(
+                "the recording's length",
+                format!("{:.2} s", t_last - t_first),
+                format!("at least 2·H = {min_len:.2} s"),
+            ),
+            "record for longer; a label needs sensor data one horizon ahead",
         ));
     }
-    let times: Vec<f64> = labelled.frames.iter().map(|f| f.t).collect();
-    // Indoor sessions have no intent, whatever files they carry (indoor GPS is noise).
+    Ok((t_first, t_last))
+}
+
+/// Makes a gyro heading relative: 0 at the first frame time of each gap-free stretch.
+fn zero_at_first_frame(tracks: &mut [HeadingTrack], start: f64, fps: f64) {
+    for tr in tracks {
+        let k = ((tr.start() - start) * fps).ceil().max(0.0);
+        let zero = tr.at(start + k / fps);
+        tr.psi.iter_mut().for_each(|p| *p -= zero);
+    }
+}
+
+/// Refuses a grid from `start` to `t_last` with more frames than a frame index (a u32 in
+/// labels.parquet) holds.
+fn check_grid_fits(s: &Session, start: f64, t_last: f64, o: &LabelOptions) -> Result<()> {
+    if (t_last - start) * o.labels.fps < u32::MAX as f64 {
+        return Ok(());
+    }
+    Err(Error::input(
+        Location::file(&s.dir.join("session.json")),
+        Problem::value_noted(
+            "video.start_time",
+            start,
+            format!(
+                "{:.0} s before the last sensor sample at {t_last}: more frames at {} fps than a frame index holds",
+                t_last - start,
+                o.labels.fps
+            ),
+            "a time near the sensor times",
+        ),
+        "check video.start_time against the sensor times, both in Unix seconds",
+    ))
+}
+
+/// The error when no frame of the grid could be labelled, with the reason.
+fn no_frame_labelled(s: &Session, start: f64, t_last: f64, o: &LabelOptions) -> Error {
+    let why = if start > t_last {
+        format!("video.start_time {start} is after the last sensor sample at {t_last}")
+    } else {
+        let p = &o.labels;
+        let (from, to) = p.span();
+        format!(
+            "no frame's heading from t{from:+.2} s to t{to:+.2} s (H = {} s, W = {} s) fits in one gap-free stretch of sensor data",
+            p.horizon_s, p.window_s
+        )
+    };
+    Error::input(
+        Location::file(&s.dir.join("session.json")),
+        Problem::lacks(format!("frame that can be labelled: {why}")),
+        "check video.start_time against the sensor times, both in Unix seconds",
+    )
+}
+
+/// Sets each frame's GPS and Maps step (outdoors only: indoor GPS is noise) and returns the
+/// intent report, with its warnings.
+fn add_intent(s: &Session, frames: &mut [Frame], o: &LabelOptions) -> IntentReport {
+    let times: Vec<f64> = frames.iter().map(|f| f.t).collect();
     let (intents, mut intent) = if s.meta.environment == crate::session::Environment::Outdoor {
         frame_intents(&times, s.gps.as_deref(), s.route.as_ref(), &o.gps)
     } else {
@@ -167,26 +212,10 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
             s.gps_repeated_rows
         ));
     }
-    for (f, i) in labelled.frames.iter_mut().zip(intents) {
+    for (f, i) in frames.iter_mut().zip(intents) {
         f.intent = i;
     }
-    let report = LabelReport {
-        forward_axis: axis.to_string(),
-        forward_axis_detected: detected,
-        sensor_rows: sn.t.len(),
-        duplicate_rows: sn.duplicate_rows,
-        segments: segs.len(),
-        gaps: segs.len() - 1,
-        working_rate_hz: working_rate(&sn.t),
-        native_rate_hz,
-        heading_source: method,
-        magnetometer: mag,
-        warnings,
-        hard_iron_applied,
-        ignored_columns: sn.ignored_columns.clone(),
-        intent,
-    };
-    Ok((labelled, report))
+    intent
 }
 
 /// The heading tracks of `method` (a concrete estimator, not `Auto`) over the gap-free segments

@@ -235,7 +235,26 @@ fn gyro_bias(
 /// Sets the verdict, the reasons and the placement class of `r` from its figures by `lim`.
 /// Pure: `aigd qa` re-judges stored reports with other limits.
 pub fn judge(r: &mut QaReport, lim: &QaLimits) {
-    let p = &mut r.placement;
+    let mut reasons = placement_reasons(&mut r.placement, lim);
+    reasons.extend(heading_reasons(r, lim));
+    reasons.extend(label_reasons(r, lim));
+    reasons.extend(video_reasons(r, lim));
+    r.verdict = reasons
+        .iter()
+        .map(|(v, _)| *v)
+        .max()
+        .unwrap_or(Verdict::Good);
+    r.reasons = reasons.into_iter().map(|(_, s)| s).collect();
+    r.limits = *lim;
+}
+
+/// A reason with the verdict it calls for.
+type Reason = (Verdict, String);
+
+/// Classifies the placement again by `lim`; a pocket, a swing or an unknown placement needs a
+/// look.
+fn placement_reasons(p: &mut PlacementReport, lim: &QaLimits) -> Vec<Reason> {
+    let mut reasons = Vec::new();
     p.placement = placement::class_of(
         p.up_from_screen_normal_deg,
         p.swing_deg.unwrap_or(f64::NAN),
@@ -244,7 +263,6 @@ pub fn judge(r: &mut QaReport, lim: &QaLimits) {
     let swing = p
         .swing_deg
         .map_or("unmeasured".into(), |s| format!("{s:.0}°"));
-    let mut reasons: Vec<(Verdict, String)> = Vec::new();
     match p.placement {
         Placement::Pocket | Placement::Swing => reasons.push((
             Verdict::Review,
@@ -262,6 +280,13 @@ pub fn judge(r: &mut QaReport, lim: &QaLimits) {
         )),
         Placement::Chest | Placement::Hand => {}
     }
+    reasons
+}
+
+/// The heading against the GPS course, against an estimator on another sensor, and the gyro
+/// bias when the heading uses the gyro.
+fn heading_reasons(r: &QaReport, lim: &QaLimits) -> Vec<Reason> {
+    let mut reasons = Vec::new();
     if let Some(c) = &r.gps_course {
         let v = if c.rmse_deg > lim.course_reject_deg {
             Some(Verdict::Reject)
@@ -311,6 +336,12 @@ pub fn judge(r: &mut QaReport, lim: &QaLimits) {
             ));
         }
     }
+    reasons
+}
+
+/// Too many turn frames, or flicker.
+fn label_reasons(r: &QaReport, lim: &QaLimits) -> Vec<Reason> {
+    let mut reasons = Vec::new();
     let share = r.labels.turn_frame_share;
     if share > lim.turn_share_review {
         let v = if share > lim.turn_share_reject {
@@ -335,6 +366,12 @@ pub fn judge(r: &mut QaReport, lim: &QaLimits) {
             ),
         ));
     }
+    reasons
+}
+
+/// Too few labelled frames with video, or a measured video–sensor offset.
+fn video_reasons(r: &QaReport, lim: &QaLimits) -> Vec<Reason> {
+    let mut reasons = Vec::new();
     if let Some(c) = r.video_coverage.filter(|c| *c < lim.video_coverage_review) {
         reasons.push((
             Verdict::Review,
@@ -360,11 +397,5 @@ pub fn judge(r: &mut QaReport, lim: &QaLimits) {
             ),
         ));
     }
-    r.verdict = reasons
-        .iter()
-        .map(|(v, _)| *v)
-        .max()
-        .unwrap_or(Verdict::Good);
-    r.reasons = reasons.into_iter().map(|(_, s)| s).collect();
-    r.limits = *lim;
+    reasons
 }
