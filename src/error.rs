@@ -142,7 +142,7 @@ fn fix_suffix(fix: &str) -> String {
 
 /// What is wrong with an input, as values: one variant per kind of problem. Its `Display` is the
 /// sentence the user reads; [`Error::to_json`] gives the fields.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Problem {
     /// `what` is `seen` where `expected` was wanted; `note` (may be empty) says what `seen`
     /// looks like ("which looks like g units").
@@ -183,7 +183,7 @@ pub enum Problem {
     /// Parquet file"); `detail` is its message.
     Unreadable { expected: String, detail: String },
     /// A work dir made from other inputs or parameters than those now given.
-    OutOfDate { why: String },
+    OutOfDate { why: Stale },
     /// Several problems, each at its own place (a file checked whole before refusing).
     Each(Vec<(Location, Problem)>),
 }
@@ -270,7 +270,7 @@ impl Problem {
     }
     /// `problem` (the kind) and the variant's fields, as JSON: every kind but `missing`, `lacks`,
     /// `out_of_date` and `each` has `seen` and `expected`.
-    fn fields(&self) -> serde_json::Map<String, serde_json::Value> {
+    pub fn fields(&self) -> serde_json::Map<String, serde_json::Value> {
         use serde_json::json;
         let v = match self {
             Problem::Value {
@@ -317,7 +317,16 @@ impl Problem {
             Problem::Unreadable { expected, detail } => {
                 json!({"seen": detail, "expected": expected})
             }
-            Problem::OutOfDate { why } => json!({"why": why}),
+            Problem::OutOfDate { why } => {
+                let mut o = json!({"why": why.to_string()});
+                if let (Some(o), serde_json::Value::Object(f)) = (
+                    o.as_object_mut(),
+                    serde_json::to_value(why).unwrap_or_default(),
+                ) {
+                    o.extend(f);
+                }
+                o
+            }
             Problem::Each(all) => {
                 let each: Vec<serde_json::Value> = all
                     .iter()
@@ -505,6 +514,29 @@ impl Error {
         o.insert("fix".into(), fix.into());
         o.into()
     }
+}
+
+/// Why a work dir is not up to date with its session (`aigd ingest`'s freshness check); in
+/// `--json`, `reason` names the variant beside its fields.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, thiserror::Error)]
+#[serde(tag = "reason", rename_all = "snake_case")]
+pub enum Stale {
+    #[error("ingest.json is missing or unreadable")]
+    NoRecord,
+    #[error("it was made with other parameters or another aigd version")]
+    OtherParams,
+    #[error("it was made with --video-start-correction {made_with}, not {now}")]
+    OtherCorrection { made_with: f64, now: f64 },
+    #[error("its inputs were {} and are now {}", recorded.join(", "), now.join(", "))]
+    OtherInputs {
+        recorded: Vec<String>,
+        now: Vec<String>,
+    },
+    /// Outputs missing (a work dir from an older aigd lacks qa.json, for one).
+    #[error("{} missing", missing.join(", "))]
+    Missing { missing: Vec<String> },
+    #[error("its inputs changed after it was made")]
+    InputsChanged,
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,7 +1,7 @@
 //! `aigd ingest` for one session: labels, then one decoding pass over the video, into a work
 //! directory that appears whole or not at all.
 
-use crate::error::{Error, Location, Problem, Result};
+use crate::error::{Error, Location, Problem, Result, Stale};
 use crate::labels::Frame;
 use crate::pipeline::{label_session, LabelOptions, LabelReport};
 use crate::session::{read_meta, read_session, SensorChecks, SessionMeta};
@@ -122,8 +122,9 @@ pub struct IngestReport {
     pub label_seconds: f64,
     pub video_seconds: f64,
     /// Warnings of the labelling, for the command to print (`warning: <id>: …`); none when
-    /// skipped.
-    pub warnings: Vec<String>,
+    /// skipped. In `--json`, `warnings` (the sentences) and `warning_details` (the values).
+    #[serde(flatten, serialize_with = "crate::warning::with_details")]
+    pub warnings: Vec<crate::warning::Warning>,
     /// When another process was writing this session's work dir: what its lock file said
     /// (pid and host). This run waited for it, then found the work dir up to date or rebuilt it.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -167,9 +168,7 @@ pub fn reassess(
     ) {
         return Err(Error::input(
             Location::file(out),
-            Problem::OutOfDate {
-                why: why.to_string(),
-            },
+            Problem::OutOfDate { why },
             "rerun aigd ingest first",
         ));
     }
@@ -195,27 +194,6 @@ pub fn reassess(
 
 fn mtime(p: &Path) -> Option<SystemTime> {
     std::fs::metadata(p).and_then(|m| m.modified()).ok()
-}
-
-/// Why a work dir is not up to date with its session.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum Stale {
-    #[error("{INGEST_FILE} is missing or unreadable")]
-    NoRecord,
-    #[error("it was made with other parameters or another aigd version")]
-    OtherParams,
-    #[error("it was made with --video-start-correction {made_with}, not {now}")]
-    OtherCorrection { made_with: f64, now: f64 },
-    #[error("its inputs were {} and are now {}", recorded.join(", "), now.join(", "))]
-    OtherInputs {
-        recorded: Vec<String>,
-        now: Vec<String>,
-    },
-    /// Outputs missing (a work dir from an older aigd lacks qa.json, for one).
-    #[error("{} missing", missing.join(", "))]
-    Missing { missing: Vec<String> },
-    #[error("its inputs changed after it was made")]
-    InputsChanged,
 }
 
 /// The ingest record of `out` when it holds outputs made from these inputs with these
@@ -438,9 +416,7 @@ fn skip(
         }
         Err(why) => Err(Error::input(
             Location::file(out),
-            Problem::OutOfDate {
-                why: why.to_string(),
-            },
+            Problem::OutOfDate { why },
             "pass --force to rebuild it",
         )),
     }

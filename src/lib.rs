@@ -21,6 +21,7 @@ pub mod sync;
 pub mod synth;
 pub mod time;
 pub mod video;
+pub mod warning;
 pub mod work;
 pub mod write;
 

@@ -7,6 +7,7 @@ use crate::labels::{label_grid, Frame, LabelParams, Labelled};
 use crate::sensors::magnetometer::{self, MagHealth, MagLimits, MagStatus};
 use crate::sensors::{resample, segments, working_rate, world::detect_forward, MAX_GAP_S};
 use crate::session::{Axis, Session};
+use crate::warning::Warning;
 use nalgebra::Vector3;
 use serde::Serialize;
 
@@ -40,8 +41,9 @@ pub struct LabelReport {
     pub heading_source: HeadingMethod,
     /// The magnetometer's verdict and figures.
     pub magnetometer: MagHealth,
-    /// Things the user should know that did not stop labelling.
-    pub warnings: Vec<String>,
+    /// Things the user should know that did not stop labelling (their sentences in files).
+    #[serde(serialize_with = "crate::warning::as_sentences")]
+    pub warnings: Vec<Warning>,
     /// Segments whose hard-iron offset was estimated and removed (fused only).
     pub hard_iron_applied: usize,
     pub ignored_columns: Vec<String>,
@@ -202,15 +204,12 @@ fn add_intent(s: &Session, frames: &mut [Frame], o: &LabelOptions) -> IntentRepo
     if s.meta.environment == crate::session::Environment::Indoor
         && (s.gps.is_some() || s.route.is_some())
     {
-        intent
-            .warnings
-            .push("indoor session: gps.csv and directions.json are ignored".into());
+        intent.warnings.push(Warning::IndoorGpsIgnored);
     }
     if s.gps_repeated_rows > 0 {
-        intent.warnings.push(format!(
-            "gps.csv: {} row(s) repeating the previous row exactly were dropped",
-            s.gps_repeated_rows
-        ));
+        intent.warnings.push(Warning::GpsRepeatedRows {
+            rows: s.gps_repeated_rows,
+        });
     }
     for (f, i) in frames.iter_mut().zip(intents) {
         f.intent = i;
@@ -296,7 +295,7 @@ fn resolve_method(
     s: &Session,
     asked: HeadingMethod,
     mag: &MagHealth,
-) -> Result<(HeadingMethod, Vec<String>)> {
+) -> Result<(HeadingMethod, Vec<Warning>)> {
     let mut warnings = Vec::new();
     if mag.usable() {
         let m = if asked == HeadingMethod::Auto {
@@ -319,10 +318,9 @@ fn resolve_method(
     }
     if asked == HeadingMethod::Auto {
         if mag.status == MagStatus::Unusable {
-            warnings.push(format!(
-                "magnetometer unusable: {}; heading from the gyroscope alone (relative, not north-referenced)",
-                mag.reasons.join("; ")
-            ));
+            warnings.push(Warning::MagnetometerUnusable {
+                reasons: mag.reasons.clone(),
+            });
         }
         return Ok((HeadingMethod::Gyro, warnings));
     }

@@ -81,7 +81,7 @@ fn open_export(c: &ImportCommon, export: &Path) -> anyhow::Result<(Target, Expor
     Ok((t, Export::open(export, limits(c))?))
 }
 
-fn warn(id: &str, warnings: &[String]) {
+fn warn(id: &str, warnings: &[impl std::fmt::Display]) {
     for w in warnings {
         eprintln!("warning: {id}: {w}");
     }
@@ -196,6 +196,7 @@ fn sensorlogger_report(
     let (rate, gaps, span) = span(s);
     let gps_fixes = imp.gps.len();
     if c.json {
+        let (texts, details) = aigd::warning::json_pair(&imp.warnings);
         return super::emit(
             &json!({
                 "session_id": id, "out_dir": c.out_dir, "rows": s.t.len(), "rate_hz": rate,
@@ -205,7 +206,7 @@ fn sensorlogger_report(
                 "gps_written": new.gps_written, "steps": s.steps.is_some(), "magnetometer": s.mag.is_some(),
                 "import": new.meta.import,
                 "orientation": imp.orientation.is_some(), "video": imp.video,
-                "warnings": imp.warnings,
+                "warnings": texts, "warning_details": details,
             })
             .to_string(),
         );
@@ -230,13 +231,11 @@ fn gopro_run(a: &GoproArgs) -> anyhow::Result<()> {
     let imp = gopro::import(&clips, a.start_time)?;
     let s = new::gopro(&imp, &t, &clips);
     let mut warnings = imp.warnings.clone();
-    warnings.extend(new::write_gopro(
-        &s,
-        &o.out_dir,
-        o.force,
-        &clips,
-        &imp.chapters,
-    )?);
+    warnings.extend(
+        new::write_gopro(&s, &o.out_dir, o.force, &clips, &imp.chapters)?
+            .iter()
+            .map(|w| w.to_string()),
+    );
     warn(&t.session_id, &warnings);
     gopro_report(o, &imp, &s, clips.len(), &warnings)
 }

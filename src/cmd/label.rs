@@ -60,10 +60,11 @@ pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
     let opts = a.params.options();
     let (labelled, report) = label_session(&session, &opts)?;
     let id = &session.meta.session_id;
-    let warnings: Vec<&String> = report
+    let warnings: Vec<aigd::warning::Warning> = report
         .warnings
         .iter()
         .chain(&report.intent.warnings)
+        .cloned()
         .collect();
     for w in &warnings {
         eprintln!("warning: {id}: {w}");
@@ -79,11 +80,12 @@ pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
     let c = TurnCounts::of(&labelled.frames);
     let frames = labelled.frames.len();
     if a.json {
+        let (warnings, warning_details) = aigd::warning::json_pair(&warnings);
         let summary = json!({
             "session_id": id, "output": out, "frames": frames, "left": c.left, "right": c.right,
             "front": c.front, "turn_runs": c.runs, "heading_source": report.heading_source,
             "dropped_outside_coverage": labelled.dropped, "params": params, "report": report,
-            "warnings": warnings,
+            "warnings": warnings, "warning_details": warning_details,
         });
         return super::emit(&summary.to_string());
     }

@@ -34,6 +34,8 @@ pub fn run(a: &RelabelArgs) -> anyhow::Result<()> {
 }
 
 type Changes = HashMap<String, Vec<aigd::labels::relabel::Change>>;
+/// A warning of the relabel file: its sentence (file:line: what) and its values.
+type Warned = (String, serde_json::Value);
 
 /// The relabel file's rows checked against the sessions and planned as changes per session,
 /// with its warnings (printed here); any error refuses the whole file.
@@ -41,7 +43,7 @@ fn plan_file(
     a: &RelabelArgs,
     file: &Path,
     sessions: &HashMap<String, aigd::labels::relabel::SessionInfo>,
-) -> anyhow::Result<(Changes, Vec<String>)> {
+) -> anyhow::Result<(Changes, Vec<Warned>)> {
     let text = aigd::session::read::read_text(file, aigd::session::read::MAX_TABLE)?;
     let rows = parse_relabels(&text).map_err(|ps| problems(file, &ps))?;
     let (changes, errors, warnings) = plan(&rows, sessions, a.window, a.allow_drop);
@@ -49,7 +51,11 @@ fn plan_file(
     for w in &warnings {
         let line = format!("{}:{}: {}", file.display(), w.line, w.what);
         eprintln!("warning: {line}");
-        warned.push(line);
+        // The values beside the sentence, as an error's detail has them.
+        let mut detail = w.what.fields();
+        detail.insert("path".into(), file.display().to_string().into());
+        detail.insert("line".into(), w.line.into());
+        warned.push((line, serde_json::Value::Object(detail)));
     }
     if !errors.is_empty() {
         return Err(problems(file, &errors));
@@ -80,10 +86,16 @@ fn apply(
     Ok(json!({ "session_id": id, "frames_changed": r.audit.len(), "rows": rows.len() }))
 }
 
-fn report(a: &RelabelArgs, summary: &[serde_json::Value], warned: &[String]) -> anyhow::Result<()> {
+fn report(a: &RelabelArgs, summary: &[serde_json::Value], warned: &[Warned]) -> anyhow::Result<()> {
     if a.json {
+        let (texts, details): (Vec<&String>, Vec<&serde_json::Value>) =
+            warned.iter().map(|(t, d)| (t, d)).unzip();
         return super::emit(
-            &json!({ "sessions": summary, "dry_run": a.dry_run, "warnings": warned }).to_string(),
+            &json!({
+                "sessions": summary, "dry_run": a.dry_run, "warnings": texts,
+                "warning_details": details,
+            })
+            .to_string(),
         );
     }
     for s in summary {

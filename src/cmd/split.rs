@@ -35,10 +35,11 @@ pub fn run(a: &SplitArgs) -> anyhow::Result<()> {
     }
     let m = &report.manifest;
     if a.json {
+        let (warnings, warning_details) = aigd::warning::json_pair(&report.warnings);
         let summary = serde_json::json!({
             "dataset": a.out_dir, "splits": m.splits, "ratios": m.ratios,
             "dropped": m.dropped, "excluded": m.excluded, "files": m.files.len(),
-            "warnings": report.warnings,
+            "warnings": warnings, "warning_details": warning_details,
         });
         return super::emit(&summary.to_string());
     }

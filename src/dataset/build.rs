@@ -10,6 +10,7 @@ use super::manifest::*;
 use super::mcap_out::{write_session_mcap, GrayFrame, McapCounts};
 use super::*;
 use crate::error::{Error, Location, Problem, Result};
+use crate::warning::Warning;
 use crate::write::atomic::DirWriter;
 use crate::write::parquet::{frames_schema, METADATA_KEY};
 use polars::prelude::*;
@@ -377,7 +378,7 @@ pub struct SplitReport {
     pub manifest: Manifest,
     /// Sessions left out (no video, their verdict) and splits left empty, each led by the
     /// session or environment it concerns.
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
 }
 
 /// Builds the dataset at `out`.
@@ -408,7 +409,7 @@ struct Scan {
     without: Vec<String>,
     excluded: Vec<ExcludedSession>,
     /// A line for each session left out.
-    warnings: Vec<String>,
+    warnings: Vec<Warning>,
 }
 
 /// Scans the work dirs in parallel, then checks them as a whole: each session once, the
@@ -439,17 +440,16 @@ fn scan_all(dirs: &[PathBuf], o: &SplitOptions) -> Result<Scan> {
     sessions.sort_by(|a, b| a.session_id.cmp(&b.session_id));
     let mut without: Vec<String> = without.into_iter().map(|s| s.session_id).collect();
     without.sort();
-    let mut warnings: Vec<String> = without
+    let mut warnings: Vec<Warning> = without
         .iter()
-        .map(|id| format!("{id}: no frames.parquet (no video); left out of the dataset"))
+        .map(|id| Warning::NoFrames {
+            session_id: id.clone(),
+        })
         .collect();
-    warnings.extend(excluded.iter().map(|e| {
-        format!(
-            "{}: verdict {} ({}); left out of the dataset",
-            e.session_id,
-            e.verdict,
-            e.reasons.join("; ")
-        )
+    warnings.extend(excluded.iter().map(|e| Warning::Excluded {
+        session_id: e.session_id.clone(),
+        verdict: e.verdict.to_string(),
+        reasons: e.reasons.clone(),
     }));
     if sessions.is_empty() {
         let (problem, fix) = if excluded.is_empty() {
@@ -468,7 +468,8 @@ fn scan_all(dirs: &[PathBuf], o: &SplitOptions) -> Result<Scan> {
         let problem = if warnings.is_empty() {
             Problem::lacks(problem)
         } else {
-            Problem::lacks(format!("{problem} ({})", warnings.join("; ")))
+            let said: Vec<String> = warnings.iter().map(|w| w.to_string()).collect();
+            Problem::lacks(format!("{problem} ({})", said.join("; ")))
         };
         return Err(Error::input(
             Location::file(dirs.first().map(|p| p.as_path()).unwrap_or(Path::new("."))),
@@ -509,7 +510,7 @@ fn plan(
     key: &dyn Fn(&Scanned) -> String,
     pins: &BTreeMap<String, Split>,
     seed: u64,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<Warning>,
 ) -> (BTreeMap<String, Split>, BTreeMap<String, RatioReport>) {
     let mut split_of: BTreeMap<String, Split> = BTreeMap::new();
     let mut ratios = BTreeMap::new();
@@ -535,10 +536,11 @@ fn plan(
         let share = |c: [u64; 3]| c.map(|x| if n == 0 { 0.0 } else { x as f64 / n as f64 });
         for (count, name) in a.counts.iter().zip(["train", "val", "test"]) {
             if *count == 0 && n > 0 {
-                warnings.push(format!(
-                    "{env}: {name} has no examples ({} groups cannot fill three splits)",
-                    groups.len()
-                ));
+                warnings.push(Warning::EmptySplit {
+                    environment: env.to_string(),
+                    split: name.to_string(),
+                    groups: groups.len(),
+                });
             }
         }
         ratios.insert(

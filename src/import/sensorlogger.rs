@@ -17,6 +17,7 @@ use crate::error::{Error, Expected, Location, Problem, Result};
 use crate::sensors::filter::interp;
 use crate::sensors::magnetometer::{self, MagLimits};
 use crate::session::{csv_error, gps, orientation, Axes, AxesSource, Sensors};
+use crate::warning::Warning;
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::collections::HashMap;
@@ -275,7 +276,7 @@ pub fn decide_signs(
     forced: Option<Signs>,
     evidence: Option<Signs>,
     export: &Path,
-) -> Result<(SignDecision, Option<String>)> {
+) -> Result<(SignDecision, Option<Warning>)> {
     if let Some(s) = forced {
         return Ok((
             SignDecision {
@@ -290,9 +291,11 @@ pub fn decide_signs(
         let (reason, warning) = match evidence {
             Some(e) if e != s => (
                 why.to_string(),
-                Some(format!(
-                    "{why}, but the magnetic dip at the recorded latitude reads like {e:?} signs: Metadata.csv is trusted and the magnetometer is suspect (aigd label checks it and falls back to the gyroscope when it is unusable)"
-                )),
+                Some(Warning::SignsAgainstDip {
+                    metadata: format!("{s:?}"),
+                    dip: format!("{e:?}"),
+                    why: why.to_string(),
+                }),
             ),
             Some(_) => (format!("{why}; the magnetic dip agrees"), None),
             None => (why.to_string(), None),
@@ -398,7 +401,7 @@ pub struct Imported {
     pub orientation: Option<Vec<orientation::Row>>,
     /// `Camera/<epoch ms>.mp4`.
     pub video: Option<Video>,
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
 }
 
 fn read_table(export: &mut Export, name: &str, cols: &[&str]) -> Result<Option<Table>> {
@@ -470,7 +473,12 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
         .filter(|v| !v.is_empty())
         .map(|v| median(v.clone()));
     if m.mag.is_none() {
-        warnings.push("no Magnetometer.csv or MagnetometerUncalibrated.csv: aigd label will use the gyro heading (relative, not north-referenced)".into());
+        warnings.push(Warning::NoMagnetometer {
+            files: vec![
+                "Magnetometer.csv".into(),
+                "MagnetometerUncalibrated.csv".into(),
+            ],
+        });
     }
     let (signs, sign_warning) =
         decide_signs(metadata.as_ref(), forced, dip_of(&m, lat), export_path)?;
@@ -589,7 +597,7 @@ fn align(
     export: &Export,
     st: &Streams,
     export_path: &Path,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<Warning>,
 ) -> Result<Aligned> {
     let mut tables: Vec<(&str, &Table)> = vec![(st.gyr_name, &st.gyr)];
     if let Some((n, t)) = &st.mag {
@@ -655,9 +663,7 @@ fn align(
         for a in acc.iter_mut().chain(gravity.iter_mut()) {
             *a *= 9.80665;
         }
-        warnings.push(format!(
-            "acceleration reads {g_med:.2} at rest: taken as g and converted to m/s²"
-        ));
+        warnings.push(Warning::AccelerationInG { at_rest: g_med });
     }
     Ok(Aligned {
         times,
@@ -716,7 +722,7 @@ fn steps_at(export: &mut Export, times: &[f64]) -> Result<Option<Vec<f64>>> {
 fn gps_rows(
     export: &Export,
     loc: Option<Table>,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<Warning>,
 ) -> Result<(Vec<gps::Row>, usize)> {
     let (mut rows, mut dropped) = (Vec::new(), 0);
     let Some(l) = loc else {
@@ -727,9 +733,18 @@ fn gps_rows(
         .filter(|c| !l.cols.contains_key(*c))
         .collect();
     if !missing.is_empty() {
-        warnings.push(format!(
-            "Location.csv has no {missing:?} column: GPS is not imported (the recording is)"
-        ));
+        warnings.push(Warning::GpsNotImported {
+            file: "Location.csv".into(),
+            expected: ["latitude", "longitude", "horizontalAccuracy"]
+                .map(String::from)
+                .to_vec(),
+            found: {
+                let mut c: Vec<String> = l.cols.keys().cloned().collect();
+                c.sort();
+                c
+            },
+            missing: missing.iter().map(|m| m.to_string()).collect(),
+        });
         return Ok((rows, dropped));
     }
     let lp = export.location("Location.csv");
@@ -784,7 +799,7 @@ fn orientation_rows(export: &mut Export, signs: Signs) -> Result<Option<Vec<orie
 
 /// The camera video, `Camera/<epoch ms>.mp4`: the first one, timed by its timed-metadata track
 /// when it has one, else by its name.
-fn camera_video(export: &mut Export, warnings: &mut Vec<String>) -> Result<Option<Video>> {
+fn camera_video(export: &mut Export, warnings: &mut Vec<Warning>) -> Result<Option<Video>> {
     let mut video = None;
     for n in export.names() {
         let Some(stem) = n
@@ -794,15 +809,11 @@ fn camera_video(export: &mut Export, warnings: &mut Vec<String>) -> Result<Optio
             continue;
         };
         let Some(file_name_time) = stem.parse::<u64>().ok().and_then(crate::time::from_ms) else {
-            warnings.push(format!(
-                "{n}: the name is not <epoch ms>.mp4; the video is left out"
-            ));
+            warnings.push(Warning::VideoNameNotEpoch { file: n.clone() });
             continue;
         };
         if video.is_some() {
-            warnings.push(format!(
-                "{n}: a second camera video; only the first is imported"
-            ));
+            warnings.push(Warning::SecondVideo { file: n.clone() });
             continue;
         }
         let bytes = export.read(&n)?.unwrap_or_default();
@@ -825,11 +836,10 @@ fn camera_video(export: &mut Export, warnings: &mut Vec<String>) -> Result<Optio
                 ));
             }
             Some(_) => {}
-            None => warnings.push(format!(
-                "{n}: no timed-metadata track, so video.start_time is the file name's time {:.3} ({}), which Sensor Logger sets at the session start; the video really starts several hundred ms later (about 0.7 s on slow phones): correct video.start_time by hand if you know the offset",
+            None => warnings.push(Warning::NoTimedMetadata {
+                file: n.clone(),
                 file_name_time,
-                crate::time::rfc3339(file_name_time)
-            )),
+            }),
         }
         video = Some(Video {
             name: n.clone(),

@@ -251,7 +251,7 @@ pub fn write_gopro(
     force: bool,
     clips: &[PathBuf],
     chapters: &[gopro::Chapter],
-) -> Result<Vec<String>> {
+) -> Result<Vec<crate::warning::Warning>> {
     let mut warnings = Vec::new();
     write_session_dir_with(dir, force, &s.meta, &s.files, |tmp| {
         let clip = tmp.join("clip.mp4");
@@ -262,11 +262,11 @@ pub fn write_gopro(
         let offsets = crate::video::remux::concat_video(clips, &clip)?;
         for (c, o) in chapters.iter().zip(&offsets) {
             if (c.offset_s - o).abs() > 0.002 {
-                warnings.push(format!(
-                    "{}: the joined video starts it at {o:.4} s, its telemetry at {:.4} s",
-                    c.path.display(),
-                    c.offset_s
-                ));
+                warnings.push(crate::warning::Warning::ChapterOffset {
+                    file: c.path.display().to_string(),
+                    video_s: *o,
+                    telemetry_s: c.offset_s,
+                });
             }
         }
         Ok(())

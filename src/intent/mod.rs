@@ -11,6 +11,7 @@ pub mod select;
 use crate::session::directions::{upcoming, Route, Step, WalkClass};
 use crate::session::gps::Fix;
 use crate::session::polyline::LatLon;
+use crate::warning::Warning;
 use gps::{clean, position_at, GpsCleaning};
 use select::{select_steps, SelectParams};
 use serde::Serialize;
@@ -37,7 +38,8 @@ pub struct IntentReport {
     pub frames_with_gps: usize,
     pub frames_with_step: usize,
     pub steps: usize,
-    pub warnings: Vec<String>,
+    #[serde(serialize_with = "crate::warning::as_sentences")]
+    pub warnings: Vec<Warning>,
 }
 
 /// Intent columns for frames at `times` (in order) from the session's GPS fixes and route.
@@ -51,8 +53,7 @@ pub fn frame_intents(
     let mut out = vec![FrameIntent::default(); times.len()];
     let Some(fixes) = fixes else {
         if route.is_some() {
-            rep.warnings
-                .push("directions.json without gps.csv: no step can be chosen".into());
+            rep.warnings.push(Warning::RouteWithoutGps);
         }
         return (out, rep);
     };
@@ -71,8 +72,9 @@ pub fn frame_intents(
     if let Some(route) = route {
         rep.steps = route.steps.len();
         for m in &route.unknown_maneuvers {
-            rep.warnings
-                .push(format!("unknown maneuver {m:?} mapped to \"other\""));
+            rep.warnings.push(Warning::UnknownManeuver {
+                maneuver: m.clone(),
+            });
         }
         let sel = select_steps(&route.steps, times, &pos, &SelectParams::default());
         for ((o, s), p) in out.iter_mut().zip(&sel).zip(&pos) {
@@ -86,10 +88,9 @@ pub fn frame_intents(
         }
         rep.frames_with_step = out.iter().filter(|o| o.step_index.is_some()).count();
         if rep.frames_with_gps > 0 && rep.frames_with_step == 0 {
-            rep.warnings.push(format!(
-                "GPS never comes within {} m of the route: intent left null",
-                SelectParams::default().max_distance_m
-            ));
+            rep.warnings.push(Warning::GpsOffRoute {
+                max_distance_m: SelectParams::default().max_distance_m,
+            });
         }
     }
     (out, rep)
