@@ -394,69 +394,46 @@ fn check_files(root: &Path, m: &Manifest, t: &mut Tally) -> crate::Result<()> {
 fn check_frames(root: &Path, split: Split, m: &Manifest, t: &mut Tally) -> FrameKeys {
     let fp = format!("{split}/{FRAMES_FILE}");
     let want = m.splits.get(&split).cloned().unwrap_or_default();
-    let mut frame_keys = FrameKeys::default();
-    let mut per_session: Vec<u64> = Vec::new();
-    let mut fsink = Sink::new();
-    let (mut schema_checked, mut schema_ok, mut columns_ok, mut rows) = (false, true, true, 0);
-    let px = m.params.image_size;
+    let mut pass = FramesPass {
+        fp: &fp,
+        px: m.params.image_size,
+        frame_keys: FrameKeys::default(),
+        per_session: Vec::new(),
+        sink: Sink::new(),
+        rows: 0,
+    };
+    let (mut schema_checked, mut schema_ok, mut columns_ok) = (false, true, true);
     let read = read_row_groups(&root.join(&fp), |df, first| {
         if !schema_checked {
             schema_checked = true;
             let probs = schema_problems(df, &frames_schema());
             schema_ok = probs.is_empty();
             for p in probs {
-                fsink.file(&fp, p);
+                pass.sink.file(&fp, p);
             }
         }
         if !schema_ok {
             return false;
         }
-        rows += df.height() as u64;
-        let sid = df.column("session_id").and_then(|c| c.str().cloned());
-        let fi = df.column("frame_index").and_then(|c| c.u32().cloned());
-        let img = df
-            .column("image")
-            .and_then(|c| c.struct_().cloned())
-            .and_then(|s| s.field_by_name("bytes"));
-        let (Ok(sid), Ok(fi), Ok(img)) = (sid, fi, img) else {
+        pass.rows += df.height() as u64;
+        if !pass.check_rows(df, first) {
             columns_ok = false;
-            return true;
-        };
-        let bytes = img.binary().ok();
-        for i in 0..df.height() {
-            let row = Some(first + i as u64 + 1);
-            let (Some(s), Some(k)) = (sid.get(i), fi.get(i)) else {
-                fsink.push(&fp, row, None, "session_id or frame_index is null".into());
-                continue;
-            };
-            if !frame_keys.insert(s, k) {
-                fsink.push(&fp, row, None, format!("frame {s}/{k} appears twice"));
-            }
-            let n = frame_keys.ids[s] as usize;
-            if per_session.len() <= n {
-                per_session.resize(n + 1, 0);
-            }
-            per_session[n] += 1;
-            let size = bytes.as_ref().and_then(|b| b.get(i)).and_then(png_size);
-            match size {
-                None => fsink.push(&fp, row, None, format!("frame {s}/{k}: image is not a PNG")),
-                Some((w, h)) if px > 0 && (w != px || h != px) => fsink.push(
-                    &fp,
-                    row,
-                    None,
-                    format!("frame {s}/{k}: image is {w}×{h}, expected {px}×{px}"),
-                ),
-                _ => {}
-            }
         }
         true
     });
     match read {
         Err(e) => {
             t.sink.file(&fp, format!("cannot be read as Parquet: {e}"));
-            return FrameKeys::default();
+            FrameKeys::default()
         }
         Ok(()) => {
+            let FramesPass {
+                frame_keys,
+                per_session,
+                mut sink,
+                rows,
+                ..
+            } = pass;
             if schema_ok && columns_ok {
                 for (n, c) in per_session.iter().enumerate() {
                     let id = frame_keys.names[n].clone();
@@ -464,16 +441,85 @@ fn check_frames(root: &Path, split: Split, m: &Manifest, t: &mut Tally) -> Frame
                 }
                 t.checked.frames += rows;
                 if rows != want.frames {
-                    fsink.file(
+                    sink.file(
                         &fp,
                         format!("has {rows} frames; manifest.json says {}", want.frames),
                     );
                 }
             }
-            t.sink.absorb(fsink);
+            t.sink.absorb(sink);
+            frame_keys
         }
     }
-    frame_keys
+}
+
+/// What a pass over one split's frames.parquet has found so far.
+struct FramesPass<'a> {
+    fp: &'a str,
+    /// The image size the manifest records (0: any).
+    px: u32,
+    frame_keys: FrameKeys,
+    /// Frames per session, by the session's number in `frame_keys`.
+    per_session: Vec<u64>,
+    sink: Sink,
+    rows: u64,
+}
+
+impl FramesPass<'_> {
+    /// Checks one row group's keys and images (first row: file row `first + 1`); false when its
+    /// columns cannot be read as their types (then no row is checked).
+    fn check_rows(&mut self, df: &DataFrame, first: u64) -> bool {
+        let fp = self.fp;
+        let sid = df.column("session_id").and_then(|c| c.str().cloned());
+        let fi = df.column("frame_index").and_then(|c| c.u32().cloned());
+        let img = df
+            .column("image")
+            .and_then(|c| c.struct_().cloned())
+            .and_then(|s| s.field_by_name("bytes"));
+        let (Ok(sid), Ok(fi), Ok(img)) = (sid, fi, img) else {
+            return false;
+        };
+        let bytes = img.binary().ok();
+        for i in 0..df.height() {
+            let row = Some(first + i as u64 + 1);
+            let (Some(s), Some(k)) = (sid.get(i), fi.get(i)) else {
+                let problem = "session_id or frame_index is null".into();
+                self.sink.push(fp, row, None, problem);
+                continue;
+            };
+            if !self.frame_keys.insert(s, k) {
+                let problem = format!("frame {s}/{k} appears twice");
+                self.sink.push(fp, row, None, problem);
+            }
+            self.count(s);
+            let size = bytes.as_ref().and_then(|b| b.get(i)).and_then(png_size);
+            if let Some(problem) = self.image_problem(s, k, size) {
+                self.sink.push(fp, row, None, problem);
+            }
+        }
+        true
+    }
+
+    /// Counts one frame of session `s` (already in `frame_keys`).
+    fn count(&mut self, s: &str) {
+        let n = self.frame_keys.ids[s] as usize;
+        if self.per_session.len() <= n {
+            self.per_session.resize(n + 1, 0);
+        }
+        self.per_session[n] += 1;
+    }
+
+    /// What is wrong with frame `s`/`k`'s image, given its PNG size if it is a PNG.
+    fn image_problem(&self, s: &str, k: u32, size: Option<(u32, u32)>) -> Option<String> {
+        let px = self.px;
+        match size {
+            None => Some(format!("frame {s}/{k}: image is not a PNG")),
+            Some((w, h)) if px > 0 && (w != px || h != px) => Some(format!(
+                "frame {s}/{k}: image is {w}×{h}, expected {px}×{px}"
+            )),
+            _ => None,
+        }
+    }
 }
 
 /// One split's examples.parquet, against its frames and the manifest. What the pass finds is
@@ -684,196 +730,276 @@ fn check_examples(
     seen: &mut Seen,
     sink: &mut Sink,
 ) -> bool {
-    let SplitRefs {
-        ep,
-        split,
-        m,
-        frame_keys,
-        session_split,
-        scene_splits,
-    } = *refs;
-    let s = |n: &str| df.column(n).ok().and_then(|c| c.str().ok().cloned());
-    let b = |n: &str| df.column(n).ok().and_then(|c| c.bool().ok().cloned());
-    let (Some(sid), Some(scene), Some(env), Some(src)) = (
-        s("session_id"),
-        s("scene"),
-        s("environment"),
-        s("label_source"),
-    ) else {
+    let Some(cols) = ExampleColumns::read(df) else {
         return false;
     };
-    let (Some(l), Some(r), Some(f)) = (b("left"), b("right"), b("front")) else {
-        return false;
-    };
-    let Ok(fi) = df.column("frame_index").and_then(|c| c.u32().cloned()) else {
-        return false;
-    };
-    let Ok(ctx) = df.column("context").and_then(|c| c.list().cloned()) else {
-        return false;
-    };
-    let intent = df.column("intent").ok().map(|c| c.is_null());
-    let cint = df
-        .column("context_intent")
-        .and_then(|c| c.list().cloned())
-        .ok();
-    let gps = df.column("gps_lat").ok().map(|c| c.is_null());
     for i in 0..df.height() {
         let row = Some(first + i as u64 + 1);
-        let (Some(id), Some(sc), Some(en), Some(k)) =
-            (sid.get(i), scene.get(i), env.get(i), fi.get(i))
-        else {
+        let (Some(id), Some(sc), Some(en), Some(k)) = (
+            cols.sid.get(i),
+            cols.scene.get(i),
+            cols.env.get(i),
+            cols.fi.get(i),
+        ) else {
             sink.push(
-                ep,
+                refs.ep,
                 row,
                 None,
                 "session_id, scene, environment or frame_index is null".into(),
             );
             continue;
         };
-        entry(&mut seen.scene, sc).insert(split);
-        entry(&mut seen.session, id).insert(split);
-        let here = entry(&mut totals.sessions_here, en);
-        if !here.contains(id) {
-            here.insert(id.to_string());
+        let r = ExampleRow {
+            refs,
+            cols: &cols,
+            i,
+            row,
+            id,
+            sc,
+            en,
+            k,
+        };
+        r.note_membership(totals, seen);
+        r.check_assignment(sink);
+        r.check_frame(totals, sink);
+        r.check_context(totals, sink);
+        r.check_intent(sink);
+        let labels = r.check_labels(sink);
+        r.count(labels, totals, seen);
+    }
+    true
+}
+
+/// One row group's example columns, read as their types.
+struct ExampleColumns {
+    sid: StringChunked,
+    scene: StringChunked,
+    env: StringChunked,
+    src: StringChunked,
+    left: BooleanChunked,
+    right: BooleanChunked,
+    front: BooleanChunked,
+    fi: UInt32Chunked,
+    ctx: ListChunked,
+    /// Per row, whether `intent` is null (None when the column is absent).
+    intent_null: Option<BooleanChunked>,
+    cint: Option<ListChunked>,
+    /// Per row, whether `gps_lat` is null (None when the column is absent).
+    gps_null: Option<BooleanChunked>,
+}
+
+impl ExampleColumns {
+    /// The columns, or None when one the checks need cannot be read as its type.
+    fn read(df: &DataFrame) -> Option<Self> {
+        let s = |n: &str| df.column(n).ok().and_then(|c| c.str().ok().cloned());
+        let b = |n: &str| df.column(n).ok().and_then(|c| c.bool().ok().cloned());
+        let (Some(sid), Some(scene), Some(env), Some(src)) = (
+            s("session_id"),
+            s("scene"),
+            s("environment"),
+            s("label_source"),
+        ) else {
+            return None;
+        };
+        let (Some(left), Some(right), Some(front)) = (b("left"), b("right"), b("front")) else {
+            return None;
+        };
+        let fi = df
+            .column("frame_index")
+            .and_then(|c| c.u32().cloned())
+            .ok()?;
+        let ctx = df.column("context").and_then(|c| c.list().cloned()).ok()?;
+        Some(ExampleColumns {
+            sid,
+            scene,
+            env,
+            src,
+            left,
+            right,
+            front,
+            fi,
+            ctx,
+            intent_null: df.column("intent").ok().map(|c| c.is_null()),
+            cint: df
+                .column("context_intent")
+                .and_then(|c| c.list().cloned())
+                .ok(),
+            gps_null: df.column("gps_lat").ok().map(|c| c.is_null()),
+        })
+    }
+}
+
+/// One example row whose keys are all set, with what it is checked against.
+struct ExampleRow<'a> {
+    refs: &'a SplitRefs<'a>,
+    cols: &'a ExampleColumns,
+    /// The row's index in its row group.
+    i: usize,
+    /// The row's 1-based number in the file.
+    row: Option<u64>,
+    id: &'a str,
+    sc: &'a str,
+    en: &'a str,
+    k: u32,
+}
+
+impl ExampleRow<'_> {
+    /// Reports `problem` at this row and its scene.
+    fn push(&self, sink: &mut Sink, problem: String) {
+        sink.push(self.refs.ep, self.row, Some(self.sc), problem);
+    }
+
+    /// Records the row's scene, session, and session per environment as seen in this split.
+    fn note_membership(&self, totals: &mut ExampleTotals, seen: &mut Seen) {
+        let split = self.refs.split;
+        entry(&mut seen.scene, self.sc).insert(split);
+        entry(&mut seen.session, self.id).insert(split);
+        let here = entry(&mut totals.sessions_here, self.en);
+        if !here.contains(self.id) {
+            here.insert(self.id.to_string());
         }
-        match session_split.get(id) {
-            None => sink.push(
-                ep,
-                row,
-                Some(sc),
-                format!("session {id:?} is not in {MANIFEST_FILE}"),
-            ),
-            Some(&s) if s != split => sink.push(
-                ep,
-                row,
-                Some(sc),
+    }
+
+    /// The manifest puts the row's session and scene in this split.
+    fn check_assignment(&self, sink: &mut Sink) {
+        let (id, sc, split) = (self.id, self.sc, self.refs.split);
+        match self.refs.session_split.get(id) {
+            None => self.push(sink, format!("session {id:?} is not in {MANIFEST_FILE}")),
+            Some(&s) if s != split => self.push(
+                sink,
                 format!("session {id:?} belongs to {s} in {MANIFEST_FILE}"),
             ),
             _ => {}
         }
-        match scene_splits.get(sc) {
-            None => sink.push(
-                ep,
-                row,
-                Some(sc),
-                format!("scene {sc:?} is not in {MANIFEST_FILE}"),
-            ),
-            Some(v) if !v.contains(&split) => sink.push(
-                ep,
-                row,
-                Some(sc),
+        match self.refs.scene_splits.get(sc) {
+            None => self.push(sink, format!("scene {sc:?} is not in {MANIFEST_FILE}")),
+            Some(v) if !v.contains(&split) => self.push(
+                sink,
                 format!("scene {sc:?} is not assigned to {split} in {MANIFEST_FILE}"),
             ),
             _ => {}
         }
+    }
+
+    /// The row's frame is in the split's frames; marks it used.
+    fn check_frame(&self, totals: &mut ExampleTotals, sink: &mut Sink) {
+        let (id, k, split) = (self.id, self.k, self.refs.split);
         totals.used_any = true;
-        if !frame_keys.contains(id, k) {
-            sink.push(
-                ep,
-                row,
-                Some(sc),
+        if !self.refs.frame_keys.contains(id, k) {
+            self.push(
+                sink,
                 format!("frame {id}/{k} is not in {split}/{FRAMES_FILE}"),
             );
-        } else if let Some(x) = frame_keys.key(id, k) {
+        } else if let Some(x) = self.refs.frame_keys.key(id, k) {
             totals.used.insert(x);
         }
-        match ctx.get_as_series(i) {
-            None => sink.push(ep, row, Some(sc), "context is null".into()),
-            Some(c) => {
-                let c: Vec<Option<u32>> = c.u32().map(|c| c.iter().collect()).unwrap_or_default();
-                if c.len() != m.params.context_frames {
-                    sink.push(
-                        ep,
-                        row,
-                        Some(sc),
-                        format!(
-                            "context has {} frames, expected {}",
-                            c.len(),
-                            m.params.context_frames
-                        ),
-                    );
-                }
-                for (j, x) in c.iter().enumerate() {
-                    match x {
-                        None => sink.push(ep, row, Some(sc), format!("context[{j}] is null")),
-                        Some(x) => {
-                            let earlier = if m.params.pad { *x <= k } else { *x < k };
-                            if !earlier {
-                                sink.push(
-                                    ep,
-                                    row,
-                                    Some(sc),
-                                    format!("context[{j}] = {x} is not before frame {k}"),
-                                );
-                            }
-                            if !frame_keys.contains(id, *x) {
-                                sink.push(
-                                    ep,
-                                    row,
-                                    Some(sc),
-                                    format!(
-                                        "context frame {id}/{x} is not in {split}/{FRAMES_FILE}"
-                                    ),
-                                );
-                            } else if let Some(x) = frame_keys.key(id, *x) {
-                                totals.used.insert(x);
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        let has_intent = intent.as_ref().is_some_and(|n| n.get(i) == Some(false));
-        if en == "indoor" && has_intent {
-            sink.push(
-                ep,
-                row,
-                Some(sc),
-                "an indoor example has an intent vector".into(),
+    }
+
+    /// The context has the manifest's length and every entry is set and passes the frame check.
+    fn check_context(&self, totals: &mut ExampleTotals, sink: &mut Sink) {
+        let params = &self.refs.m.params;
+        let Some(c) = self.cols.ctx.get_as_series(self.i) else {
+            return self.push(sink, "context is null".into());
+        };
+        let c: Vec<Option<u32>> = c.u32().map(|c| c.iter().collect()).unwrap_or_default();
+        if c.len() != params.context_frames {
+            self.push(
+                sink,
+                format!(
+                    "context has {} frames, expected {}",
+                    c.len(),
+                    params.context_frames
+                ),
             );
         }
-        if let Some(ci) = &cint {
-            if let Some(v) = ci.get_as_series(i) {
-                if en == "indoor" {
-                    sink.push(
-                        ep,
-                        row,
-                        Some(sc),
-                        "an indoor example has context_intent".into(),
-                    );
-                } else if v.len() != m.params.context_frames {
-                    sink.push(
-                        ep,
-                        row,
-                        Some(sc),
-                        format!(
-                            "context_intent has {} entries, expected {}",
-                            v.len(),
-                            m.params.context_frames
-                        ),
-                    );
-                }
+        for (j, x) in c.iter().enumerate() {
+            match x {
+                None => self.push(sink, format!("context[{j}] is null")),
+                Some(x) => self.check_context_frame(j, *x, totals, sink),
             }
         }
-        let (li, ri, fr) = (
-            l.get(i) == Some(true),
-            r.get(i) == Some(true),
-            f.get(i) == Some(true),
-        );
-        if !(li || ri || fr) {
-            sink.push(ep, row, Some(sc), "no label is set".into());
+    }
+
+    /// Context entry `j` (frame `x`) is before the row's frame and in the split's frames (used).
+    fn check_context_frame(&self, j: usize, x: u32, totals: &mut ExampleTotals, sink: &mut Sink) {
+        let (id, k, split) = (self.id, self.k, self.refs.split);
+        let earlier = if self.refs.m.params.pad {
+            x <= k
+        } else {
+            x < k
+        };
+        if !earlier {
+            self.push(sink, format!("context[{j}] = {x} is not before frame {k}"));
         }
-        let c = entry(&mut totals.counts, en);
+        if !self.refs.frame_keys.contains(id, x) {
+            self.push(
+                sink,
+                format!("context frame {id}/{x} is not in {split}/{FRAMES_FILE}"),
+            );
+        } else if let Some(x) = self.refs.frame_keys.key(id, x) {
+            totals.used.insert(x);
+        }
+    }
+
+    /// Whether the row has an intent vector.
+    fn has_intent(&self) -> bool {
+        let intent = self.cols.intent_null.as_ref();
+        intent.is_some_and(|n| n.get(self.i) == Some(false))
+    }
+
+    /// Indoor rows have no intent or context_intent; outdoor context_intent is context-long.
+    fn check_intent(&self, sink: &mut Sink) {
+        if self.en == "indoor" && self.has_intent() {
+            self.push(sink, "an indoor example has an intent vector".into());
+        }
+        let Some(ci) = &self.cols.cint else {
+            return;
+        };
+        let Some(v) = ci.get_as_series(self.i) else {
+            return;
+        };
+        let want = self.refs.m.params.context_frames;
+        if self.en == "indoor" {
+            self.push(sink, "an indoor example has context_intent".into());
+        } else if v.len() != want {
+            self.push(
+                sink,
+                format!("context_intent has {} entries, expected {want}", v.len()),
+            );
+        }
+    }
+
+    /// The row's left, right and front labels; at least one is set.
+    fn check_labels(&self, sink: &mut Sink) -> (bool, bool, bool) {
+        let set = |c: &BooleanChunked| c.get(self.i) == Some(true);
+        let labels = (
+            set(&self.cols.left),
+            set(&self.cols.right),
+            set(&self.cols.front),
+        );
+        if !(labels.0 || labels.1 || labels.2) {
+            self.push(sink, "no label is set".into());
+        }
+        labels
+    }
+
+    /// Adds the row to its environment's counts and its session's tally.
+    fn count(&self, (li, ri, fr): (bool, bool, bool), totals: &mut ExampleTotals, seen: &mut Seen) {
+        let split = self.refs.split;
+        let c = entry(&mut totals.counts, self.en);
         c.examples += 1;
         c.classes.add(li, ri, fr);
-        c.relabeled += (src.get(i) == Some("relabel")) as u64;
-        let t = seen.tallies.entry((split, id.to_string())).or_default();
+        c.relabeled += (self.cols.src.get(self.i) == Some("relabel")) as u64;
+        let t = seen
+            .tallies
+            .entry((split, self.id.to_string()))
+            .or_default();
         t.examples += 1;
-        t.intent += has_intent as u64;
-        t.gps += gps.as_ref().is_some_and(|n| n.get(i) == Some(false)) as u64;
-        entry(&mut seen.env_counts, en)[split.index()] += 1;
+        t.intent += self.has_intent() as u64;
+        let gps = self.cols.gps_null.as_ref();
+        t.gps += gps.is_some_and(|n| n.get(self.i) == Some(false)) as u64;
+        entry(&mut seen.env_counts, self.en)[split.index()] += 1;
     }
-    true
 }
 
 /// A split's example totals against the manifest's summary of it.
@@ -974,6 +1100,8 @@ fn mcap_integrity(buf: &[u8]) -> mcap::McapResult<()> {
     Ok(())
 }
 
+/// One session's MCAP file: readable and intact, its camera images mono8, its message counts
+/// per topic those of the split's Parquet, and a metadata record naming the session.
 fn check_mcap(
     root: &Path,
     rel: &str,
@@ -995,84 +1123,135 @@ fn check_mcap(
         Err(e) => return sink.file(rel, format!("cannot be read: {e}")),
     };
     checked.mcap_files += 1;
-    if buf.len() < 8 + 8 + 37 || &buf[..8] != mcap::MAGIC || &buf[buf.len() - 8..] != mcap::MAGIC {
-        return sink.file(rel, "is not an MCAP file (magic bytes missing)".into());
-    }
-    if let Err(e) = mcap_integrity(&buf) {
-        return sink.file(rel, format!("cannot be read: {e}"));
-    }
-    let stream = match mcap::MessageStream::new_with_options(
-        &buf,
-        mcap::read::Options::ValidateChunkCrcs.into(),
-    ) {
+    let stream = match open_mcap(&buf) {
         Ok(s) => s,
-        Err(e) => return sink.file(rel, format!("cannot be read: {e}")),
+        Err(problem) => return sink.file(rel, problem),
     };
-    let mut n: BTreeMap<String, u64> = BTreeMap::new();
-    let mut bad_images = 0u64;
+    let counts = match count_mcap_messages(stream, checked) {
+        Ok(c) => c,
+        Err(e) => return sink.file(rel, format!("unreadable: {e}")),
+    };
+    let here = McapSession {
+        rel,
+        session,
+        split,
+    };
+    here.check_counts(&counts, t, sink);
+    here.check_metadata(&buf, sink);
+}
+
+/// A message stream over `buf` once magic bytes and integrity are checked, or the problem.
+fn open_mcap(buf: &[u8]) -> std::result::Result<mcap::MessageStream<'_>, String> {
+    if buf.len() < 8 + 8 + 37 || &buf[..8] != mcap::MAGIC || &buf[buf.len() - 8..] != mcap::MAGIC {
+        return Err("is not an MCAP file (magic bytes missing)".into());
+    }
+    if let Err(e) = mcap_integrity(buf) {
+        return Err(format!("cannot be read: {e}"));
+    }
+    mcap::MessageStream::new_with_options(buf, mcap::read::Options::ValidateChunkCrcs.into())
+        .map_err(|e| format!("cannot be read: {e}"))
+}
+
+/// What an MCAP file's messages hold.
+struct McapCounts {
+    per_topic: BTreeMap<String, u64>,
+    /// Camera messages that are not mono8 RawImages.
+    bad_images: u64,
+}
+
+/// Messages per topic and bad camera images (each also counted in `checked`), or a read error.
+fn count_mcap_messages(
+    stream: mcap::MessageStream<'_>,
+    checked: &mut Checked,
+) -> mcap::McapResult<McapCounts> {
+    let mut c = McapCounts {
+        per_topic: BTreeMap::new(),
+        bad_images: 0,
+    };
     for msg in stream {
-        match msg {
-            Err(e) => {
-                sink.file(rel, format!("unreadable: {e}"));
-                return;
-            }
-            Ok(msg) => {
-                *n.entry(msg.channel.topic.clone()).or_default() += 1;
-                checked.mcap_messages += 1;
-                if msg.channel.topic == TOPIC_CAMERA {
-                    let ok = RawImage::decode(&msg.data[..]).is_ok_and(|im| {
-                        im.encoding == "mono8"
-                            && im.data.len() as u64 == im.step as u64 * im.height as u64
-                    });
-                    bad_images += !ok as u64;
-                }
-            }
+        let msg = msg?;
+        *c.per_topic.entry(msg.channel.topic.clone()).or_default() += 1;
+        checked.mcap_messages += 1;
+        if msg.channel.topic == TOPIC_CAMERA {
+            let ok = RawImage::decode(&msg.data[..]).is_ok_and(|im| {
+                im.encoding == "mono8" && im.data.len() as u64 == im.step as u64 * im.height as u64
+            });
+            c.bad_images += !ok as u64;
         }
     }
-    if bad_images > 0 {
-        sink.file(
+    Ok(c)
+}
+
+/// The MCAP file of one session, as its problems name it.
+struct McapSession<'a> {
+    rel: &'a str,
+    session: &'a str,
+    split: Split,
+}
+
+impl McapSession<'_> {
+    /// The camera images are mono8 and each topic's message count is the Parquet's (`t`).
+    fn check_counts(&self, counts: &McapCounts, t: SessionTally, sink: &mut Sink) {
+        let McapSession {
             rel,
-            format!("{bad_images} {TOPIC_CAMERA} messages are not mono8 RawImages"),
-        );
-    }
-    for (topic, want) in [
-        (TOPIC_CAMERA, t.frames),
-        (TOPIC_LABELS, t.examples),
-        (TOPIC_INTENT, t.intent),
-        (TOPIC_GPS, t.gps),
-    ] {
-        let have = n.get(topic).copied().unwrap_or(0);
-        if have != want {
+            session,
+            split,
+        } = *self;
+        let bad_images = counts.bad_images;
+        if bad_images > 0 {
             sink.file(
                 rel,
-                format!(
-                    "{topic} has {have} messages; {split} Parquet has {want} for session {session}"
-                ),
+                format!("{bad_images} {TOPIC_CAMERA} messages are not mono8 RawImages"),
             );
         }
-    }
-    // The session metadata record names this session.
-    match mcap::Summary::read(&buf) {
-        Ok(Some(sum)) => {
-            let named = sum
-                .metadata_indexes
-                .iter()
-                .filter(|i| i.name == "session")
-                .any(|i| {
-                    mcap::read::metadata(&buf, i).is_ok_and(|md| {
-                        md.metadata.get("session_id").map(String::as_str) == Some(session)
-                            && md.metadata.get("split").map(String::as_str) == Some(split.name())
-                    })
-                });
-            if !named {
+        for (topic, want) in [
+            (TOPIC_CAMERA, t.frames),
+            (TOPIC_LABELS, t.examples),
+            (TOPIC_INTENT, t.intent),
+            (TOPIC_GPS, t.gps),
+        ] {
+            let have = counts.per_topic.get(topic).copied().unwrap_or(0);
+            if have != want {
                 sink.file(
                     rel,
-                    format!("no session metadata record for {session} in {split}"),
+                    format!(
+                        "{topic} has {have} messages; {split} Parquet has {want} for session {session}"
+                    ),
                 );
             }
         }
-        Ok(None) => sink.file(rel, "has no summary section".into()),
-        Err(e) => sink.file(rel, format!("summary unreadable: {e}")),
+    }
+
+    /// The session metadata record names this session and split.
+    fn check_metadata(&self, buf: &[u8], sink: &mut Sink) {
+        let McapSession {
+            rel,
+            session,
+            split,
+        } = *self;
+        match mcap::Summary::read(buf) {
+            Ok(Some(sum)) => {
+                let named = sum
+                    .metadata_indexes
+                    .iter()
+                    .filter(|i| i.name == "session")
+                    .any(|i| {
+                        mcap::read::metadata(buf, i).is_ok_and(|md| {
+                            md.metadata.get("session_id").map(String::as_str) == Some(session)
+                                && md.metadata.get("split").map(String::as_str)
+                                    == Some(split.name())
+                        })
+                    });
+                if !named {
+                    sink.file(
+                        rel,
+                        format!("no session metadata record for {session} in {split}"),
+                    );
+                }
+            }
+            Ok(None) => sink.file(rel, "has no summary section".into()),
+            Err(e) => sink.file(rel, format!("summary unreadable: {e}")),
+        }
     }
 }
 
