@@ -128,78 +128,267 @@ pub fn plan(
     max_offset_s: f64,
     want: impl Fn(u32) -> bool,
 ) -> Result<Plan, NoPlan> {
+    let st = Stream::new(packets, codec)?;
+    let order = st.presentation_order()?;
     let n = packets.len();
-    if n == 0 {
-        return Err(NoPlan::NoPackets);
+    let mut display = vec![None; n];
+    for (d, &i) in order.iter().enumerate() {
+        display[i] = Some(d);
     }
-    let pts = packets
-        .iter()
-        .enumerate()
-        .map(|(i, p)| p.pts.ok_or(NoPlan::NoPresentationTime { packet: i }))
-        .collect::<Result<Vec<i64>, NoPlan>>()?;
-    let hevc = |i: usize| match packets[i].unit {
-        Unit::Hevc(u) if codec == Codec::Hevc => Some(u),
-        _ => None,
-    };
-    let max_tid = (0..n).filter_map(|i| hevc(i).map(|u| u.temporal_id)).max();
-    let entry = |i: usize| {
+    // The grid's frames, by the rule a full decode applies as frames stream by.
+    let t = |d: usize| st.pts[order[d]] as f64 * tb_s;
+    let grid = sample_grid(t, order.len(), Sampler::new(fps, max_offset_s), want);
+    let mut needed = vec![false; n];
+    for &(_, d) in &grid.picks {
+        needed[order[d]] = true;
+    }
+    let stops = st.segment_stops(&needed);
+    let (send, mut runs) = st.runs(&needed, &stops);
+    fill_run_frames(&mut runs, &send, &display);
+    st.mark_clean_cuts(&mut runs);
+    Ok(Plan {
+        send,
+        runs,
+        frames: order.iter().map(|&i| st.pts[i]).collect(),
+        picks: grid.picks,
+        grid_with_frame: grid.with,
+        grid_without_frame: grid.missing,
+    })
+}
+
+/// The packets of a stream with what the planner reads of them: presentation times, picture
+/// kinds and the segments their entry points start.
+struct Stream<'a> {
+    packets: &'a [Packet],
+    codec: Codec,
+    /// Per packet, its presentation time.
+    pts: Vec<i64>,
+    /// The highest HEVC TemporalId (None unless the codec is HEVC).
+    max_tid: Option<u8>,
+    /// The first packet of each segment.
+    starts: Vec<usize>,
+    /// Per packet, its segment (index into `starts`).
+    seg: Vec<usize>,
+}
+
+impl<'a> Stream<'a> {
+    /// The packets with their times and segments; Err when there are none or a time is missing.
+    fn new(packets: &'a [Packet], codec: Codec) -> Result<Self, NoPlan> {
+        let n = packets.len();
+        if n == 0 {
+            return Err(NoPlan::NoPackets);
+        }
+        let pts = packets
+            .iter()
+            .enumerate()
+            .map(|(i, p)| p.pts.ok_or(NoPlan::NoPresentationTime { packet: i }))
+            .collect::<Result<Vec<i64>, NoPlan>>()?;
+        let mut st = Stream {
+            packets,
+            codec,
+            pts,
+            max_tid: None,
+            starts: Vec::new(),
+            seg: vec![0usize; n],
+        };
+        st.max_tid = (0..n)
+            .filter_map(|i| st.hevc(i).map(|u| u.temporal_id))
+            .max();
+        st.starts = (0..n).filter(|&i| st.entry(i)).collect();
+        for s in 0..st.starts.len() {
+            let range = st.starts[s]..st.end(s);
+            st.seg[range].fill(s);
+        }
+        Ok(st)
+    }
+
+    /// The number of packets.
+    fn len(&self) -> usize {
+        self.packets.len()
+    }
+
+    /// Packet `i`'s HEVC unit, when the stream is HEVC.
+    fn hevc(&self, i: usize) -> Option<HevcUnit> {
+        match self.packets[i].unit {
+            Unit::Hevc(u) if self.codec == Codec::Hevc => Some(u),
+            _ => None,
+        }
+    }
+
+    /// Packet `i` is an entry point (see the module documentation), or packet 0.
+    fn entry(&self, i: usize) -> bool {
+        let p = &self.packets[i];
         i == 0
-            || packets[i].key
-                && match (codec, packets[i].unit) {
+            || p.key
+                && match (self.codec, p.unit) {
                     (Codec::H264, Unit::H264(u)) => u.idr,
                     (Codec::Hevc, Unit::Hevc(u)) => u.irap(),
                     (Codec::Mpeg, _) => true,
                     _ => false,
                 }
-    };
-    let droppable = |i: usize| match packets[i].unit {
-        Unit::H264(u) if codec == Codec::H264 => !u.reference && !u.side_effects,
-        Unit::Hevc(u) if codec == Codec::Hevc => {
-            u.sub_layer_non_reference() && Some(u.temporal_id) == max_tid && !u.side_effects
+    }
+
+    /// Packet `i` is a non-reference picture and nothing else, so no other picture needs it.
+    fn droppable(&self, i: usize) -> bool {
+        match self.packets[i].unit {
+            Unit::H264(u) if self.codec == Codec::H264 => !u.reference && !u.side_effects,
+            Unit::Hevc(u) if self.codec == Codec::Hevc => {
+                u.sub_layer_non_reference()
+                    && Some(u.temporal_id) == self.max_tid
+                    && !u.side_effects
+            }
+            _ => false,
         }
-        _ => false,
-    };
-    let rasl = |i: usize| hevc(i).is_some_and(|u| u.rasl());
-    let radl = |i: usize| hevc(i).is_some_and(|u| u.radl());
-
-    let starts: Vec<usize> = (0..n).filter(|&i| entry(i)).collect();
-    let end = |s: usize| starts.get(s + 1).copied().unwrap_or(n);
-    let mut seg = vec![0usize; n];
-    for s in 0..starts.len() {
-        seg[starts[s]..end(s)].fill(s);
-    }
-    // The RASL pictures of the first segment (decoding starts there) and of a BLA are never
-    // output, by a full decode either.
-    let never_output =
-        |i: usize| rasl(i) && (seg[i] == 0 || hevc(starts[seg[i]]).is_some_and(|u| u.bla()));
-
-    // The frames of a full decode, in presentation order.
-    let mut order: Vec<usize> = (0..n)
-        .filter(|&i| !packets[i].discard && !never_output(i))
-        .collect();
-    order.sort_by_key(|&i| pts[i]);
-    if let Some(w) = order.windows(2).find(|w| pts[w[0]] == pts[w[1]]) {
-        return Err(NoPlan::SharedPresentationTime {
-            a: w[0],
-            b: w[1],
-            pts: pts[w[0]],
-        });
-    }
-    if order.is_empty() {
-        return Err(NoPlan::NoFrame);
-    }
-    let mut display = vec![None; n];
-    for (d, &i) in order.iter().enumerate() {
-        display[i] = Some(d);
     }
 
-    // The grid's frames, by the rule a full decode applies as frames stream by.
-    let mut sampler = Sampler::new(fps, max_offset_s);
+    /// Packet `i` is an HEVC RASL picture.
+    fn rasl(&self, i: usize) -> bool {
+        self.hevc(i).is_some_and(|u| u.rasl())
+    }
+
+    /// Packet `i` is an HEVC RADL picture.
+    fn radl(&self, i: usize) -> bool {
+        self.hevc(i).is_some_and(|u| u.radl())
+    }
+
+    /// Packet `i` is an H.264 IDR or an HEVC IDR (IDR_W_RADL, IDR_N_LP), which can cut cleanly.
+    fn idr(&self, i: usize) -> bool {
+        match self.packets[i].unit {
+            Unit::H264(u) if self.codec == Codec::H264 => u.idr,
+            Unit::Hevc(u) if self.codec == Codec::Hevc => matches!(u.nal_type, 19 | 20),
+            _ => false,
+        }
+    }
+
+    /// One past the last packet of segment `s`.
+    fn end(&self, s: usize) -> usize {
+        self.starts.get(s + 1).copied().unwrap_or(self.len())
+    }
+
+    /// Packet `i` is a RASL of the first segment or of a BLA, which a full decode never outputs.
+    fn never_output(&self, i: usize) -> bool {
+        self.rasl(i)
+            && (self.seg[i] == 0 || self.hevc(self.starts[self.seg[i]]).is_some_and(|u| u.bla()))
+    }
+
+    /// The packets a full decode outputs, in presentation order; Err if none or two share a pts.
+    fn presentation_order(&self) -> Result<Vec<usize>, NoPlan> {
+        let pts = &self.pts;
+        let mut order: Vec<usize> = (0..self.len())
+            .filter(|&i| !self.packets[i].discard && !self.never_output(i))
+            .collect();
+        order.sort_by_key(|&i| pts[i]);
+        if let Some(w) = order.windows(2).find(|w| pts[w[0]] == pts[w[1]]) {
+            return Err(NoPlan::SharedPresentationTime {
+                a: w[0],
+                b: w[1],
+                pts: pts[w[0]],
+            });
+        }
+        if order.is_empty() {
+            return Err(NoPlan::NoFrame);
+        }
+        Ok(order)
+    }
+
+    /// Where each segment's decoding stops; one that continues the one before makes it go to its
+    /// end (hence last segment first).
+    fn segment_stops(&self, needed: &[bool]) -> Stops {
+        let (pts, starts) = (&self.pts, &self.starts);
+        let mut to_end = vec![false; starts.len()];
+        let mut stop: Vec<Option<usize>> = vec![None; starts.len()];
+        let mut continues = vec![false; starts.len()];
+        for s in (0..starts.len()).rev() {
+            let last_needed = (starts[s]..self.end(s)).rev().find(|&i| needed[i]);
+            stop[s] = if to_end[s] {
+                Some(self.end(s) - 1)
+            } else {
+                last_needed
+            };
+            let Some(last) = stop[s] else { continue };
+            if s == 0 {
+                continue;
+            }
+            let e = starts[s];
+            let unsafe_leading = (e..=last).any(|i| {
+                pts[i] < pts[e] && !self.rasl(i) && !self.radl(i) && !self.never_output(i)
+            });
+            let needs_rasl = (e..=last).any(|i| needed[i] && self.rasl(i));
+            if unsafe_leading || needs_rasl {
+                continues[s] = true;
+                to_end[s - 1] = true;
+            }
+        }
+        Stops { stop, continues }
+    }
+
+    /// Which packets to send, and the runs they form (frames not yet filled in, all drained).
+    fn runs(&self, needed: &[bool], stops: &Stops) -> (Vec<bool>, Vec<Run>) {
+        let mut send = vec![false; self.len()];
+        let mut runs: Vec<Run> = Vec::new();
+        for (s, &start) in self.starts.iter().enumerate() {
+            let Some(last) = stops.stop[s] else { continue };
+            let adjacent = runs.last().is_some_and(|r| r.packets.end == start);
+            let fresh = !stops.continues[s] && !adjacent;
+            for i in start..=last {
+                send[i] = (needed[i] || !self.droppable(i))
+                    && !(self.rasl(i) && (fresh || self.never_output(i)));
+            }
+            match runs.last_mut() {
+                Some(r) if !fresh => r.packets.end = last + 1,
+                _ => runs.push(Run {
+                    packets: start..last + 1,
+                    frames: Vec::new(),
+                    drain: true,
+                }),
+            }
+        }
+        (send, runs)
+    }
+
+    /// Clears `drain` before each run that starts a clean cut ([`Run::drain`]).
+    fn mark_clean_cuts(&self, runs: &mut [Run]) {
+        for k in 1..runs.len() {
+            let (before, after) = runs.split_at_mut(k);
+            let (prev, next) = (&mut before[k - 1], &after[0]);
+            let ordered = match (prev.frames.last(), next.frames.first()) {
+                (Some(a), Some(b)) => a < b,
+                _ => false,
+            };
+            prev.drain = !(ordered && self.idr(next.packets.start));
+        }
+    }
+}
+
+/// Where each segment's decoding stops ([`Stream::segment_stops`]).
+struct Stops {
+    /// Per segment, its last packet to decode (None: the segment is not decoded).
+    stop: Vec<Option<usize>>,
+    /// Per segment, it continues the run of the segment before, without a flush.
+    continues: Vec<bool>,
+}
+
+/// The grid indices a full decode samples, and the frames it takes.
+struct Grid {
+    /// The wanted grid indices and the frame (index in presentation order) each takes.
+    picks: Vec<(u32, usize)>,
+    /// Grid indices that have a frame, wanted or not.
+    with: Vec<u32>,
+    /// Grid indices inside the video with no frame close enough.
+    missing: Vec<u32>,
+}
+
+/// The grid `sampler` picks from `frames` frames at times `t(d)` (s), as a full decode does.
+fn sample_grid(
+    t: impl Fn(usize) -> f64,
+    frames: usize,
+    mut sampler: Sampler,
+    want: impl Fn(u32) -> bool,
+) -> Grid {
     let (mut picks, mut with, mut out) = (Vec::new(), Vec::new(), Vec::new());
-    let t = |d: usize| pts[order[d]] as f64 * tb_s;
-    for d in 0..order.len() {
+    for d in 0..frames {
         out.clear();
-        sampler.on_frame(d.checked_sub(1).map(t), t(d), &mut out);
+        sampler.on_frame(d.checked_sub(1).map(&t), t(d), &mut out);
         for &(k, pick) in &out {
             with.push(k);
             if want(k) {
@@ -208,7 +397,7 @@ pub fn plan(
         }
     }
     out.clear();
-    let last = order.len() - 1;
+    let last = frames - 1;
     sampler.on_end(Some(t(last)), &mut out);
     for &(k, _) in &out {
         with.push(k);
@@ -216,56 +405,16 @@ pub fn plan(
             picks.push((k, last));
         }
     }
-    let mut needed = vec![false; n];
-    for &(_, d) in &picks {
-        needed[order[d]] = true;
+    Grid {
+        picks,
+        with,
+        missing: sampler.missing,
     }
+}
 
-    // Where each segment's decoding stops, last segment first: a segment that must continue
-    // from the one before makes that one decode through its end.
-    let mut to_end = vec![false; starts.len()];
-    let mut stop: Vec<Option<usize>> = vec![None; starts.len()];
-    let mut continues = vec![false; starts.len()];
-    for s in (0..starts.len()).rev() {
-        let last_needed = (starts[s]..end(s)).rev().find(|&i| needed[i]);
-        stop[s] = if to_end[s] {
-            Some(end(s) - 1)
-        } else {
-            last_needed
-        };
-        let Some(last) = stop[s] else { continue };
-        if s == 0 {
-            continue;
-        }
-        let e = starts[s];
-        let unsafe_leading =
-            (e..=last).any(|i| pts[i] < pts[e] && !rasl(i) && !radl(i) && !never_output(i));
-        let needs_rasl = (e..=last).any(|i| needed[i] && rasl(i));
-        if unsafe_leading || needs_rasl {
-            continues[s] = true;
-            to_end[s - 1] = true;
-        }
-    }
-
-    let mut send = vec![false; n];
-    let mut runs: Vec<Run> = Vec::new();
-    for s in 0..starts.len() {
-        let Some(last) = stop[s] else { continue };
-        let adjacent = runs.last().is_some_and(|r| r.packets.end == starts[s]);
-        let fresh = !continues[s] && !adjacent;
-        for i in starts[s]..=last {
-            send[i] = (needed[i] || !droppable(i)) && !(rasl(i) && (fresh || never_output(i)));
-        }
-        match runs.last_mut() {
-            Some(r) if !fresh => r.packets.end = last + 1,
-            _ => runs.push(Run {
-                packets: starts[s]..last + 1,
-                frames: Vec::new(),
-                drain: true,
-            }),
-        }
-    }
-    for r in &mut runs {
+/// Sets each run's frames: its sent packets' presentation-order indices (`display`), sorted.
+fn fill_run_frames(runs: &mut [Run], send: &[bool], display: &[Option<usize>]) {
+    for r in runs {
         r.frames = r
             .packets
             .clone()
@@ -274,28 +423,6 @@ pub fn plan(
             .collect();
         r.frames.sort_unstable();
     }
-    let idr = |i: usize| match packets[i].unit {
-        Unit::H264(u) if codec == Codec::H264 => u.idr,
-        Unit::Hevc(u) if codec == Codec::Hevc => matches!(u.nal_type, 19 | 20),
-        _ => false,
-    };
-    for k in 1..runs.len() {
-        let (before, after) = runs.split_at_mut(k);
-        let (prev, next) = (&mut before[k - 1], &after[0]);
-        let ordered = match (prev.frames.last(), next.frames.first()) {
-            (Some(a), Some(b)) => a < b,
-            _ => false,
-        };
-        prev.drain = !(ordered && idr(next.packets.start));
-    }
-    Ok(Plan {
-        send,
-        runs,
-        frames: order.iter().map(|&i| pts[i]).collect(),
-        picks,
-        grid_with_frame: with,
-        grid_without_frame: std::mem::take(&mut sampler.missing),
-    })
 }
 
 #[cfg(test)]
