@@ -98,8 +98,19 @@ impl Warning {
 
 impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.labelling(f)
+            .or_else(|| self.import_clock(f))
+            .or_else(|| self.import_files(f))
+            .or_else(|| self.split(f))
+            .expect("every kind has a sentence")
+    }
+}
+
+impl Warning {
+    /// The labelling's and intent's warnings.
+    fn labelling(&self, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
         use Warning::*;
-        match self {
+        Some(match self {
             MagnetometerUnusable { reasons } => write!(
                 f,
                 "magnetometer unusable: {}; heading from the gyroscope alone (relative, not north-referenced)",
@@ -118,6 +129,14 @@ impl fmt::Display for Warning {
                 f,
                 "GPS never comes within {max_distance_m} m of the route: intent left null"
             ),
+            _ => return None,
+        })
+    }
+
+    /// The importers' warnings about the sensors and the clock.
+    fn import_clock(&self, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+        use Warning::*;
+        Some(match self {
             NoMagnetometer { files } => write!(
                 f,
                 "no {}: aigd label will use the gyro heading (relative, not north-referenced)",
@@ -151,6 +170,22 @@ impl fmt::Display for Warning {
                 f,
                 "meta/time.csv: {count} pause(s), {paused_s:.1} s in all; each stretch is timed by its own START, and aigd label splits at the gaps"
             ),
+            AccelerationInG { at_rest } => write!(
+                f,
+                "acceleration reads {at_rest:.2} at rest: taken as g and converted to m/s²"
+            ),
+            SignsAgainstDip { dip, why, .. } => write!(
+                f,
+                "{why}, but the magnetic dip at the recorded latitude reads like {dip} signs: Metadata.csv is trusted and the magnetometer is suspect (aigd label checks it and falls back to the gyroscope when it is unusable)"
+            ),
+            _ => return None,
+        })
+    }
+
+    /// The importers' warnings about files left out.
+    fn import_files(&self, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+        use Warning::*;
+        Some(match self {
             GpsNotImported {
                 file,
                 expected,
@@ -170,14 +205,6 @@ impl fmt::Display for Warning {
                     )
                 }
             }
-            AccelerationInG { at_rest } => write!(
-                f,
-                "acceleration reads {at_rest:.2} at rest: taken as g and converted to m/s²"
-            ),
-            SignsAgainstDip { dip, why, .. } => write!(
-                f,
-                "{why}, but the magnetic dip at the recorded latitude reads like {dip} signs: Metadata.csv is trusted and the magnetometer is suspect (aigd label checks it and falls back to the gyroscope when it is unusable)"
-            ),
             VideoNameNotEpoch { file } => {
                 write!(f, "{file}: the name is not <epoch ms>.mp4; the video is left out")
             }
@@ -200,6 +227,14 @@ impl fmt::Display for Warning {
                 f,
                 "{file}: the joined video starts it at {video_s:.4} s, its telemetry at {telemetry_s:.4} s"
             ),
+            _ => return None,
+        })
+    }
+
+    /// `aigd split`'s warnings.
+    fn split(&self, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+        use Warning::*;
+        Some(match self {
             NoFrames { session_id } => write!(
                 f,
                 "{session_id}: no frames.parquet (no video); left out of the dataset"
@@ -221,7 +256,8 @@ impl fmt::Display for Warning {
                 f,
                 "{environment}: {split} has no examples ({groups} groups cannot fill three splits)"
             ),
-        }
+            _ => return None,
+        })
     }
 }
 

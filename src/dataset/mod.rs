@@ -5,6 +5,7 @@
 pub mod assign;
 pub mod build;
 pub mod card;
+pub mod check;
 pub mod examples;
 pub mod manifest;
 pub mod mcap_out;

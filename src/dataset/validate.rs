@@ -1,6 +1,7 @@
 //! `aigd validate`: re-reads a dataset and lists every way it disagrees with its manifest or
 //! with itself. Nothing is fixed; the report says which file, row or scene is wrong.
 
+use super::check::Check;
 use super::examples::examples_schema;
 use super::manifest::{hash_file, list_files, Manifest};
 use super::mcap_out::{TOPIC_CAMERA, TOPIC_GPS, TOPIC_INTENT, TOPIC_LABELS};
@@ -23,7 +24,11 @@ pub struct Violation {
     pub row: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scene: Option<String>,
+    /// The sentence.
     pub problem: String,
+    /// The kind and its values (`kind`, then the fields), beside the sentence.
+    #[serde(flatten)]
+    pub check: Check,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -52,7 +57,7 @@ struct Sink {
 }
 
 impl Sink {
-    fn push(&mut self, file: &str, row: Option<u64>, scene: Option<&str>, problem: String) {
+    fn push(&mut self, file: &str, row: Option<u64>, scene: Option<&str>, check: Check) {
         if row.is_some() {
             let n = self.per_file.entry(file.to_string()).or_default();
             *n += 1;
@@ -64,11 +69,12 @@ impl Sink {
             file: file.to_string(),
             row,
             scene: scene.map(str::to_string),
-            problem,
+            problem: check.to_string(),
+            check,
         });
     }
-    fn file(&mut self, file: &str, problem: String) {
-        self.push(file, None, None, problem);
+    fn file(&mut self, file: &str, check: Check) {
+        self.push(file, None, None, check);
     }
     fn new() -> Self {
         Sink {
@@ -94,19 +100,26 @@ struct SessionTally {
     gps: u64,
 }
 
-fn schema_problems(df: &DataFrame, want: &Schema) -> Vec<String> {
+fn schema_problems(df: &DataFrame, want: &Schema) -> Vec<Check> {
     let mut out = Vec::new();
     let have = df.schema();
     for (name, dtype) in want.iter() {
+        let column = name.to_string();
         match have.get(name) {
-            None => out.push(format!("column {name:?} is missing")),
-            Some(d) if d != dtype => out.push(format!("column {name:?} is {d}, expected {dtype}")),
+            None => out.push(Check::ColumnMissing { column }),
+            Some(d) if d != dtype => out.push(Check::ColumnType {
+                column,
+                seen: d.to_string(),
+                expected: dtype.to_string(),
+            }),
             _ => {}
         }
     }
     for name in have.iter_names() {
         if want.get(name).is_none() {
-            out.push(format!("column {name:?} is not in the schema"));
+            out.push(Check::ColumnNotInSchema {
+                column: name.to_string(),
+            });
         }
     }
     out
@@ -223,26 +236,27 @@ fn check_exclusions(m: &Manifest, sink: &mut Sink) {
         if let Some(s) = kept.get(e.session_id.as_str()) {
             sink.file(
                 MANIFEST_FILE,
-                format!(
-                    "session {} is excluded (verdict {}) but also in split {}",
-                    e.session_id, e.verdict, s.split
-                ),
+                Check::ExcludedInSplit {
+                    session: e.session_id.clone(),
+                    verdict: e.verdict.to_string(),
+                    split: s.split.to_string(),
+                },
             );
         }
         match m.params.exclude_verdict {
             None => sink.file(
                 MANIFEST_FILE,
-                format!(
-                    "session {} is excluded although exclude_verdict is null",
-                    e.session_id
-                ),
+                Check::ExcludedWithoutRule {
+                    session: e.session_id.clone(),
+                },
             ),
             Some(w) if e.verdict < w => sink.file(
                 MANIFEST_FILE,
-                format!(
-                    "session {} is excluded with verdict {}, below exclude_verdict {w}",
-                    e.session_id, e.verdict
-                ),
+                Check::ExcludedBelowRule {
+                    session: e.session_id.clone(),
+                    verdict: e.verdict.to_string(),
+                    exclude_verdict: w.to_string(),
+                },
             ),
             Some(_) => {}
         }
@@ -252,10 +266,12 @@ fn check_exclusions(m: &Manifest, sink: &mut Sink) {
             if let Some(v) = s.verdict.filter(|v| *v >= w) {
                 sink.file(
                     MANIFEST_FILE,
-                    format!(
-                        "session {} has verdict {v} but is in split {}, although exclude_verdict is {w}",
-                        s.session_id, s.split
-                    ),
+                    Check::VerdictInSplit {
+                        session: s.session_id.clone(),
+                        verdict: v.to_string(),
+                        split: s.split.to_string(),
+                        exclude_verdict: w.to_string(),
+                    },
                 );
             }
         }
@@ -277,14 +293,17 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
     {
         Ok(m) => m,
         Err(e) => {
-            t.sink.file(MANIFEST_FILE, format!("cannot be read: {e}"));
+            t.sink.file(MANIFEST_FILE, unreadable("file", e));
             return Ok(finish(t.sink, t.checked));
         }
     };
     if m.format != FORMAT {
         t.sink.file(
             MANIFEST_FILE,
-            format!("format is {:?}, expected {FORMAT:?}", m.format),
+            Check::Format {
+                seen: m.format.clone(),
+                expected: FORMAT.to_string(),
+            },
         );
     }
     check_files(root, &m, &mut t)?;
@@ -359,28 +378,33 @@ fn check_files(root: &Path, m: &Manifest, t: &mut Tally) -> crate::Result<()> {
     let present = list_files(root)?;
     for rel in &present {
         if rel != MANIFEST_FILE && !listed.contains_key(rel.as_str()) {
-            t.sink.file(rel, "is not listed in manifest.json".into());
+            t.sink.file(rel, Check::NotListed);
         }
     }
     let present: BTreeSet<&str> = present.iter().map(|s| s.as_str()).collect();
     for f in &m.files {
         t.checked.files += 1;
         if !present.contains(f.path.as_str()) {
-            t.sink
-                .file(&f.path, "is listed in manifest.json but missing".into());
+            t.sink.file(&f.path, Check::ListedButMissing);
             continue;
         }
         let (sha, bytes) = hash_file(&root.join(&f.path))?;
         if bytes != f.bytes {
             t.sink.file(
                 &f.path,
-                format!("is {bytes} bytes; manifest.json says {}", f.bytes),
+                Check::Size {
+                    bytes,
+                    manifest: f.bytes,
+                },
             );
         }
         if sha != f.sha256 {
             t.sink.file(
                 &f.path,
-                format!("sha256 is {sha}; manifest.json says {}", f.sha256),
+                Check::Checksum {
+                    sha256: sha,
+                    manifest: f.sha256.clone(),
+                },
             );
         }
     }
@@ -423,7 +447,7 @@ fn check_frames(root: &Path, split: Split, m: &Manifest, t: &mut Tally) -> Frame
     });
     match read {
         Err(e) => {
-            t.sink.file(&fp, format!("cannot be read as Parquet: {e}"));
+            t.sink.file(&fp, unreadable("parquet", e));
             FrameKeys::default()
         }
         Ok(()) => {
@@ -443,7 +467,10 @@ fn check_frames(root: &Path, split: Split, m: &Manifest, t: &mut Tally) -> Frame
                 if rows != want.frames {
                     sink.file(
                         &fp,
-                        format!("has {rows} frames; manifest.json says {}", want.frames),
+                        Check::FrameCount {
+                            frames: rows,
+                            manifest: want.frames,
+                        },
                     );
                 }
             }
@@ -483,12 +510,15 @@ impl FramesPass<'_> {
         for i in 0..df.height() {
             let row = Some(first + i as u64 + 1);
             let (Some(s), Some(k)) = (sid.get(i), fi.get(i)) else {
-                let problem = "session_id or frame_index is null".into();
+                let problem = null_key(&["session_id", "frame_index"]);
                 self.sink.push(fp, row, None, problem);
                 continue;
             };
             if !self.frame_keys.insert(s, k) {
-                let problem = format!("frame {s}/{k} appears twice");
+                let problem = Check::DuplicateFrame {
+                    session: s.to_string(),
+                    frame: k,
+                };
                 self.sink.push(fp, row, None, problem);
             }
             self.count(s);
@@ -510,13 +540,20 @@ impl FramesPass<'_> {
     }
 
     /// What is wrong with frame `s`/`k`'s image, given its PNG size if it is a PNG.
-    fn image_problem(&self, s: &str, k: u32, size: Option<(u32, u32)>) -> Option<String> {
+    fn image_problem(&self, s: &str, k: u32, size: Option<(u32, u32)>) -> Option<Check> {
         let px = self.px;
         match size {
-            None => Some(format!("frame {s}/{k}: image is not a PNG")),
-            Some((w, h)) if px > 0 && (w != px || h != px) => Some(format!(
-                "frame {s}/{k}: image is {w}×{h}, expected {px}×{px}"
-            )),
+            None => Some(Check::NotPng {
+                session: s.to_string(),
+                frame: k,
+            }),
+            Some((w, h)) if px > 0 && (w != px || h != px) => Some(Check::ImageSize {
+                session: s.to_string(),
+                frame: k,
+                width: w,
+                height: h,
+                expected: px,
+            }),
             _ => None,
         }
     }
@@ -552,7 +589,7 @@ fn check_split_examples(root: &Path, refs: &SplitRefs, t: &mut Tally) -> Example
     });
     match read {
         Err(e) => {
-            t.sink.file(ep, format!("cannot be read as Parquet: {e}"));
+            t.sink.file(ep, unreadable("parquet", e));
             t.seen = before;
             return ExampleTotals::default();
         }
@@ -588,7 +625,11 @@ fn check_unused(fp: &str, frame_keys: &FrameKeys, totals: &ExampleTotals, sink: 
     if let Some((s, k)) = first {
         sink.file(
             fp,
-            format!("{unused} frames are used by no example, the first {s}/{k}"),
+            Check::UnusedFrames {
+                count: unused as u64,
+                first_session: s.to_string(),
+                first_frame: k,
+            },
         );
     }
 }
@@ -597,21 +638,27 @@ fn check_unused(fp: &str, frame_keys: &FrameKeys, totals: &ExampleTotals, sink: 
 fn check_disjoint(m: &Manifest, seen: &Seen, sink: &mut Sink) {
     for (scene, splits) in &seen.scene {
         if splits.len() > 1 && m.params.group == Grouping::Scene {
-            let names: Vec<&str> = splits.iter().map(|s| s.name()).collect();
+            let names: Vec<String> = splits.iter().map(|s| s.name().to_string()).collect();
             sink.push(
                 MANIFEST_FILE,
                 None,
                 Some(scene),
-                format!("scene {scene:?} is in {}", names.join(" and ")),
+                Check::SceneInSplits {
+                    scene: scene.clone(),
+                    splits: names,
+                },
             );
         }
     }
     for (session, splits) in &seen.session {
         if splits.len() > 1 {
-            let names: Vec<&str> = splits.iter().map(|s| s.name()).collect();
+            let names: Vec<String> = splits.iter().map(|s| s.name().to_string()).collect();
             sink.file(
                 MANIFEST_FILE,
-                format!("session {session:?} is in {}", names.join(" and ")),
+                Check::SessionInSplits {
+                    session: session.clone(),
+                    splits: names,
+                },
             );
         }
     }
@@ -621,11 +668,10 @@ fn check_disjoint(m: &Manifest, seen: &Seen, sink: &mut Sink) {
                 MANIFEST_FILE,
                 None,
                 Some(&sc.scene),
-                format!(
-                    "scene {:?} is assigned to {} splits",
-                    sc.scene,
-                    sc.splits.len()
-                ),
+                Check::SceneAssignments {
+                    scene: sc.scene.clone(),
+                    splits: sc.splits.len(),
+                },
             );
         }
     }
@@ -636,7 +682,12 @@ fn check_ratios(m: &Manifest, seen: &Seen, sink: &mut Sink) {
     for (env, c) in &seen.env_counts {
         let n: u64 = c.iter().sum();
         let Some(r) = m.ratios.get(env) else {
-            sink.file(MANIFEST_FILE, format!("no ratios recorded for {env}"));
+            sink.file(
+                MANIFEST_FILE,
+                Check::NoRatios {
+                    environment: env.clone(),
+                },
+            );
             continue;
         };
         let share = c.map(|x| x as f64 / n.max(1) as f64);
@@ -648,12 +699,30 @@ fn check_ratios(m: &Manifest, seen: &Seen, sink: &mut Sink) {
         {
             sink.file(
                 MANIFEST_FILE,
-                format!(
-                    "{env}: the data splits {n} examples as {:.4}/{:.4}/{:.4}; the manifest records {} as {:.4}/{:.4}/{:.4}",
-                    share[0], share[1], share[2], r.examples, r.achieved[0], r.achieved[1], r.achieved[2]
-                ),
+                Check::Ratios {
+                    environment: env.clone(),
+                    examples: n,
+                    shares: share,
+                    manifest_examples: r.examples,
+                    manifest_shares: r.achieved,
+                },
             );
         }
+    }
+}
+
+/// A file that cannot be read by `reading` ("file", "parquet", "mcap", "mcap_summary").
+fn unreadable(reading: &str, e: impl std::fmt::Display) -> Check {
+    Check::Unreadable {
+        reading: reading.to_string(),
+        detail: e.to_string(),
+    }
+}
+
+/// A row where one of `columns` is null.
+fn null_key(columns: &[&str]) -> Check {
+    Check::NullKey {
+        columns: columns.iter().map(|c| c.to_string()).collect(),
     }
 }
 
@@ -666,11 +735,15 @@ fn finish(mut sink: Sink, checked: Checked) -> Report {
         .collect();
     extra.sort();
     for (f, n) in extra {
+        let check = Check::MoreRowProblems {
+            count: n - ROW_LIMIT,
+        };
         sink.v.push(Violation {
             file: f,
             row: None,
             scene: None,
-            problem: format!("{} more row problems not listed", n - ROW_LIMIT),
+            problem: check.to_string(),
+            check,
         });
     }
     Report {
@@ -745,7 +818,7 @@ fn check_examples(
                 refs.ep,
                 row,
                 None,
-                "session_id, scene, environment or frame_index is null".into(),
+                null_key(&["session_id", "scene", "environment", "frame_index"]),
             );
             continue;
         };
@@ -844,8 +917,18 @@ struct ExampleRow<'a> {
 }
 
 impl ExampleRow<'_> {
+    /// The row's frame `k` (or a context frame) is not among its split's frames.
+    fn not_in_split(&self, k: u32, context: bool) -> Check {
+        Check::FrameNotInSplit {
+            session: self.id.to_string(),
+            frame: k,
+            split: self.refs.split.to_string(),
+            context,
+        }
+    }
+
     /// Reports `problem` at this row and its scene.
-    fn push(&self, sink: &mut Sink, problem: String) {
+    fn push(&self, sink: &mut Sink, problem: Check) {
         sink.push(self.refs.ep, self.row, Some(self.sc), problem);
     }
 
@@ -864,18 +947,34 @@ impl ExampleRow<'_> {
     fn check_assignment(&self, sink: &mut Sink) {
         let (id, sc, split) = (self.id, self.sc, self.refs.split);
         match self.refs.session_split.get(id) {
-            None => self.push(sink, format!("session {id:?} is not in {MANIFEST_FILE}")),
+            None => self.push(
+                sink,
+                Check::SessionNotInManifest {
+                    session: id.to_string(),
+                },
+            ),
             Some(&s) if s != split => self.push(
                 sink,
-                format!("session {id:?} belongs to {s} in {MANIFEST_FILE}"),
+                Check::SessionInOtherSplit {
+                    session: id.to_string(),
+                    manifest: s.to_string(),
+                },
             ),
             _ => {}
         }
         match self.refs.scene_splits.get(sc) {
-            None => self.push(sink, format!("scene {sc:?} is not in {MANIFEST_FILE}")),
+            None => self.push(
+                sink,
+                Check::SceneNotInManifest {
+                    scene: sc.to_string(),
+                },
+            ),
             Some(v) if !v.contains(&split) => self.push(
                 sink,
-                format!("scene {sc:?} is not assigned to {split} in {MANIFEST_FILE}"),
+                Check::SceneNotInSplit {
+                    scene: sc.to_string(),
+                    split: split.to_string(),
+                },
             ),
             _ => {}
         }
@@ -883,13 +982,10 @@ impl ExampleRow<'_> {
 
     /// The row's frame is in the split's frames; marks it used.
     fn check_frame(&self, totals: &mut ExampleTotals, sink: &mut Sink) {
-        let (id, k, split) = (self.id, self.k, self.refs.split);
+        let (id, k) = (self.id, self.k);
         totals.used_any = true;
         if !self.refs.frame_keys.contains(id, k) {
-            self.push(
-                sink,
-                format!("frame {id}/{k} is not in {split}/{FRAMES_FILE}"),
-            );
+            self.push(sink, self.not_in_split(k, false));
         } else if let Some(x) = self.refs.frame_keys.key(id, k) {
             totals.used.insert(x);
         }
@@ -899,22 +995,21 @@ impl ExampleRow<'_> {
     fn check_context(&self, totals: &mut ExampleTotals, sink: &mut Sink) {
         let params = &self.refs.m.params;
         let Some(c) = self.cols.ctx.get_as_series(self.i) else {
-            return self.push(sink, "context is null".into());
+            return self.push(sink, Check::ContextNull);
         };
         let c: Vec<Option<u32>> = c.u32().map(|c| c.iter().collect()).unwrap_or_default();
         if c.len() != params.context_frames {
             self.push(
                 sink,
-                format!(
-                    "context has {} frames, expected {}",
-                    c.len(),
-                    params.context_frames
-                ),
+                Check::ContextLength {
+                    frames: c.len(),
+                    expected: params.context_frames,
+                },
             );
         }
         for (j, x) in c.iter().enumerate() {
             match x {
-                None => self.push(sink, format!("context[{j}] is null")),
+                None => self.push(sink, Check::ContextEntryNull { index: j }),
                 Some(x) => self.check_context_frame(j, *x, totals, sink),
             }
         }
@@ -922,20 +1017,24 @@ impl ExampleRow<'_> {
 
     /// Context entry `j` (frame `x`) is before the row's frame and in the split's frames (used).
     fn check_context_frame(&self, j: usize, x: u32, totals: &mut ExampleTotals, sink: &mut Sink) {
-        let (id, k, split) = (self.id, self.k, self.refs.split);
+        let (id, k) = (self.id, self.k);
         let earlier = if self.refs.m.params.pad {
             x <= k
         } else {
             x < k
         };
         if !earlier {
-            self.push(sink, format!("context[{j}] = {x} is not before frame {k}"));
-        }
-        if !self.refs.frame_keys.contains(id, x) {
             self.push(
                 sink,
-                format!("context frame {id}/{x} is not in {split}/{FRAMES_FILE}"),
+                Check::ContextOrder {
+                    index: j,
+                    frame: x,
+                    example_frame: k,
+                },
             );
+        }
+        if !self.refs.frame_keys.contains(id, x) {
+            self.push(sink, self.not_in_split(x, true));
         } else if let Some(x) = self.refs.frame_keys.key(id, x) {
             totals.used.insert(x);
         }
@@ -950,7 +1049,12 @@ impl ExampleRow<'_> {
     /// Indoor rows have no intent or context_intent; outdoor context_intent is context-long.
     fn check_intent(&self, sink: &mut Sink) {
         if self.en == "indoor" && self.has_intent() {
-            self.push(sink, "an indoor example has an intent vector".into());
+            self.push(
+                sink,
+                Check::IndoorIntent {
+                    column: "intent".into(),
+                },
+            );
         }
         let Some(ci) = &self.cols.cint else {
             return;
@@ -960,11 +1064,19 @@ impl ExampleRow<'_> {
         };
         let want = self.refs.m.params.context_frames;
         if self.en == "indoor" {
-            self.push(sink, "an indoor example has context_intent".into());
+            self.push(
+                sink,
+                Check::IndoorIntent {
+                    column: "context_intent".into(),
+                },
+            );
         } else if v.len() != want {
             self.push(
                 sink,
-                format!("context_intent has {} entries, expected {want}", v.len()),
+                Check::ContextIntentLength {
+                    entries: v.len(),
+                    expected: want,
+                },
             );
         }
     }
@@ -978,7 +1090,7 @@ impl ExampleRow<'_> {
             set(&self.cols.front),
         );
         if !(labels.0 || labels.1 || labels.2) {
-            self.push(sink, "no label is set".into());
+            self.push(sink, Check::NoLabel);
         }
         labels
     }
@@ -1020,19 +1132,19 @@ fn examples_totals(
     if totals.rows != want.examples {
         sink.file(
             ep,
-            format!(
-                "has {} examples; manifest.json says {}",
-                totals.rows, want.examples
-            ),
+            Check::ExampleCount {
+                examples: totals.rows,
+                manifest: want.examples,
+            },
         );
     }
     if total != want.classes {
         sink.file(
             ep,
-            format!(
-                "class counts are {total}; manifest.json says {}",
-                want.classes
-            ),
+            Check::ClassCounts {
+                classes: total,
+                manifest: want.classes,
+            },
         );
     }
     let envs: BTreeSet<&String> = counts.keys().chain(want.by_environment.keys()).collect();
@@ -1040,20 +1152,24 @@ fn examples_totals(
         let have = counts.get(en).cloned().unwrap_or_default();
         let said = want.by_environment.get(en).cloned().unwrap_or_default();
         if have != said {
-            sink.file(ep, format!(
-                "{en}: {} examples in {} sessions, {} relabelled, {}; manifest.json says {} examples in {} sessions, {} relabelled, {}",
-                have.examples, have.sessions, have.relabeled, have.classes, said.examples, said.sessions, said.relabeled, said.classes
-            ));
+            sink.file(
+                ep,
+                Check::EnvironmentCounts {
+                    environment: en.to_string(),
+                    counts: Box::new(have),
+                    manifest: Box::new(said),
+                },
+            );
         }
     }
     let relabeled: u64 = counts.values().map(|c| c.relabeled).sum();
     if relabeled != want.relabeled {
         sink.file(
             ep,
-            format!(
-                "{relabeled} relabelled examples; manifest.json says {}",
-                want.relabeled
-            ),
+            Check::RelabeledCount {
+                relabeled,
+                manifest: want.relabeled,
+            },
         );
     }
 }
@@ -1117,10 +1233,12 @@ fn check_mcap(
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             return sink.file(
                 rel,
-                format!("is missing: {MANIFEST_FILE} lists it for session {session:?}"),
+                Check::McapMissing {
+                    session: session.to_string(),
+                },
             )
         }
-        Err(e) => return sink.file(rel, format!("cannot be read: {e}")),
+        Err(e) => return sink.file(rel, unreadable("file", e)),
     };
     checked.mcap_files += 1;
     let stream = match open_mcap(&buf) {
@@ -1129,7 +1247,7 @@ fn check_mcap(
     };
     let counts = match count_mcap_messages(stream, checked) {
         Ok(c) => c,
-        Err(e) => return sink.file(rel, format!("unreadable: {e}")),
+        Err(e) => return sink.file(rel, unreadable("mcap", e)),
     };
     let here = McapSession {
         rel,
@@ -1141,15 +1259,15 @@ fn check_mcap(
 }
 
 /// A message stream over `buf` once magic bytes and integrity are checked, or the problem.
-fn open_mcap(buf: &[u8]) -> std::result::Result<mcap::MessageStream<'_>, String> {
+fn open_mcap(buf: &[u8]) -> std::result::Result<mcap::MessageStream<'_>, Check> {
     if buf.len() < 8 + 8 + 37 || &buf[..8] != mcap::MAGIC || &buf[buf.len() - 8..] != mcap::MAGIC {
-        return Err("is not an MCAP file (magic bytes missing)".into());
+        return Err(Check::NotMcap);
     }
     if let Err(e) = mcap_integrity(buf) {
-        return Err(format!("cannot be read: {e}"));
+        return Err(unreadable("file", e));
     }
     mcap::MessageStream::new_with_options(buf, mcap::read::Options::ValidateChunkCrcs.into())
-        .map_err(|e| format!("cannot be read: {e}"))
+        .map_err(|e| unreadable("file", e))
 }
 
 /// What an MCAP file's messages hold.
@@ -1201,7 +1319,10 @@ impl McapSession<'_> {
         if bad_images > 0 {
             sink.file(
                 rel,
-                format!("{bad_images} {TOPIC_CAMERA} messages are not mono8 RawImages"),
+                Check::BadImages {
+                    count: bad_images,
+                    topic: TOPIC_CAMERA.to_string(),
+                },
             );
         }
         for (topic, want) in [
@@ -1214,9 +1335,13 @@ impl McapSession<'_> {
             if have != want {
                 sink.file(
                     rel,
-                    format!(
-                        "{topic} has {have} messages; {split} Parquet has {want} for session {session}"
-                    ),
+                    Check::TopicCount {
+                        topic: topic.to_string(),
+                        messages: have,
+                        split: split.to_string(),
+                        parquet: want,
+                        session: session.to_string(),
+                    },
                 );
             }
         }
@@ -1245,12 +1370,15 @@ impl McapSession<'_> {
                 if !named {
                     sink.file(
                         rel,
-                        format!("no session metadata record for {session} in {split}"),
+                        Check::NoSessionMetadata {
+                            session: session.to_string(),
+                            split: split.to_string(),
+                        },
                     );
                 }
             }
-            Ok(None) => sink.file(rel, "has no summary section".into()),
-            Err(e) => sink.file(rel, format!("summary unreadable: {e}")),
+            Ok(None) => sink.file(rel, Check::NoMcapSummary),
+            Err(e) => sink.file(rel, unreadable("mcap_summary", e)),
         }
     }
 }

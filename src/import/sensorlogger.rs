@@ -931,7 +931,9 @@ mod tests {
         // An explicit Metadata.csv contradicted by the dip: trusted, with a warning.
         let (s, w) = d(Some(&android), None, Some(Signs::Ios)).unwrap();
         assert_eq!(s.signs, Signs::Android);
-        assert!(w.unwrap().contains("magnetometer is suspect"));
+        let w = w.unwrap();
+        assert_eq!(w.kind(), "signs_against_dip");
+        assert!(w.to_string().contains("magnetometer is suspect"), "{w}");
         let (s, _) = d(None, Some(Signs::Ios), None).unwrap();
         assert_eq!((s.signs, s.source), (Signs::Ios, AxesSource::Flag));
         let e = d(None, None, None).unwrap_err().to_string();
