@@ -478,3 +478,233 @@ fn a_missing_session_names_the_file_and_its_cause_once() {
     assert!(e.contains("nowhere/session.json"), "{e}");
     assert_eq!(e.matches("os error 2").count(), 1, "{e}");
 }
+
+/// Validates `v` against schemas/`schema`; panics with the validator's message when it fails.
+fn follows(schema: &str, v: &serde_json::Value) -> bool {
+    let f = tempfile::NamedTempFile::new().unwrap();
+    std::fs::write(f.path(), v.to_string()).unwrap();
+    let s = root().join("schemas").join(schema);
+    reader("validate_json.py", &[&s, f.path()]).status.success()
+}
+
+/// Checks a --json report's `warning_details` against warning.schema.json and its `warnings`:
+/// the same warnings, in order, as values and as the sentences printed on stderr.
+fn details_match(report: &serde_json::Value, err: &str) -> Vec<String> {
+    let texts = report["warnings"].as_array().unwrap();
+    let details = report["warning_details"].as_array().unwrap();
+    assert_eq!(texts.len(), details.len(), "{report}");
+    for (t, d) in texts.iter().zip(details) {
+        assert!(follows("warning.schema.json", d), "{d}");
+        assert!(
+            err.contains(t.as_str().unwrap()),
+            "{t} not on stderr: {err}"
+        );
+    }
+    details
+        .iter()
+        .map(|d| d["kind"].as_str().unwrap().to_string())
+        .collect()
+}
+
+/// Warnings are values in --json (issue 24): a kind and its fields beside the sentence, which
+/// stays what stderr prints; the schema holds each kind to its fields.
+#[test]
+fn warnings_are_kinds_with_values_beside_their_sentences() {
+    let d = tempfile::tempdir().unwrap();
+    // An outdoor walk marked indoor: its gps.csv and directions.json are ignored.
+    let s = synth(
+        d.path(),
+        13,
+        &["--environment", "outdoor", "--duration", "30"],
+    );
+    let meta = s.join("session.json");
+    let m = std::fs::read_to_string(&meta).unwrap();
+    std::fs::write(&meta, m.replace("\"outdoor\"", "\"indoor\"")).unwrap();
+    let out = d.path().join("l");
+    let o = run(&[
+        "label",
+        s.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(details_match(&v, &stderr(&o)), ["indoor_gps_ignored"]);
+    // split: a session without video is left out, and one outdoor group cannot fill val and
+    // test.
+    let v1 = synth(
+        d.path(),
+        21,
+        &["--environment", "outdoor", "--video", "--duration", "30"],
+    );
+    let work = d.path().join("work");
+    ok(&[
+        "ingest",
+        s.to_str().unwrap(),
+        v1.to_str().unwrap(),
+        "-o",
+        work.to_str().unwrap(),
+    ]);
+    let ds = d.path().join("ds");
+    let o = run(&[
+        "split",
+        work.to_str().unwrap(),
+        "-o",
+        ds.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let kinds = details_match(&v, &stderr(&o));
+    assert_eq!(kinds, ["no_frames", "empty_split", "empty_split"], "{v}");
+    assert_eq!(v["warning_details"][0]["session_id"], "synth-13");
+    assert_eq!(v["warning_details"][1]["environment"], "outdoor");
+    assert_eq!(v["warning_details"][1]["groups"], 1);
+    // The schema refuses a kind without its fields, and a field it does not know.
+    assert!(!follows(
+        "warning.schema.json",
+        &serde_json::json!({"kind": "no_frames"})
+    ));
+    assert!(!follows(
+        "warning.schema.json",
+        &serde_json::json!({"kind": "no_frames", "session_id": "a", "extra": 1})
+    ));
+    assert!(follows(
+        "warning.schema.json",
+        &serde_json::json!({"kind": "no_frames", "session_id": "a"})
+    ));
+}
+
+/// An out-of-date work dir's error carries why as a value (`reason` and its fields), and
+/// follows error.schema.json, which holds each kind and reason to its fields.
+#[test]
+fn an_out_of_date_work_dir_says_why_as_values() {
+    let d = tempfile::tempdir().unwrap();
+    let s = synth(d.path(), 14, &["--duration", "20"]);
+    let work = d.path().join("work");
+    ok(&["ingest", s.to_str().unwrap(), "-o", work.to_str().unwrap()]);
+    let o = run(&[
+        "ingest",
+        s.to_str().unwrap(),
+        "-o",
+        work.to_str().unwrap(),
+        "--threshold",
+        "7",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let detail = &v["sessions"][0]["detail"];
+    assert_eq!(detail["problem"], "out_of_date", "{v}");
+    assert_eq!(detail["reason"], "other_params", "{v}");
+    assert_eq!(
+        detail["why"],
+        "it was made with other parameters or another aigd version"
+    );
+    assert!(follows("error.schema.json", detail), "{detail}");
+    let mut bad = detail.clone();
+    bad.as_object_mut().unwrap().remove("reason");
+    assert!(!follows("error.schema.json", &bad), "took {bad}");
+    let mut bad = detail.clone();
+    bad["reason"] = "other_correction".into();
+    assert!(
+        !follows("error.schema.json", &bad),
+        "took {bad} without made_with"
+    );
+}
+
+/// A new user's first mistakes (issue 24): an app's export or a work dir given where a session
+/// is wanted, and a work dir given to validate, are named, with the command to run instead.
+#[test]
+fn an_export_or_a_work_dir_in_the_wrong_place_names_the_command_to_run() {
+    let d = tempfile::tempdir().unwrap();
+    let sl = d.path().join("sensorlogger-export");
+    std::fs::create_dir_all(&sl).unwrap();
+    std::fs::write(sl.join("Gyroscope.csv"), "time,seconds_elapsed,z,y,x\n").unwrap();
+    std::fs::write(
+        sl.join("Metadata.csv"),
+        "version,device name,recording time,platform\n",
+    )
+    .unwrap();
+    let out = d.path().join("out");
+    let o = run(&["label", sl.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("is a Sensor Logger export, not an aigd session"),
+        "{e}"
+    );
+    assert!(
+        e.contains("fix: import it first: aigd import sensorlogger"),
+        "{e}"
+    );
+    let s = synth(d.path(), 14, &["--duration", "20"]);
+    let work = d.path().join("work");
+    ok(&["ingest", s.to_str().unwrap(), "-o", work.to_str().unwrap()]);
+    let o = run(&[
+        "ingest",
+        work.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let detail = &v["sessions"][0]["detail"];
+    assert_eq!(detail["problem"], "missing", "{v}");
+    assert!(
+        detail["needed_for"]
+            .as_str()
+            .unwrap()
+            .ends_with("is a work dir of 1 session, not an aigd session"),
+        "{v}"
+    );
+    assert!(
+        detail["fix"].as_str().unwrap().contains("aigd split"),
+        "{v}"
+    );
+    assert!(!out.exists(), "nothing is written");
+    let o = run(&["validate", work.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("manifest.json: missing:"), "{e}");
+    assert!(
+        e.contains("is a work dir of 1 session, not a dataset"),
+        "{e}"
+    );
+    assert!(e.contains(&format!("aigd split {}", work.display())), "{e}");
+}
+
+/// `aigd split`'s summary lines up its columns whatever the width of the split's name.
+#[test]
+fn the_split_summary_lines_up_its_columns() {
+    let work = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/sessions");
+    let d = tempfile::tempdir().unwrap();
+    let w = d.path().join("work");
+    let mut args = vec!["ingest", "-o", w.to_str().unwrap()];
+    let sessions: Vec<String> = std::fs::read_dir(&work)
+        .unwrap()
+        .map(|e| e.unwrap().path().to_string_lossy().into_owned())
+        .collect();
+    args.extend(sessions.iter().map(String::as_str));
+    ok(&args);
+    let out = ok(&[
+        "split",
+        w.to_str().unwrap(),
+        "-o",
+        d.path().join("ds").to_str().unwrap(),
+    ]);
+    let rows: Vec<&str> = out
+        .lines()
+        .filter(|l| ["train ", "val ", "test "].iter().any(|p| l.starts_with(p)))
+        .collect();
+    assert_eq!(rows.len(), 3, "{out}");
+    for word in [" examples", " frames", " sessions", "LEFT"] {
+        let at: Vec<Option<usize>> = rows.iter().map(|r| r.find(word)).collect();
+        assert!(
+            at.iter().all(|a| a.is_some() && *a == at[0]),
+            "{word:?} at {at:?}:\n{out}"
+        );
+    }
+}

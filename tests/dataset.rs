@@ -81,7 +81,18 @@ fn validate(ds: &Path) -> (bool, Value) {
     );
     let v: Value = serde_json::from_str(&stdout(&o)).expect("validate --json prints JSON");
     assert_eq!(v["ok"].as_bool(), Some(code == Some(0)));
+    follows_validate_schema(&v);
     (code == Some(0), v)
+}
+
+/// Every report follows schemas/validate.schema.json: each violation has its kind's fields, and
+/// its sentence is the one printed.
+fn follows_validate_schema(v: &Value) {
+    let f = tempfile::NamedTempFile::new().unwrap();
+    std::fs::write(f.path(), v.to_string()).unwrap();
+    let schema = root().join("schemas/validate.schema.json");
+    let r = reader("validate_json.py", &[&schema, f.path()]);
+    assert!(r.status.success(), "{v}: {}", stderr(&r));
 }
 
 fn problems(v: &Value) -> Vec<String> {
@@ -489,6 +500,61 @@ fn validate_catches_a_flipped_byte() {
     b[i] ^= 0x40;
     std::fs::write(&p, b).unwrap();
     assert_caught(&ds, "train/frames.parquet: sha256 is");
+}
+
+/// A violation is a kind with its values beside the sentence, and the schema holds each kind
+/// to its fields: a checksum violation without its manifest value is refused.
+#[test]
+fn validate_gives_each_violation_as_a_kind_with_its_values() {
+    let (_t, ds) = corrupted("kinds");
+    let p = ds.join("train/frames.parquet");
+    let mut b = std::fs::read(&p).unwrap();
+    let i = b.len() / 2;
+    b[i] ^= 0x40;
+    std::fs::write(&p, b).unwrap();
+    std::fs::write(ds.join("val/stray.txt"), "x").unwrap();
+    let (good, rep) = validate(&ds);
+    assert!(!good);
+    let m = manifest(&ds);
+    let listed = m["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["path"] == "train/frames.parquet")
+        .unwrap()
+        .clone();
+    let vs = rep["violations"].as_array().unwrap();
+    let sum = vs
+        .iter()
+        .find(|v| v["kind"] == "checksum")
+        .unwrap_or_else(|| panic!("no checksum violation in {vs:#?}"));
+    assert_eq!(sum["file"], "train/frames.parquet");
+    assert_eq!(sum["manifest"], listed["sha256"]);
+    assert_eq!(sum["sha256"].as_str().unwrap().len(), 64);
+    assert_eq!(
+        sum["problem"],
+        format!(
+            "sha256 is {}; manifest.json says {}",
+            sum["sha256"].as_str().unwrap(),
+            listed["sha256"].as_str().unwrap()
+        )
+    );
+    let stray = vs.iter().find(|v| v["kind"] == "not_listed").unwrap();
+    assert_eq!(stray["file"], "val/stray.txt");
+    assert_eq!(stray["problem"], "is not listed in manifest.json");
+    // The schema refuses a kind without its fields, and an unknown kind.
+    for bad in [
+        serde_json::json!({"file": "a", "problem": "p", "kind": "checksum", "sha256": "x"}),
+        serde_json::json!({"file": "a", "problem": "p", "kind": "no_such_kind"}),
+    ] {
+        let mut r = rep.clone();
+        r["violations"] = serde_json::json!([bad]);
+        let f = tempfile::NamedTempFile::new().unwrap();
+        std::fs::write(f.path(), r.to_string()).unwrap();
+        let schema = root().join("schemas/validate.schema.json");
+        let o = reader("validate_json.py", &[&schema, f.path()]);
+        assert!(!o.status.success(), "the schema took {bad}");
+    }
 }
 
 #[test]

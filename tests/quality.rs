@@ -374,6 +374,21 @@ fn html_report_renders_offline(work: &Path, qa: &[serde_json::Value], tmp: &Path
         assert_eq!(row["session_id"], s["session_id"], "{row}");
         assert_eq!(row["verdict"], s["verdict"], "{row}");
         assert_eq!(row["reasons"], s["reasons"], "{row}");
+        // The reasons column has the width to be read: at least 24em (384 px), and a reason
+        // wraps onto a line per several words, never a word per line.
+        assert!(row["reasons_px"].as_f64().unwrap() >= 380.0, "{row}");
+        for (text, lines) in row["reasons"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(row["reason_lines"].as_array().unwrap())
+        {
+            let words = text.as_str().unwrap().split_whitespace().count() as u64;
+            assert!(
+                lines.as_u64().unwrap() * 4 <= words.max(4),
+                "{text}: {lines} lines"
+            );
+        }
         assert_eq!(row["img_complete"], true, "{row}");
         assert_eq!(
             (row["img_width"].as_u64(), row["img_height"].as_u64()),

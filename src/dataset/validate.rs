@@ -286,6 +286,7 @@ pub fn validate(root: &Path) -> crate::Result<Report> {
             "give the DATASET_DIR that aigd split wrote",
         ));
     }
+    not_a_work_dir(root)?;
     let mut t = Tally::default();
     let m: Manifest = match std::fs::read(root.join(MANIFEST_FILE))
         .map_err(|e| e.to_string())
@@ -709,6 +710,32 @@ fn check_ratios(m: &Manifest, seen: &Seen, sink: &mut Sink) {
             );
         }
     }
+}
+
+/// Refuses a work dir (or a session's) given in place of a dataset, naming the command that
+/// makes one; a dataset without its manifest is a violation, not this.
+fn not_a_work_dir(root: &Path) -> crate::Result<()> {
+    let manifest = root.join(MANIFEST_FILE);
+    if manifest.is_file() {
+        return Ok(());
+    }
+    let Some((what, _)) = crate::session::elsewhere::what_it_is(root) else {
+        return Ok(());
+    };
+    if !what.contains("work dir") {
+        return Ok(());
+    }
+    Err(crate::Error::input(
+        crate::error::Location::file(&manifest),
+        crate::error::Problem::Missing {
+            needed_for: format!("{} is {what}, not a dataset", root.display()),
+            have: Vec::new(),
+        },
+        format!(
+            "make a dataset of it first: aigd split {} -o DATASET_DIR, then aigd validate DATASET_DIR",
+            root.display()
+        ),
+    ))
 }
 
 /// A file that cannot be read by `reading` ("file", "parquet", "mcap", "mcap_summary").

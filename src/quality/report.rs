@@ -171,7 +171,7 @@ pub fn page(rows: &[(QaReport, String)]) -> String {
          body{font-family:sans-serif;margin:1.5em}table{border-collapse:collapse}\n\
          td,th{border-bottom:1px solid #ccc;padding:.4em .6em;vertical-align:top;text-align:left}\n\
          .good{color:#176e2a}.review{color:#9a6400}.reject{color:#b00020}\n\
-         .verdict{font-weight:bold}.sid{white-space:nowrap}.fig{min-width:17em}ul{margin:0;padding-left:1.1em}figcaption{font-size:80%;color:#555}\n\
+         .verdict{font-weight:bold}.sid{white-space:nowrap}.fig{min-width:17em}.reasons{min-width:24em;max-width:40em}ul{margin:0;padding-left:1.1em}figcaption{font-size:80%;color:#555}\n\
          </style></head><body>\n",
     );
     h += &format!(
@@ -227,7 +227,7 @@ pub fn page(rows: &[(QaReport, String)]) -> String {
         };
         h += &format!(
             "<tr class=\"session\" data-session=\"{id}\" data-verdict=\"{v}\"><td class=\"sid\">{id}</td>\
-             <td class=\"verdict {v}\">{v}</td><td>{reasons}</td>\
+             <td class=\"verdict {v}\">{v}</td><td class=\"reasons\">{reasons}</td>\
              <td class=\"fig\">placement {pl} (swing {swing})<br>magnetometer {mag}<br>heading {hs}<br>\
              GPS course RMS {rmse}<br>{agree}<br>gyro bias {bias}<br>video offset {sync}<br>\
              {tr:.1} turn runs/min, {ts:.0}% turn frames</td>\

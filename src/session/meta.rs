@@ -209,6 +209,18 @@ pub const PLACEHOLDER_START: f64 = 1.0e9;
 /// Reads and validates `DIR/session.json`, and checks that a named video file exists.
 pub fn read_meta(dir: &Path) -> Result<SessionMeta> {
     let path = dir.join("session.json");
+    if !path.is_file() {
+        if let Some((what, fix)) = super::elsewhere::what_it_is(dir) {
+            return Err(Error::input(
+                Location::file(&path),
+                Problem::Missing {
+                    needed_for: format!("{} is {what}, not an aigd session", dir.display()),
+                    have: Vec::new(),
+                },
+                fix,
+            ));
+        }
+    }
     let text = super::read::read_text(&path, super::read::MAX_JSON)?;
     let meta: SessionMeta = serde_json::from_str(&text).map_err(|e| {
         Error::input(

@@ -2,6 +2,7 @@
 //! schemas/session.schema.json): types, reading and validation.
 
 pub mod directions;
+pub mod elsewhere;
 pub mod gps;
 mod meta;
 pub mod orientation;

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Opens the curation report of `aigd qa --html DIR` in Debian's headless Chromium, as a curator
 would, and prints what it shows as one JSON object: the summary line, a row per session (its id,
-verdict, reasons and whether its plot loaded, with the plot's natural size), the requests the page
+verdict, reasons, the reasons column's width and the lines each reason wraps onto, whether its plot loaded, with the plot's natural size), the requests the page
 made other than file:, data: and blob:, and the browser console's errors.
 
 tests/quality.rs checks these against what `aigd qa --json` says. This script only observes: it
@@ -28,6 +28,14 @@ return {
       session_id: r.dataset.session,
       verdict: r.querySelector('td.verdict').textContent,
       reasons: Array.from(r.querySelectorAll('li')).map(li => li.textContent),
+      // How the reasons column is laid out: its width in CSS px, and the lines each reason
+      // wraps onto (one client rect per line of its text).
+      reasons_px: r.querySelector('td.reasons').getBoundingClientRect().width,
+      reason_lines: Array.from(r.querySelectorAll('li')).map(li => {
+        const range = document.createRange();
+        range.selectNodeContents(li);
+        return new Set(Array.from(range.getClientRects()).map(x => Math.round(x.top))).size;
+      }),
       img_complete: img.complete,
       img_width: img.naturalWidth,
       img_height: img.naturalHeight,
