@@ -25,6 +25,7 @@ use crate::error::{Error, Location, Problem, Result};
 use crate::session::{gps, Sensors};
 use nalgebra::Vector3;
 use serde::Serialize;
+use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
@@ -167,21 +168,98 @@ type GpsSample = (f64, Vec<f64>, Option<u32>, Option<u32>);
 
 /// Reads the chapters, in order, into one session.
 pub fn import(paths: &[PathBuf], start_flag: Option<f64>) -> Result<GoproImport> {
-    let mut warnings = Vec::new();
-    let mut chapters = Vec::new();
-    let (mut acc, mut gyr, mut mag) = (Vec::new(), Vec::new(), Vec::new());
-    let mut gps: Vec<GpsSample> = Vec::new();
-    let mut gpsu: Vec<f64> = Vec::new();
-    let (mut camera, mut axes_from) = (String::new(), AxesFrom::Orin);
-    let mut creation_time = None;
-    let mut latency: Option<f64> = None;
-    let mut offset = 0.0;
-    let mut mag_note = None;
+    let mut s = Gathered::new();
     for path in paths {
+        s.read_chapter(path)?;
+    }
+    let mut warnings = Vec::new();
+    warnings.extend(s.mag_note);
+    let (start_time, start_source) = choose_start(
+        &mut s.gpsu,
+        start_flag,
+        s.creation_time,
+        paths,
+        &mut warnings,
+    )?;
+    let sensors = assemble(
+        &mut s.acc,
+        &mut s.gyr,
+        &mut s.mag,
+        start_time,
+        &mut warnings,
+    )?;
+    let (gps, gps_dropped) = gps_rows(&s.gps, start_time);
+    Ok(GoproImport {
+        sensors,
+        gps,
+        gps_dropped,
+        start_time,
+        start_source,
+        camera: s.camera,
+        axes_from: s.axes_from,
+        chapters: s.chapters,
+        warnings,
+    })
+}
+
+/// What the chapters read so far hold, on the session's media timeline.
+struct Gathered {
+    chapters: Vec<Chapter>,
+    acc: Vec<Timed>,
+    gyr: Vec<Timed>,
+    mag: Vec<Timed>,
+    gps: Vec<GpsSample>,
+    /// `GPSU` minus the session media time, per payload with a 3D fix.
+    gpsu: Vec<f64>,
+    /// The first device name a stream gives.
+    camera: String,
+    /// How the last chapter's accelerometer axes were established.
+    axes_from: AxesFrom,
+    /// The first chapter's MP4 creation time that is set.
+    creation_time: Option<f64>,
+    /// The first chapter's `STMP` latency (0 when its clock runs on from elsewhere).
+    latency: Option<f64>,
+    /// Where the next chapter's media time 0 falls on the session's timeline (s).
+    offset: f64,
+    /// Why the magnetometer is left out, if it is.
+    mag_note: Option<String>,
+}
+
+/// One chapter's GPMF streams, by key, and where they go on the session's timeline.
+struct ChapterStreams<'a> {
+    path: &'a Path,
+    per: BTreeMap<[u8; 4], Payloads>,
+    /// The chapter's offset on the session's media timeline (s).
+    offset: f64,
+    /// The chapter's clock shift ([`Gathered::clock_shift`]).
+    shift: f64,
+}
+
+impl Gathered {
+    /// Nothing read yet.
+    fn new() -> Self {
+        Gathered {
+            chapters: Vec::new(),
+            acc: Vec::new(),
+            gyr: Vec::new(),
+            mag: Vec::new(),
+            gps: Vec::new(),
+            gpsu: Vec::new(),
+            camera: String::new(),
+            axes_from: AxesFrom::Orin,
+            creation_time: None,
+            latency: None,
+            offset: 0.0,
+            mag_note: None,
+        }
+    }
+
+    /// Reads one chapter file and appends its samples, after those of the chapters before.
+    fn read_chapter(&mut self, path: &Path) -> Result<()> {
         let file = File::open(path).map_err(|e| Error::io(path, e))?;
         let mut r = BufReader::new(file);
         let movie = mp4::read_movie(&mut r, path)?;
-        creation_time = creation_time.or(movie.creation_time);
+        self.creation_time = self.creation_time.or(movie.creation_time);
         let tracks = mp4::tracks(&movie.moov, path)?;
         let (video, frame) = video_duration(&tracks).ok_or_else(|| {
             bad(
@@ -190,76 +268,54 @@ pub fn import(paths: &[PathBuf], start_flag: Option<f64>) -> Result<GoproImport>
                 "pass the camera's MP4 files",
             )
         })?;
-        let meta = tracks.iter().find(|t| &t.format == b"gpmd").ok_or_else(|| {
-            bad(
-                path,
-                Problem::Lacks {
-                    what: "GPMF telemetry track (a 'gpmd' sample entry)".into(),
-                    have: tracks
-                        .iter()
-                        .map(|t| {
-                            format!(
-                                "{}/{}",
-                                String::from_utf8_lossy(&t.handler),
-                                String::from_utf8_lossy(&t.format)
-                            )
-                        })
-                        .collect(),
-                },
-                "pass the file as the camera wrote it: editors and GoPro Quik exports drop the telemetry",
-            )
-        })?;
-        let mut per: std::collections::BTreeMap<[u8; 4], Payloads> = Default::default();
-        for s in &meta.samples {
-            let bytes = mp4::read_sample(&mut r, s, movie.file_len, path)?;
-            let streams = gpmf::parse_payload(&bytes).map_err(|e| {
-                bad(
-                    path,
-                    Problem::unreadable(
-                        format!("a well-formed GPMF payload at media time {:.3} s", s.time_s),
-                        e,
-                    ),
-                    "pass the camera's original file; a damaged card may need GoPro's repair tool",
-                )
-            })?;
-            for st in streams {
-                if camera.is_empty() {
-                    camera = st.device.clone().unwrap_or_default();
-                }
-                per.entry(st.key)
-                    .or_default()
-                    .push((s.time_s, s.duration_s, st));
-            }
-        }
-        let chapter_latency = per.get(b"GYRO").and_then(stmp_offset);
-        if latency.is_none() {
-            latency = Some(chapter_latency.filter(|c| c.abs() <= 1.0).unwrap_or(0.0));
+        let meta = gpmd_track(&tracks, path)?;
+        let per = read_streams(&mut r, meta, movie.file_len, path, &mut self.camera)?;
+        let shift = self.clock_shift(per.get(b"GYRO"), frame);
+        let ch = ChapterStreams {
+            path,
+            per,
+            offset: self.offset,
+            shift,
+        };
+        self.add_imu(&ch)?;
+        self.add_gps(&ch);
+        self.chapters.push(Chapter {
+            path: path.to_path_buf(),
+            video_duration_s: video,
+            offset_s: self.offset,
+            payloads: meta.samples.len(),
+        });
+        self.offset += video;
+        Ok(())
+    }
+
+    /// The shift (s) taking a chapter's `STMP` clock that runs on across chapters to its own.
+    fn clock_shift(&mut self, gyro: Option<&Payloads>, frame: f64) -> f64 {
+        let chapter_latency = gyro.and_then(stmp_offset);
+        if self.latency.is_none() {
+            self.latency = Some(chapter_latency.filter(|c| c.abs() <= 1.0).unwrap_or(0.0));
         }
         // A clock that runs on across chapters: subtract the chapter's start on it, a whole
         // number of frames (chapters start on a frame).
-        let shift = match chapter_latency {
+        match chapter_latency {
             Some(c) if c.abs() > 1.0 => {
-                let start = c - latency.unwrap_or(0.0);
+                let start = c - self.latency.unwrap_or(0.0);
                 -(start / frame).round() * frame
             }
             _ => 0.0,
-        };
-        let imu = |key: &[u8; 4]| -> Result<(Vec<Timed>, AxesFrom)> {
-            let Some(p) = per.get(key) else {
-                return Ok((Vec::new(), AxesFrom::Orin));
-            };
-            let (map, from) = axis_map(p, &camera, path, key)?;
-            let v = timed(p)
-                .into_iter()
-                .map(|(t, v, _)| (offset + shift + t, canonical(&v, map)))
-                .collect();
-            Ok((v, from))
-        };
-        let ((a, from), (g, _)) = (imu(b"ACCL")?, imu(b"GYRO")?);
-        axes_from = from;
+        }
+    }
+
+    /// Appends the chapter's IMU samples; Err when it lacks accelerometer or gyroscope ones.
+    fn add_imu(&mut self, ch: &ChapterStreams) -> Result<()> {
+        let ((a, from), (g, _)) = (
+            ch.imu(b"ACCL", &self.camera)?,
+            ch.imu(b"GYRO", &self.camera)?,
+        );
+        self.axes_from = from;
         if a.is_empty() || g.is_empty() {
             return Err(bad(
-                path,
+                ch.path,
                 Problem::value(
                     "its telemetry's count of accelerometer and gyroscope samples",
                     format!("{} and {}", a.len(), g.len()),
@@ -268,40 +324,120 @@ pub fn import(paths: &[PathBuf], start_flag: Option<f64>) -> Result<GoproImport>
                 "turn on the camera's telemetry (GPS and sensors) and record again",
             ));
         }
-        acc.extend(a);
-        gyr.extend(g);
-        if let Some(p) = per.get(b"MAGN") {
+        self.acc.extend(a);
+        self.gyr.extend(g);
+        if let Some(p) = ch.per.get(b"MAGN") {
             if p.iter().all(|x| x.2.elems == 3) {
-                mag.extend(imu(b"MAGN")?.0);
+                self.mag.extend(ch.imu(b"MAGN", &self.camera)?.0);
             } else {
-                mag_note = Some(format!(
+                self.mag_note = Some(format!(
                     "MAGN has {} values per sample, not 3: the magnetometer is left out (the heading comes from the gyroscope)",
                     p[0].2.elems
                 ));
             }
         }
-        if let Some(p) = per.get(b"GPS5") {
-            for (t0, _, st) in p {
-                if let (Some(u), Some(3)) = (st.gpsu.as_deref().and_then(gpsu_unix), st.gpsf) {
-                    let t = st.stmp_us.map_or(*t0, |us| us as f64 / 1e6 + shift);
-                    gpsu.push(u - (offset + t));
-                }
-            }
-            for (t, v, i) in timed(p) {
-                let st = &p[i].2;
-                gps.push((offset + shift + t, v, st.gpsf, st.gpsp));
+        Ok(())
+    }
+
+    /// Appends the chapter's GPS5 samples, and the `GPSU` offsets of its payloads with a 3D fix.
+    fn add_gps(&mut self, ch: &ChapterStreams) {
+        let Some(p) = ch.per.get(b"GPS5") else {
+            return;
+        };
+        let (offset, shift) = (ch.offset, ch.shift);
+        for (t0, _, st) in p {
+            if let (Some(u), Some(3)) = (st.gpsu.as_deref().and_then(gpsu_unix), st.gpsf) {
+                let t = st.stmp_us.map_or(*t0, |us| us as f64 / 1e6 + shift);
+                self.gpsu.push(u - (offset + t));
             }
         }
-        chapters.push(Chapter {
-            path: path.clone(),
-            video_duration_s: video,
-            offset_s: offset,
-            payloads: meta.samples.len(),
-        });
-        offset += video;
+        for (t, v, i) in timed(p) {
+            let st = &p[i].2;
+            self.gps.push((offset + shift + t, v, st.gpsf, st.gpsp));
+        }
     }
-    warnings.extend(mag_note);
-    let (start_time, start_source) = if let Some(t) = median(&mut gpsu) {
+}
+
+impl ChapterStreams<'_> {
+    /// One IMU stream's canonical samples at session media times, and where its axes came from.
+    fn imu(&self, key: &[u8; 4], camera: &str) -> Result<(Vec<Timed>, AxesFrom)> {
+        let Some(p) = self.per.get(key) else {
+            return Ok((Vec::new(), AxesFrom::Orin));
+        };
+        let (map, from) = axis_map(p, camera, self.path, key)?;
+        let v = timed(p)
+            .into_iter()
+            .map(|(t, v, _)| (self.offset + self.shift + t, canonical(&v, map)))
+            .collect();
+        Ok((v, from))
+    }
+}
+
+/// The file's GPMF telemetry track; Err naming the tracks it has when there is none.
+fn gpmd_track<'t>(tracks: &'t [Track], path: &Path) -> Result<&'t Track> {
+    tracks.iter().find(|t| &t.format == b"gpmd").ok_or_else(|| {
+        bad(
+            path,
+            Problem::Lacks {
+                what: "GPMF telemetry track (a 'gpmd' sample entry)".into(),
+                have: tracks
+                    .iter()
+                    .map(|t| {
+                        format!(
+                            "{}/{}",
+                            String::from_utf8_lossy(&t.handler),
+                            String::from_utf8_lossy(&t.format)
+                        )
+                    })
+                    .collect(),
+            },
+            "pass the file as the camera wrote it: editors and GoPro Quik exports drop the telemetry",
+        )
+    })
+}
+
+/// The GPMF track's streams by key, in payload order; fills an empty `camera` from them.
+fn read_streams(
+    r: &mut BufReader<File>,
+    meta: &Track,
+    file_len: u64,
+    path: &Path,
+    camera: &mut String,
+) -> Result<BTreeMap<[u8; 4], Payloads>> {
+    let mut per: BTreeMap<[u8; 4], Payloads> = Default::default();
+    for s in &meta.samples {
+        let bytes = mp4::read_sample(r, s, file_len, path)?;
+        let streams = gpmf::parse_payload(&bytes).map_err(|e| {
+            bad(
+                path,
+                Problem::unreadable(
+                    format!("a well-formed GPMF payload at media time {:.3} s", s.time_s),
+                    e,
+                ),
+                "pass the camera's original file; a damaged card may need GoPro's repair tool",
+            )
+        })?;
+        for st in streams {
+            if camera.is_empty() {
+                *camera = st.device.clone().unwrap_or_default();
+            }
+            per.entry(st.key)
+                .or_default()
+                .push((s.time_s, s.duration_s, st));
+        }
+    }
+    Ok(per)
+}
+
+/// The start time and its source: median `GPSU`, else `--start-time`, else MP4 creation time.
+fn choose_start(
+    gpsu: &mut [f64],
+    start_flag: Option<f64>,
+    creation_time: Option<f64>,
+    paths: &[PathBuf],
+    warnings: &mut Vec<String>,
+) -> Result<(f64, StartSource)> {
+    Ok(if let Some(t) = median(gpsu) {
         if let Some(f) = start_flag {
             warnings.push(format!(
                 "--start-time {} replaces the GPS time {} (differing by {:.3} s)",
@@ -327,19 +463,6 @@ pub fn import(paths: &[PathBuf], start_flag: Option<f64>) -> Result<GoproImport>
             Problem::lacks("GPS fix and no MP4 creation time, so the start time is unknown"),
             "pass --start-time TIME",
         ));
-    };
-    let sensors = assemble(&mut acc, &mut gyr, &mut mag, start_time, &mut warnings)?;
-    let (gps, gps_dropped) = gps_rows(&gps, start_time);
-    Ok(GoproImport {
-        sensors,
-        gps,
-        gps_dropped,
-        start_time,
-        start_source,
-        camera,
-        axes_from,
-        chapters,
-        warnings,
     })
 }
 
