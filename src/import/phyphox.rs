@@ -143,72 +143,7 @@ fn axis_of(name: &str) -> Option<usize> {
 pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
     let (mut rdr, dialect) = reader(bytes);
     let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
-    let unit_of = |col: usize, q: Quantity| -> Result<f64> {
-        let h = headers.get(col).unwrap_or("");
-        let (_, unit) = split_header(h).ok_or_else(|| {
-            Error::input(
-                Location::at(path, 1, col as u64 + 1),
-                Problem::value_noted(
-                    "the header",
-                    format!("{h:?}"),
-                    "which carries no unit in parentheses, as a custom phyphox experiment writes it",
-                    "a unit like \"X (m/s^2)\", as the CSV export of phyphox's built-in sensor experiments (which aigd reads) writes it",
-                ),
-                "record with the built-in \"Acceleration (with g)\", \"Gyroscope (rotation rate)\" and \"Magnetometer\" experiments (or a multi-sensor experiment writing Accelerometer.csv, Gyroscope.csv and Magnetometer.csv with units), and export as CSV",
-            )
-        })?;
-        q.factor(unit).ok_or_else(|| {
-            Error::input(
-                Location::at(path, 1, col as u64 + 1),
-                Problem::value(
-                    format!("the unit of column {h:?}"),
-                    format!("{unit:?}"),
-                    format!("one aigd knows: one of {}", q.known()),
-                ),
-                "",
-            )
-        })
-    };
-    let time_col = headers
-        .iter()
-        .position(|h| {
-            split_header(h)
-                .map_or(h.trim(), |(n, _)| n)
-                .eq_ignore_ascii_case("time")
-        })
-        .ok_or_else(|| {
-            Error::input(
-                Location::line(path, 1),
-                Problem::missing_column("Time (s)", &headers),
-                "",
-            )
-        })?;
-    let mut axes = [None; 3];
-    for (i, h) in headers.iter().enumerate() {
-        // A header without a unit still names its axis, so the unit error can say what is wrong.
-        let name = split_header(h).map_or(h.trim(), |(n, _)| n);
-        if let Some(a) = axis_of(name) {
-            axes[a].get_or_insert(i);
-        }
-    }
-    let axes: Vec<usize> = axes
-        .iter()
-        .enumerate()
-        .map(|(a, c)| {
-            c.ok_or_else(|| {
-                Error::input(
-                    Location::line(path, 1),
-                    Problem::Lacks {
-                        what: format!("{} axis column", ["x", "y", "z"][a]),
-                        have: headers.iter().map(String::from).collect(),
-                    },
-                    "",
-                )
-            })
-        })
-        .collect::<Result<_>>()?;
-    let tf = unit_of(time_col, Quantity::Time)?;
-    let f: Vec<f64> = axes.iter().map(|&c| unit_of(c, q)).collect::<Result<_>>()?;
+    let csv = TrackCsv::new(&headers, path, dialect, q)?;
     let mut tr = Track {
         t: Vec::new(),
         v: Vec::new(),
@@ -217,26 +152,7 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
     for rec in rdr.records() {
         let rec = rec.map_err(|e| csv_error(path, e))?;
         let line = rec.position().map(|p| p.line()).unwrap_or(0);
-        let num = |col: usize| -> Result<f64> {
-            let cell = rec.get(col).unwrap_or("");
-            match dialect.number(cell) {
-                Ok(v) if !v.is_infinite() => Ok(v),
-                Err(_) if cell.is_empty() => Ok(f64::NAN),
-                _ => Err(Error::cell(
-                    Location::at(path, line, col as u64 + 1),
-                    headers.get(col).unwrap_or(""),
-                    cell,
-                    Expected::Number,
-                    "phyphox writes numbers like 1.2E-3; the file may be damaged",
-                )),
-            }
-        };
-        let t = num(time_col)? * tf;
-        let v = [
-            num(axes[0])? * f[0],
-            num(axes[1])? * f[1],
-            num(axes[2])? * f[2],
-        ];
+        let (t, v) = csv.sample(&rec, line)?;
         if t.is_nan() || v.iter().any(|x| x.is_nan()) {
             tr.nan_rows += 1;
             continue;
@@ -244,7 +160,7 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
         if let Some(&last) = tr.t.last() {
             if t <= last {
                 return Err(Error::input(
-                    Location::at(path, line, time_col as u64 + 1),
+                    Location::at(path, line, csv.time_col as u64 + 1),
                     Problem::out_of_order(t, last, None),
                     "the export must be in time order",
                 ));
@@ -265,6 +181,149 @@ pub fn parse_track(bytes: &[u8], path: &Path, q: Quantity) -> Result<Track> {
         ));
     }
     Ok(tr)
+}
+
+/// A phyphox sensor CSV's layout: where its time and axis columns are, and their units.
+struct TrackCsv<'a> {
+    path: &'a Path,
+    headers: &'a csv::StringRecord,
+    dialect: Dialect,
+    time_col: usize,
+    /// The x, y and z columns.
+    axes: Vec<usize>,
+    /// The time column's factor to seconds.
+    tf: f64,
+    /// Each axis column's factor to the canonical unit of the quantity.
+    f: Vec<f64>,
+}
+
+impl<'a> TrackCsv<'a> {
+    /// Finds the time and axis columns in `headers` and reads their units (`q` for the axes).
+    fn new(
+        headers: &'a csv::StringRecord,
+        path: &'a Path,
+        dialect: Dialect,
+        q: Quantity,
+    ) -> Result<Self> {
+        let time_col = time_column(headers, path)?;
+        let axes = axis_columns(headers, path)?;
+        let tf = unit_factor(headers, time_col, Quantity::Time, path)?;
+        let f: Vec<f64> = axes
+            .iter()
+            .map(|&c| unit_factor(headers, c, q, path))
+            .collect::<Result<_>>()?;
+        Ok(TrackCsv {
+            path,
+            headers,
+            dialect,
+            time_col,
+            axes,
+            tf,
+            f,
+        })
+    }
+
+    /// One row's time (s) and axis values in canonical units; NaN where a cell is empty.
+    fn sample(&self, rec: &csv::StringRecord, line: u64) -> Result<(f64, [f64; 3])> {
+        let num = |col: usize| self.number(rec, line, col);
+        let t = num(self.time_col)? * self.tf;
+        let (axes, f) = (&self.axes, &self.f);
+        let v = [
+            num(axes[0])? * f[0],
+            num(axes[1])? * f[1],
+            num(axes[2])? * f[2],
+        ];
+        Ok((t, v))
+    }
+
+    /// Cell `col` of the row at `line` as a number, NaN when empty; Err when it is not one.
+    fn number(&self, rec: &csv::StringRecord, line: u64, col: usize) -> Result<f64> {
+        let cell = rec.get(col).unwrap_or("");
+        match self.dialect.number(cell) {
+            Ok(v) if !v.is_infinite() => Ok(v),
+            Err(_) if cell.is_empty() => Ok(f64::NAN),
+            _ => Err(Error::cell(
+                Location::at(self.path, line, col as u64 + 1),
+                self.headers.get(col).unwrap_or(""),
+                cell,
+                Expected::Number,
+                "phyphox writes numbers like 1.2E-3; the file may be damaged",
+            )),
+        }
+    }
+}
+
+/// The index of the column named "time" (with or without a unit).
+fn time_column(headers: &csv::StringRecord, path: &Path) -> Result<usize> {
+    headers
+        .iter()
+        .position(|h| {
+            split_header(h)
+                .map_or(h.trim(), |(n, _)| n)
+                .eq_ignore_ascii_case("time")
+        })
+        .ok_or_else(|| {
+            Error::input(
+                Location::line(path, 1),
+                Problem::missing_column("Time (s)", headers),
+                "",
+            )
+        })
+}
+
+/// The x, y and z columns, each the first whose name ends in that axis.
+fn axis_columns(headers: &csv::StringRecord, path: &Path) -> Result<Vec<usize>> {
+    let mut axes = [None; 3];
+    for (i, h) in headers.iter().enumerate() {
+        // A header without a unit still names its axis, so the unit error can say what is wrong.
+        let name = split_header(h).map_or(h.trim(), |(n, _)| n);
+        if let Some(a) = axis_of(name) {
+            axes[a].get_or_insert(i);
+        }
+    }
+    axes.iter()
+        .enumerate()
+        .map(|(a, c)| {
+            c.ok_or_else(|| {
+                Error::input(
+                    Location::line(path, 1),
+                    Problem::Lacks {
+                        what: format!("{} axis column", ["x", "y", "z"][a]),
+                        have: headers.iter().map(String::from).collect(),
+                    },
+                    "",
+                )
+            })
+        })
+        .collect()
+}
+
+/// Column `col`'s factor to `q`'s canonical unit; Err if its header has no unit or an unknown one.
+fn unit_factor(headers: &csv::StringRecord, col: usize, q: Quantity, path: &Path) -> Result<f64> {
+    let h = headers.get(col).unwrap_or("");
+    let (_, unit) = split_header(h).ok_or_else(|| {
+        Error::input(
+            Location::at(path, 1, col as u64 + 1),
+            Problem::value_noted(
+                "the header",
+                format!("{h:?}"),
+                "which carries no unit in parentheses, as a custom phyphox experiment writes it",
+                "a unit like \"X (m/s^2)\", as the CSV export of phyphox's built-in sensor experiments (which aigd reads) writes it",
+            ),
+            "record with the built-in \"Acceleration (with g)\", \"Gyroscope (rotation rate)\" and \"Magnetometer\" experiments (or a multi-sensor experiment writing Accelerometer.csv, Gyroscope.csv and Magnetometer.csv with units), and export as CSV",
+        )
+    })?;
+    q.factor(unit).ok_or_else(|| {
+        Error::input(
+            Location::at(path, 1, col as u64 + 1),
+            Problem::value(
+                format!("the unit of column {h:?}"),
+                format!("{unit:?}"),
+                format!("one aigd knows: one of {}", q.known()),
+            ),
+            "",
+        )
+    })
 }
 
 /// Reads one sensor file of a phyphox export folder.
