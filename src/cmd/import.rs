@@ -128,6 +128,7 @@ fn phyphox_report(c: &SessionOut, imp: &phyphox::Imported, new: &NewSession) -> 
     let (rate, gaps, span) = span(s);
     let gps_fixes = imp.gps.len();
     if c.json {
+        let (texts, details) = aigd::warning::json_pair(&imp.warnings);
         let nan_rows: serde_json::Map<String, serde_json::Value> = imp
             .nan_rows
             .iter()
@@ -142,7 +143,7 @@ fn phyphox_report(c: &SessionOut, imp: &phyphox::Imported, new: &NewSession) -> 
                 "magnetometer": s.mag.is_some(), "nan_rows": nan_rows,
                 "gps_fixes": gps_fixes, "gps_dropped": imp.gps_dropped,
                 "gps_disordered": imp.gps_disordered, "gps_written": new.gps_written,
-                "import": new.meta.import, "warnings": imp.warnings,
+                "import": new.meta.import, "warnings": texts, "warning_details": details,
             })
             .to_string(),
         );
@@ -231,11 +232,13 @@ fn gopro_run(a: &GoproArgs) -> anyhow::Result<()> {
     let imp = gopro::import(&clips, a.start_time)?;
     let s = new::gopro(&imp, &t, &clips);
     let mut warnings = imp.warnings.clone();
-    warnings.extend(
-        new::write_gopro(&s, &o.out_dir, o.force, &clips, &imp.chapters)?
-            .iter()
-            .map(|w| w.to_string()),
-    );
+    warnings.extend(new::write_gopro(
+        &s,
+        &o.out_dir,
+        o.force,
+        &clips,
+        &imp.chapters,
+    )?);
     warn(&t.session_id, &warnings);
     gopro_report(o, &imp, &s, clips.len(), &warnings)
 }
@@ -245,12 +248,13 @@ fn gopro_report(
     imp: &gopro::GoproImport,
     new: &NewSession,
     chapters: usize,
-    warnings: &[String],
+    warnings: &[aigd::warning::Warning],
 ) -> anyhow::Result<()> {
     let (id, s) = (&new.meta.session_id, &imp.sensors);
     let (rate, gaps, span) = span(s);
     let gps_fixes = imp.gps.len();
     if o.json {
+        let (texts, details) = aigd::warning::json_pair(warnings);
         return super::emit(
             &json!({
                 "session_id": id, "out_dir": o.out_dir, "camera": imp.camera, "rows": s.t.len(),
@@ -258,7 +262,8 @@ fn gopro_report(
                 "start_source": imp.start_source, "axes_from": imp.axes_from,
                 "magnetometer": s.mag.is_some(), "gps_fixes": gps_fixes,
                 "gps_dropped": imp.gps_dropped, "gps_written": new.gps_written,
-                "chapters": imp.chapters, "import": new.meta.import, "warnings": warnings,
+                "chapters": imp.chapters, "import": new.meta.import, "warnings": texts,
+                "warning_details": details,
             })
             .to_string(),
         );

@@ -23,6 +23,7 @@ use super::gpmf::{self, Stream};
 use super::mp4::{self, Track};
 use crate::error::{Error, Location, Problem, Result};
 use crate::session::{gps, Sensors};
+use crate::warning::Warning;
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -82,7 +83,7 @@ pub struct GoproImport {
     pub camera: String,
     pub axes_from: AxesFrom,
     pub chapters: Vec<Chapter>,
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
 }
 
 fn bad(path: &Path, problem: Problem, fix: &str) -> Error {
@@ -222,7 +223,7 @@ struct Gathered {
     /// Where the next chapter's media time 0 falls on the session's timeline (s).
     offset: f64,
     /// Why the magnetometer is left out, if it is.
-    mag_note: Option<String>,
+    mag_note: Option<Warning>,
 }
 
 /// One chapter's GPMF streams, by key, and where they go on the session's timeline.
@@ -330,10 +331,9 @@ impl Gathered {
             if p.iter().all(|x| x.2.elems == 3) {
                 self.mag.extend(ch.imu(b"MAGN", &self.camera)?.0);
             } else {
-                self.mag_note = Some(format!(
-                    "MAGN has {} values per sample, not 3: the magnetometer is left out (the heading comes from the gyroscope)",
-                    p[0].2.elems
-                ));
+                self.mag_note = Some(Warning::MagnetometerLeftOut {
+                    values_per_sample: p[0].2.elems,
+                });
             }
         }
         Ok(())
@@ -435,16 +435,11 @@ fn choose_start(
     start_flag: Option<f64>,
     creation_time: Option<f64>,
     paths: &[PathBuf],
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<Warning>,
 ) -> Result<(f64, StartSource)> {
     Ok(if let Some(t) = median(gpsu) {
         if let Some(f) = start_flag {
-            warnings.push(format!(
-                "--start-time {} replaces the GPS time {} (differing by {:.3} s)",
-                crate::time::show(f),
-                crate::time::rfc3339(t),
-                f - t
-            ));
+            warnings.push(Warning::StartTimeReplaced { flag: f, gps: t });
             (f, StartSource::Flag)
         } else {
             (t, StartSource::Gpsu)
@@ -452,10 +447,7 @@ fn choose_start(
     } else if let Some(f) = start_flag {
         (f, StartSource::Flag)
     } else if let Some(c) = creation_time {
-        warnings.push(format!(
-            "no GPS fix: the start time is the MP4 creation time {}, the camera's clock (often local time); pass --start-time for the true one",
-            crate::time::rfc3339(c)
-        ));
+        warnings.push(Warning::StartFromCreationTime { creation_time: c });
         (c, StartSource::CreationTime)
     } else {
         return Err(bad(
@@ -615,7 +607,7 @@ fn assemble(
     gyr: &mut Vec<Timed>,
     mag: &mut Vec<Timed>,
     start: f64,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<Warning>,
 ) -> Result<Sensors> {
     for v in [&mut *acc, &mut *gyr, &mut *mag] {
         v.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -651,9 +643,7 @@ fn assemble(
         }
     }
     if outside > 0 {
-        warnings.push(format!(
-            "{outside} gyroscope samples outside the accelerometer's or magnetometer's span were left out"
-        ));
+        warnings.push(Warning::GyroSamplesLeftOut { count: outside });
     }
     Ok(s)
 }

@@ -12,6 +12,7 @@ use crate::error::{Error, Expected, Location, Problem, Result};
 use crate::sensors::filter::interp;
 use crate::session::csv_error;
 use crate::session::{gps, Sensors};
+use crate::warning::Warning;
 use nalgebra::Vector3;
 use std::path::Path;
 
@@ -504,7 +505,7 @@ pub struct Imported {
     pub gps_dropped: usize,
     /// Fixes dropped for repeating or going back in time.
     pub gps_disordered: usize,
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
 }
 
 fn required(export: &mut Export, name: &str) -> Result<Vec<u8>> {
@@ -547,10 +548,9 @@ pub fn import(export: &mut Export, start_flag: Option<f64>) -> Result<Imported> 
         None => match start_flag {
             Some(t) => (Timeline::single(t), StartSource::Flag),
             None => {
-                warnings.push(format!(
-                    "no meta/time.csv and no --start-time: the recording's absolute start is unknown, so times start at the placeholder {} (2001-09-09 UTC) and session.json says start_time_known: false; pass --start-time UNIX_S to set it",
-                    crate::session::PLACEHOLDER_START
-                ));
+                warnings.push(Warning::NoStartTime {
+                    placeholder: crate::session::PLACEHOLDER_START,
+                });
                 (
                     Timeline::single(crate::session::PLACEHOLDER_START),
                     StartSource::Placeholder,
@@ -559,11 +559,10 @@ pub fn import(export: &mut Export, start_flag: Option<f64>) -> Result<Imported> 
         },
     };
     if clock.pauses() > 0 {
-        warnings.push(format!(
-            "meta/time.csv: {} pause(s), {:.1} s in all; each stretch is timed by its own START, and aigd label splits at the gaps",
-            clock.pauses(),
-            clock.paused_s()
-        ));
+        warnings.push(Warning::Pauses {
+            count: clock.pauses(),
+            paused_s: clock.paused_s(),
+        });
     }
     let mut nan_rows = Vec::new();
     let mut track = |export: &mut Export, name: &str, q: Quantity| -> Result<Track> {
@@ -577,7 +576,9 @@ pub fn import(export: &mut Export, start_flag: Option<f64>) -> Result<Imported> 
     let mag = if export.read("Magnetometer.csv")?.is_some() {
         Some(track(export, "Magnetometer.csv", Quantity::MagneticField)?)
     } else {
-        warnings.push("no Magnetometer.csv: aigd label will use the gyro heading (relative, not north-referenced)".into());
+        warnings.push(Warning::NoMagnetometer {
+            files: vec!["Magnetometer.csv".into()],
+        });
         None
     };
     let sensors = merge(&acc, &gyr, mag.as_ref(), &clock);
@@ -613,7 +614,7 @@ struct Gps {
     rows: Vec<gps::Row>,
     dropped: usize,
     disordered: usize,
-    warning: Option<String>,
+    warning: Option<Warning>,
 }
 
 /// Location.csv → canonical gps.csv (time, lat, lon, accuracy_m, altitude_m). Fixes without
@@ -637,11 +638,14 @@ fn location_to_gps(bytes: &[u8], path: &Path, clock: &Timeline) -> Result<Gps> {
     let (Some(tc), Some(la), Some(lo), Some(ac)) = (cols.0, cols.1, cols.2, cols.3) else {
         // GPS is optional: a Location.csv we cannot read costs the GPS, not the recording.
         return Ok(Gps {
-            warning: Some(format!(
-                "{}: expected Time, Latitude, Longitude and Horizontal Accuracy columns, found {:?}: GPS is not imported (the recording is)",
-                path.display(),
-                headers.iter().collect::<Vec<_>>()
-            )),
+            warning: Some(Warning::GpsNotImported {
+                file: path.display().to_string(),
+                expected: ["Time", "Latitude", "Longitude", "Horizontal Accuracy"]
+                    .map(String::from)
+                    .to_vec(),
+                found: headers.iter().map(String::from).collect(),
+                missing: Vec::new(),
+            }),
             ..Gps::default()
         });
     };
