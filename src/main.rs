@@ -22,7 +22,7 @@ fn main() -> ExitCode {
         cli::Command::Split(a) => cmd::split::run(a).map(|_| true),
         cli::Command::Validate(a) => cmd::validate::run(a),
         cli::Command::Stats(a) => cmd::stats::run(a).map(|_| true),
-        cli::Command::Import(a) => cmd::import::run(a).map(|_| true),
+        cli::Command::Import(a) => cmd::import::run(a, cli.verbose).map(|_| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

@@ -29,14 +29,14 @@ fn the_real_hand_held_walks_are_classified_hand() {
     );
     // Sensor Logger mall walk: held in front, tilted about 30° toward the face.
     let mall = realdata("sensorlogger-ronin-mall");
-    let mut e = Export::Dir(mall.clone());
+    let mut e = Export::dir(&mall);
     let m = sensorlogger::import(&mut e, Some(sensorlogger::Signs::Android), &mall).unwrap();
     let r = classify(&m.sensors, &lim);
     println!("Sensor Logger mall: {r:?}");
     assert_eq!(r.placement, Placement::Hand, "{r:?}");
     // The iOS export in tests/data is a phone waved about, not carried: no placement.
     let ios = root().join("tests/data/sensorlogger-ios-uncalibrated");
-    let mut e = Export::Dir(ios.clone());
+    let mut e = Export::dir(&ios);
     let m = sensorlogger::import(&mut e, Some(sensorlogger::Signs::Ios), &ios).unwrap();
     let r = classify(&m.sensors, &lim);
     println!("iOS uncalibrated: {r:?}");

@@ -229,12 +229,6 @@ fn the_real_sensor_logger_mall_walk_imports_with_signs_and_labels_with_the_gyro(
     let t = tempfile::tempdir().unwrap();
     let mall = realdata("sensorlogger-ronin-mall");
     let out = t.path().join("mall");
-    // No Metadata.csv and no magnetometer: nothing can tell the sign convention.
-    let e = refused(&import("sensorlogger", &mall, &out, "indoor", &[]), &out);
-    assert!(
-        e.contains("sign convention is unknown") && e.contains("pass --signs android"),
-        "{e}"
-    );
     let o = import(
         "sensorlogger",
         &mall,
@@ -284,6 +278,149 @@ fn the_real_sensor_logger_mall_walk_imports_with_signs_and_labels_with_the_gyro(
             "{e}"
         );
     }
+}
+
+/// Copies the real mall walk into `dir`, then empties or removes files as `edit` says.
+fn mall_copy(dir: &Path, edit: &[(&str, Option<&str>)]) -> PathBuf {
+    let mall = realdata("sensorlogger-ronin-mall");
+    std::fs::create_dir_all(dir).unwrap();
+    for e in std::fs::read_dir(&mall).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
+    }
+    for (name, text) in edit {
+        match text {
+            Some(t) => std::fs::write(dir.join(name), t).unwrap(),
+            None => std::fs::remove_file(dir.join(name)).unwrap(),
+        }
+    }
+    dir.to_path_buf()
+}
+
+/// Issue 25: the mall walk says nothing of its platform and has no magnetometer, but its
+/// Orientation.csv does: the attitude agrees with Android's signs only, so it imports with
+/// default flags and labels as with --signs android. Without Orientation.csv it stays refused,
+/// naming what was missing; empty and header-only files count as absent; an empty gyroscope
+/// is refused naming the file.
+#[test]
+fn the_mall_walk_gets_its_signs_from_its_attitude_and_empty_files_count_as_absent() {
+    needs_realdata!("sensorlogger-ronin-mall");
+    let t = tempfile::tempdir().unwrap();
+    let mall = realdata("sensorlogger-ronin-mall");
+    let out = t.path().join("auto");
+    let o = import("sensorlogger", &mall, &out, "indoor", &["--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["import"]["axes_source"], "orientation", "{r}");
+    assert_eq!(r["signs"]["signs"], "android", "{r}");
+    let ev = &r["signs"]["evidence"];
+    let (android, ios) = (
+        ev["agreement"]["android"].as_f64().unwrap(),
+        ev["agreement"]["ios"].as_f64().unwrap(),
+    );
+    println!(
+        "mall attitude evidence: turning {:.1} s, agreement android {android:.4} ios {ios:.4}, gravity android {} ios {}",
+        ev["turning_s"], ev["gravity"]["android"], ev["gravity"]["ios"]
+    );
+    assert!(android >= 0.8 && ios <= 0.3, "{ev}");
+    assert!(ev["turning_s"].as_f64().unwrap() > 60.0, "{ev}");
+    let v = validate_session_json(&out.join("session.json"));
+    assert!(v.status.success(), "{}", stderr(&v));
+    let flagged = t.path().join("flag");
+    let o = import(
+        "sensorlogger",
+        &mall,
+        &flagged,
+        "indoor",
+        &["--signs", "android"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["sensors.csv", "orientation.csv"] {
+        assert_eq!(
+            std::fs::read(out.join(f)).unwrap(),
+            std::fs::read(flagged.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let (_, a) = label(&out, &t.path().join("la"), &[]);
+    let (_, b) = label(&flagged, &t.path().join("lb"), &[]);
+    assert_eq!(a, b);
+    // Without Orientation.csv nothing tells, and the refusal says what was missing.
+    let bare = mall_copy(&t.path().join("bare"), &[("Orientation.csv", None)]);
+    let e = refused(
+        &import("sensorlogger", &bare, &t.path().join("o1"), "indoor", &[]),
+        &t.path().join("o1"),
+    );
+    assert!(e.contains("sign convention is unknown"), "{e}");
+    assert!(e.contains("no Metadata.csv says the platform"), "{e}");
+    assert!(
+        e.contains("there is no Orientation.csv for the attitude"),
+        "{e}"
+    );
+    assert!(e.contains("pass --signs android"), "{e}");
+    // Empty and header-only files are as if absent, and listed.
+    let empty = mall_copy(
+        &t.path().join("empty"),
+        &[
+            ("AccelerometerUncalibrated.csv", Some("")),
+            ("Pedometer.csv", Some("")),
+            ("Magnetometer.csv", Some("time,seconds_elapsed,z,y,x\n")),
+        ],
+    );
+    let o = import(
+        "sensorlogger",
+        &empty,
+        &t.path().join("o2"),
+        "indoor",
+        &["--json"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(
+        r["ignored"],
+        serde_json::json!([
+            {"file": "Magnetometer.csv", "reason": "a header and no rows"},
+            {"file": "AccelerometerUncalibrated.csv", "reason": "empty (0 bytes)"},
+            {"file": "Pedometer.csv", "reason": "empty (0 bytes)"}
+        ]),
+        "{r}"
+    );
+    assert_eq!(
+        std::fs::read(t.path().join("o2/sensors.csv")).unwrap(),
+        std::fs::read(out.join("sensors.csv")).unwrap()
+    );
+    let o = run(&[
+        "-v",
+        "import",
+        "sensorlogger",
+        s(&empty),
+        "-o",
+        s(&t.path().join("o3")),
+        "--scene",
+        "walk",
+        "--environment",
+        "indoor",
+    ]);
+    assert!(
+        stderr(&o).contains("ignored Pedometer.csv: empty (0 bytes)"),
+        "{}",
+        stderr(&o)
+    );
+    // An empty gyroscope ends the chain: refused, naming the file as empty.
+    let no_gyro = mall_copy(&t.path().join("nogyro"), &[("Gyroscope.csv", Some(""))]);
+    let e = refused(
+        &import(
+            "sensorlogger",
+            &no_gyro,
+            &t.path().join("o4"),
+            "indoor",
+            &[],
+        ),
+        &t.path().join("o4"),
+    );
+    assert!(e.contains("nogyro/Gyroscope.csv: missing:"), "{e}");
+    assert!(e.contains("Gyroscope.csv is empty (0 bytes)"), "{e}");
+    assert!(!e.contains("missing column"), "{e}");
 }
 
 #[test]
@@ -363,6 +500,134 @@ fn the_2021_sensor_logger_layout_imports_like_the_current_one() {
     assert_eq!(
         std::fs::read(oa.join("sensors.csv")).unwrap(),
         std::fs::read(ob.join("sensors.csv")).unwrap()
+    );
+}
+
+/// Issue 25: an iOS export without Metadata.csv and without a magnetometer (acceleration and
+/// gravity negated, the attitude quaternion as the OS gives it) gets iOS signs from its
+/// attitude; the same export with another walk's Orientation.csv, moved onto its clock, is
+/// refused for lack of agreement; the 2021 layout's Metadata.csv gets iOS signs from its
+/// recording time.
+#[test]
+fn an_export_that_says_nothing_gets_its_signs_from_its_attitude_or_its_recording_time() {
+    let t = tempfile::tempdir().unwrap();
+    let walk = street(&t.path().join("s"), 23);
+    let ios = t.path().join("ios");
+    let opts = ["--no-metadata", "--orientation", "--no-magnetometer"];
+    let mut args = vec![s(&walk), s(&ios), "ios"];
+    args.extend(opts);
+    tool("make_sensorlogger.py", &args);
+    let o = import(
+        "sensorlogger",
+        &ios,
+        &t.path().join("a"),
+        "outdoor",
+        &["--json"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["signs"]["signs"], "ios", "{r}");
+    assert_eq!(r["import"]["axes_source"], "orientation", "{r}");
+    let ev = &r["signs"]["evidence"];
+    println!("synthetic iOS attitude evidence: {ev}");
+    assert!(ev["agreement"]["ios"].as_f64().unwrap() >= 0.8, "{ev}");
+    // The same walk as Android writes it, with --signs: the same sensors.csv.
+    let android = t.path().join("android");
+    tool(
+        "make_sensorlogger.py",
+        &[s(&walk), s(&android), "android", "--no-magnetometer"],
+    );
+    let b = t.path().join("b");
+    assert!(import(
+        "sensorlogger",
+        &android,
+        &b,
+        "outdoor",
+        &["--signs", "android"]
+    )
+    .status
+    .success());
+    let (sa, sb) = (
+        std::fs::read_to_string(t.path().join("a/sensors.csv")).unwrap(),
+        std::fs::read_to_string(b.join("sensors.csv")).unwrap(),
+    );
+    assert_eq!(sa.lines().count(), sb.lines().count());
+    // Another walk's attitude, moved onto this export's clock, agrees with neither.
+    let other = street(&t.path().join("s2"), 24);
+    let ox = t.path().join("other");
+    let mut args = vec![s(&other), s(&ox), "ios"];
+    args.extend(opts);
+    tool("make_sensorlogger.py", &args);
+    let first_ns = |p: &Path| -> i64 {
+        let text = std::fs::read_to_string(p).unwrap();
+        text.lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let shift = first_ns(&ios.join("Gyroscope.csv")) - first_ns(&ox.join("Gyroscope.csv"));
+    let text = std::fs::read_to_string(ox.join("Orientation.csv")).unwrap();
+    let mut moved = String::new();
+    for (k, line) in text.lines().enumerate() {
+        if k == 0 {
+            moved.push_str(line);
+        } else {
+            let (ns, rest) = line.split_once(',').unwrap();
+            moved.push_str(&format!("{},{rest}", ns.parse::<i64>().unwrap() + shift));
+        }
+        moved.push('\n');
+    }
+    let swapped = t.path().join("swapped");
+    std::fs::create_dir_all(&swapped).unwrap();
+    for e in std::fs::read_dir(&ios).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, swapped.join(p.file_name().unwrap())).unwrap();
+    }
+    std::fs::write(swapped.join("Orientation.csv"), moved).unwrap();
+    let out = t.path().join("c");
+    let e = refused(
+        &import("sensorlogger", &swapped, &out, "outdoor", &[]),
+        &out,
+    );
+    assert!(e.contains("agrees with neither convention alone"), "{e}");
+    // The 2021 layout: no appVersion, no standardisation column, a month of 00.
+    let old = t.path().join("old");
+    tool(
+        "make_sensorlogger.py",
+        &[
+            s(&walk),
+            s(&old),
+            "ios",
+            "--no-magnetometer",
+            "--metadata-2021",
+            "2021-00-12_21-15-35",
+        ],
+    );
+    let o = import(
+        "sensorlogger",
+        &old,
+        &t.path().join("d"),
+        "outdoor",
+        &["--json"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["signs"]["signs"], "ios", "{r}");
+    assert_eq!(r["import"]["axes_source"], "metadata", "{r}");
+    assert!(
+        r["signs"]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("recorded 2021-00-12_21-15-35"),
+        "{r}"
+    );
+    assert_eq!(
+        std::fs::read(t.path().join("d/sensors.csv")).unwrap(),
+        std::fs::read(t.path().join("a/sensors.csv")).unwrap()
     );
 }
 

@@ -10,11 +10,20 @@ use aigd::session::is_safe_id;
 use serde_json::json;
 use std::path::Path;
 
-pub fn run(c: &ImportCommand) -> anyhow::Result<()> {
+pub fn run(c: &ImportCommand, verbose: bool) -> anyhow::Result<()> {
     match c {
-        ImportCommand::Phyphox(a) => phyphox_run(a),
-        ImportCommand::Sensorlogger(a) => sensorlogger_run(a),
+        ImportCommand::Phyphox(a) => phyphox_run(a, verbose),
+        ImportCommand::Sensorlogger(a) => sensorlogger_run(a, verbose),
         ImportCommand::Gopro(a) => gopro_run(a),
+    }
+}
+
+/// Under `-v`, the files that counted as absent (empty, or a header without rows).
+fn say_ignored(id: &str, ignored: &[aigd::import::archive::Ignored], verbose: bool) {
+    if verbose {
+        for i in ignored {
+            eprintln!("{id}: ignored {}: {}", i.file, i.reason);
+        }
     }
 }
 
@@ -113,13 +122,14 @@ fn check_out(out: &Path, force: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn phyphox_run(a: &PhyphoxArgs) -> anyhow::Result<()> {
+fn phyphox_run(a: &PhyphoxArgs, verbose: bool) -> anyhow::Result<()> {
     let (t, mut export) = open_export(&a.common, &a.export)?;
     let c = &a.common.out;
     let imp = phyphox::import(&mut export, a.start_time)?;
     let s = new::phyphox(&imp, &t, &a.export);
     s.write(&c.out_dir, c.force)?;
     warn(&t.session_id, &imp.warnings);
+    say_ignored(&t.session_id, &imp.ignored, verbose);
     phyphox_report(c, &imp, &s)
 }
 
@@ -143,6 +153,7 @@ fn phyphox_report(c: &SessionOut, imp: &phyphox::Imported, new: &NewSession) -> 
                 "magnetometer": s.mag.is_some(), "nan_rows": nan_rows,
                 "gps_fixes": gps_fixes, "gps_dropped": imp.gps_dropped,
                 "gps_disordered": imp.gps_disordered, "gps_written": new.gps_written,
+                "ignored": imp.ignored,
                 "import": new.meta.import, "warnings": texts, "warning_details": details,
             })
             .to_string(),
@@ -174,7 +185,7 @@ fn dropped_note(dropped: usize, disordered: usize) -> String {
     }
 }
 
-fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
+fn sensorlogger_run(a: &SensorLoggerArgs, verbose: bool) -> anyhow::Result<()> {
     let (t, mut export) = open_export(&a.common, &a.export)?;
     let c = &a.common.out;
     let forced = a.signs.map(|s| match s {
@@ -185,6 +196,7 @@ fn sensorlogger_run(a: &SensorLoggerArgs) -> anyhow::Result<()> {
     let s = new::sensorlogger(&mut imp, &t, &a.export);
     s.write(&c.out_dir, c.force)?;
     warn(&t.session_id, &imp.warnings);
+    say_ignored(&t.session_id, &imp.ignored, verbose);
     sensorlogger_report(c, &imp, &s)
 }
 
@@ -202,6 +214,7 @@ fn sensorlogger_report(
             &json!({
                 "session_id": id, "out_dir": c.out_dir, "rows": s.t.len(), "rate_hz": rate,
                 "gaps": gaps, "duration_s": span, "signs": imp.signs, "sources": imp.sources,
+                "ignored": imp.ignored,
                 "metadata": imp.metadata, "gps_fixes": gps_fixes, "gps_dropped": imp.gps_dropped,
                 "gps_disordered": imp.gps_disordered,
                 "gps_written": new.gps_written, "steps": s.steps.is_some(), "magnetometer": s.mag.is_some(),

@@ -25,8 +25,38 @@ impl Default for Limits {
 }
 
 /// A folder, or a checked zip. Names are relative paths with `/`, relative to the folder that
-/// holds the export's files (a zip's single top-level folder is looked through).
-pub enum Export {
+/// holds the export's files (a zip's single top-level folder is looked through). It remembers
+/// the files that [`Export::read_rows`] found empty and counted as absent.
+pub struct Export {
+    source: Source,
+    ignored: Vec<Ignored>,
+}
+
+/// A file of the export that counts as absent: empty (0 bytes, as Sensor Logger writes for a
+/// stream switched on that the phone lacks) or a header without rows.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct Ignored {
+    pub file: String,
+    /// "empty (0 bytes)" or "a header and no rows".
+    pub reason: String,
+}
+
+/// Why `bytes` hold no rows: none, or only whitespace (empty), or one line (a header).
+pub fn no_rows(bytes: &[u8]) -> Option<&'static str> {
+    let text = String::from_utf8_lossy(bytes);
+    let mut lines = text
+        .trim_start_matches('\u{feff}')
+        .lines()
+        .filter(|l| !l.trim().is_empty());
+    match (lines.next(), lines.next()) {
+        (None, _) if bytes.is_empty() => Some("empty (0 bytes)"),
+        (None, _) => Some("empty (blank lines only)"),
+        (Some(_), None) => Some("a header and no rows"),
+        _ => None,
+    }
+}
+
+enum Source {
     Dir(PathBuf),
     Zip {
         path: PathBuf,
@@ -59,9 +89,17 @@ pub fn unsafe_name(name: &str) -> Option<&'static str> {
 }
 
 impl Export {
+    /// The export in the folder `dir`.
+    pub fn dir(dir: &Path) -> Export {
+        Export {
+            source: Source::Dir(dir.to_path_buf()),
+            ignored: Vec::new(),
+        }
+    }
+
     pub fn open(path: &Path, limits: Limits) -> Result<Export> {
         if path.is_dir() {
-            return Ok(Export::Dir(path.to_path_buf()));
+            return Ok(Export::dir(path));
         }
         let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
         let mut archive = zip::ZipArchive::new(file)
@@ -135,47 +173,83 @@ impl Export {
             .into_iter()
             .map(|(n, i)| (n[prefix.len()..].to_string(), i))
             .collect();
-        Ok(Export::Zip {
-            path: path.to_path_buf(),
-            archive,
-            entries,
-            limits,
-            read_so_far: 0,
+        Ok(Export {
+            source: Source::Zip {
+                path: path.to_path_buf(),
+                archive,
+                entries,
+                limits,
+                read_so_far: 0,
+            },
+            ignored: Vec::new(),
         })
+    }
+
+    /// The bytes of the table `name`, or None when the export has no such file or when it holds
+    /// no rows (then it is remembered in [`Export::ignored`], once).
+    pub fn read_rows(&mut self, name: &str) -> Result<Option<Vec<u8>>> {
+        let Some(b) = self.read(name)? else {
+            return Ok(None);
+        };
+        match no_rows(&b) {
+            None => Ok(Some(b)),
+            Some(reason) => {
+                if self.ignored_as(name).is_none() {
+                    self.ignored.push(Ignored {
+                        file: name.to_string(),
+                        reason: reason.to_string(),
+                    });
+                }
+                Ok(None)
+            }
+        }
+    }
+
+    /// The files read so far that counted as absent, in the order they were read.
+    pub fn ignored(&self) -> &[Ignored] {
+        &self.ignored
+    }
+
+    /// Why `name` counted as absent, when it did.
+    pub fn ignored_as(&self, name: &str) -> Option<&str> {
+        self.ignored
+            .iter()
+            .find(|i| i.file == name)
+            .map(|i| i.reason.as_str())
     }
 
     /// Where the export is, for messages: `EXPORT` or `EXPORT!/name` inside a zip.
     pub fn location(&self, name: &str) -> PathBuf {
-        match self {
-            Export::Dir(d) => d.join(name),
-            Export::Zip { path, .. } => PathBuf::from(format!("{}!/{name}", path.display())),
+        match &self.source {
+            Source::Dir(d) => d.join(name),
+            Source::Zip { path, .. } => PathBuf::from(format!("{}!/{name}", path.display())),
         }
     }
 
     /// The relative names of every file.
     pub fn names(&self) -> Vec<String> {
-        match self {
-            Export::Dir(d) => {
+        match &self.source {
+            Source::Dir(d) => {
                 let mut out = Vec::new();
                 walk(d, d, &mut out);
                 out.sort();
                 out
             }
-            Export::Zip { entries, .. } => entries.keys().cloned().collect(),
+            Source::Zip { entries, .. } => entries.keys().cloned().collect(),
         }
     }
 
     /// The bytes of `name`, or None when the export has no such file.
     pub fn read(&mut self, name: &str) -> Result<Option<Vec<u8>>> {
-        match self {
-            Export::Dir(d) => {
+        match &mut self.source {
+            Source::Dir(d) => {
                 let p = d.join(name);
                 if !p.is_file() {
                     return Ok(None);
                 }
                 std::fs::read(&p).map(Some).map_err(|e| Error::io(&p, e))
             }
-            Export::Zip {
+            Source::Zip {
                 path,
                 archive,
                 entries,

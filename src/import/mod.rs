@@ -1,5 +1,6 @@
 //! Importers, one file per foreign format; `archive.rs` opens exports (folders or zips) safely.
 pub mod archive;
+pub mod attitude;
 pub mod gopro;
 pub mod gpmf;
 pub mod mp4;

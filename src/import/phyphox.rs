@@ -506,10 +506,22 @@ pub struct Imported {
     /// Fixes dropped for repeating or going back in time.
     pub gps_disordered: usize,
     pub warnings: Vec<Warning>,
+    /// Files that counted as absent: empty, or a header without rows.
+    pub ignored: Vec<super::archive::Ignored>,
 }
 
 fn required(export: &mut Export, name: &str) -> Result<Vec<u8>> {
-    export.read(name)?.ok_or_else(|| {
+    export.read_rows(name)?.ok_or_else(|| {
+        if let Some(reason) = export.ignored_as(name) {
+            return Error::input(
+                Location::file(&export.location(name)),
+                Problem::Missing {
+                    needed_for: format!("a phyphox export needs Accelerometer.csv and Gyroscope.csv, but {name} is {reason}"),
+                    have: export.names(),
+                },
+                "record again with the sensor on, and export as CSV",
+            );
+        }
         let names = export.names();
         let others: Vec<&String> = names
             .iter()
@@ -540,7 +552,7 @@ fn required(export: &mut Export, name: &str) -> Result<Vec<u8>> {
 /// `start_source` says so: the importer takes no video, so nothing needs the absolute time.
 pub fn import(export: &mut Export, start_flag: Option<f64>) -> Result<Imported> {
     let mut warnings = Vec::new();
-    let (clock, start_source) = match export.read("meta/time.csv")? {
+    let (clock, start_source) = match export.read_rows("meta/time.csv")? {
         Some(b) => (
             parse_time_csv(&b, &export.location("meta/time.csv"))?,
             StartSource::MetaTimeCsv,
@@ -573,7 +585,7 @@ pub fn import(export: &mut Export, start_flag: Option<f64>) -> Result<Imported> 
     };
     let acc = track(export, "Accelerometer.csv", Quantity::Acceleration)?;
     let gyr = track(export, "Gyroscope.csv", Quantity::AngularRate)?;
-    let mag = if export.read("Magnetometer.csv")?.is_some() {
+    let mag = if export.read_rows("Magnetometer.csv")?.is_some() {
         Some(track(export, "Magnetometer.csv", Quantity::MagneticField)?)
     } else {
         warnings.push(Warning::NoMagnetometer {
@@ -589,7 +601,7 @@ pub fn import(export: &mut Export, start_flag: Option<f64>) -> Result<Imported> 
             "",
         ));
     }
-    let gps = match export.read("Location.csv")? {
+    let gps = match export.read_rows("Location.csv")? {
         None => Gps::default(),
         Some(b) => location_to_gps(&b, &export.location("Location.csv"), &clock)?,
     };
@@ -605,6 +617,7 @@ pub fn import(export: &mut Export, start_flag: Option<f64>) -> Result<Imported> 
         gps_dropped: gps.dropped,
         gps_disordered: gps.disordered,
         warnings,
+        ignored: export.ignored().to_vec(),
     })
 }
 
@@ -683,7 +696,7 @@ fn location_to_gps(bytes: &[u8], path: &Path, clock: &Timeline) -> Result<Gps> {
 
 /// Reads an unzipped phyphox export folder with a known start time (Unix seconds).
 pub fn read_export(dir: &Path, start_time: f64) -> Result<Sensors> {
-    let mut e = Export::Dir(dir.to_path_buf());
+    let mut e = Export::dir(dir);
     import(&mut e, Some(start_time)).map(|i| i.sensors)
 }
 

@@ -13,6 +13,7 @@
 //! See docs/import.md.
 
 use super::archive::Export;
+use super::attitude::Evidence;
 use crate::error::{Error, Expected, Location, Problem, Result};
 use crate::sensors::filter::interp;
 use crate::sensors::magnetometer::{self, MagLimits};
@@ -175,6 +176,8 @@ pub struct Metadata {
     pub standardised: Option<bool>,
     pub sample_rate_ms: Option<String>,
     pub recording_epoch_time: Option<String>,
+    /// `recording time` as the 2021 layout writes it (`2021-00-12_21-15-35`, the month from 0).
+    pub recording_time: Option<String>,
 }
 
 pub fn parse_metadata(bytes: &[u8], path: &Path) -> Result<Metadata> {
@@ -203,6 +206,7 @@ pub fn parse_metadata(bytes: &[u8], path: &Path) -> Result<Metadata> {
         standardised,
         sample_rate_ms: get(&|h| h == "sampleratems"),
         recording_epoch_time: get(&|h| h == "recording epoch time"),
+        recording_time: get(&|h| h == "recording time"),
     })
 }
 
@@ -212,6 +216,9 @@ pub struct SignDecision {
     pub signs: Signs,
     pub source: AxesSource,
     pub reason: String,
+    /// The attitude rule's figures, when it decided.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub evidence: Option<Evidence>,
 }
 
 impl Signs {
@@ -267,25 +274,60 @@ fn predates_standardisation(m: &Metadata) -> Option<&str> {
     ((major, minor) < (1, 29)).then_some(v)
 }
 
+/// The release of Sensor Logger 1.29, the version that added "Standardise Units & Frames", as
+/// (year, month, day): no release date is published, so this is the day the app's own
+/// documentation first announced it ("New in Version 1.29", tszheichoi/awesome-sensor-logger
+/// CROSSPLATFORM.md, commit f9da284, 2024-02-24), the latest the release can be. A recording
+/// made before it, by an app that writes neither appVersion nor the standardisation column
+/// (both of which 1.29 and later write), has iOS signs (docs/import.md).
+pub const RELEASE_1_29: (i32, u32, u32) = (2024, 2, 24);
+
+/// The latest date that Metadata.csv's `recording time` can mean, as (year, month, day). The
+/// 2021 layout writes `YYYY-MM-DD_hh-mm-ss` with the month counted from 0 (`2021-00-12` is 12
+/// January), so a month of 0 is read from 0, 12 from 1, and one in between as the later of
+/// the two readings.
+pub fn recording_date(text: &str) -> Option<(i32, u32, u32)> {
+    let date = text.trim().split(['_', ' ', 'T']).next()?;
+    let mut p = date.split('-').map(|x| x.trim().parse::<i64>().ok());
+    let (y, m, d) = (p.next()??, p.next()??, p.next()??);
+    if !(1970..=9999).contains(&y) || !(0..=12).contains(&m) || !(1..=31).contains(&d) {
+        return None;
+    }
+    let month = if m == 12 { 12 } else { m + 1 };
+    Some((y as i32, month as u32, d as u32))
+}
+
+/// An iOS export without appVersion and without the standardisation column, recorded before
+/// 1.29 was released: the recording time, as written.
+fn predates_by_recording_time(m: &Metadata) -> Option<&str> {
+    if m.platform.as_deref() != Some("ios") || m.standardised.is_some() || m.app_version.is_some() {
+        return None;
+    }
+    let text = m.recording_time.as_deref()?;
+    (recording_date(text)? < RELEASE_1_29).then_some(text)
+}
+
 /// Decides the convention once: `--signs` first; then an explicit Metadata.csv, which is
 /// trusted (a magnetic dip that contradicts it is a magnetometer problem, returned as a
 /// warning, since `aigd label` judges the magnetometer); a silent export is decided by the dip
-/// (`evidence`, from a plausible field at a known latitude) and refused when that cannot tell.
+/// (`evidence`, from a plausible field at a known latitude), then by an app version or a
+/// recording time older than 1.29, then by the attitude (`attitude`, from Orientation.csv), and
+/// refused when none can tell.
 pub fn decide_signs(
     meta: Option<&Metadata>,
     forced: Option<Signs>,
     evidence: Option<Signs>,
+    attitude: Option<&Evidence>,
     export: &Path,
 ) -> Result<(SignDecision, Option<Warning>)> {
+    let decided = |signs, source, reason: String| SignDecision {
+        signs,
+        source,
+        reason,
+        evidence: None,
+    };
     if let Some(s) = forced {
-        return Ok((
-            SignDecision {
-                signs: s,
-                source: AxesSource::Flag,
-                reason: "--signs".into(),
-            },
-            None,
-        ));
+        return Ok((decided(s, AxesSource::Flag, "--signs".into()), None));
     }
     if let Some((s, why)) = signs_from_metadata(meta) {
         let (reason, warning) = match evidence {
@@ -300,52 +342,78 @@ pub fn decide_signs(
             Some(_) => (format!("{why}; the magnetic dip agrees"), None),
             None => (why.to_string(), None),
         };
-        return Ok((
-            SignDecision {
-                signs: s,
-                source: AxesSource::Metadata,
-                reason,
-            },
-            warning,
-        ));
+        return Ok((decided(s, AxesSource::Metadata, reason), warning));
     }
     if let Some(e) = evidence {
-        return Ok((
-            SignDecision {
-                signs: e,
-                source: AxesSource::Dip,
-                reason: "the magnetic dip at the recorded latitude (Metadata.csv does not say)"
-                    .into(),
-            },
-            None,
-        ));
+        let why = "the magnetic dip at the recorded latitude (Metadata.csv does not say)";
+        return Ok((decided(e, AxesSource::Dip, why.into()), None));
     }
     if let Some(v) = meta.and_then(predates_standardisation) {
-        return Ok((
-            SignDecision {
-                signs: Signs::Ios,
-                source: AxesSource::Metadata,
-                reason: format!("Metadata.csv: platform ios, app {v}, older than 1.29, which added \"Standardise Units & Frames\""),
-            },
-            None,
-        ));
+        let why = format!("Metadata.csv: platform ios, app {v}, older than 1.29, which added \"Standardise Units & Frames\"");
+        return Ok((decided(Signs::Ios, AxesSource::Metadata, why), None));
     }
+    if let Some(t) = meta.and_then(predates_by_recording_time) {
+        let (y, m, d) = RELEASE_1_29;
+        let why = format!("Metadata.csv: platform ios, recorded {t}, before 1.29 (released {y}-{m:02}-{d:02}) added \"Standardise Units & Frames\"");
+        return Ok((decided(Signs::Ios, AxesSource::Metadata, why), None));
+    }
+    if let Some(e) = attitude {
+        if let Some(android) = e.decides_android() {
+            let (signs, name) = if android {
+                (Signs::Android, "Android")
+            } else {
+                (Signs::Ios, "iOS")
+            };
+            let mut d = decided(
+                signs,
+                AxesSource::Orientation,
+                format!(
+                    "Orientation.csv: the attitude agrees with {name} signs only (turning {:.0} s: {:.0}% android, {:.0}% ios)",
+                    e.turning_s,
+                    100.0 * e.agreement.android,
+                    100.0 * e.agreement.ios
+                ),
+            );
+            d.evidence = Some(*e);
+            return Ok((d, None));
+        }
+    }
+    Err(undecided(meta, attitude, export))
+}
+
+/// The refusal of an export whose convention nothing decides, naming what was missing.
+fn undecided(meta: Option<&Metadata>, attitude: Option<&Evidence>, export: &Path) -> Error {
     let platform = meta.and_then(|m| m.platform.clone());
     let said = match platform.as_deref() {
         Some("ios") => "an iOS export whose Metadata.csv does not say whether \"Standardise Units & Frames\" was on".to_string(),
         Some(p) => format!("Metadata.csv names platform {p:?}, neither ios nor android"),
         None => "no Metadata.csv says the platform".to_string(),
     };
-    Err(Error::input(
+    let attitude = match attitude {
+        None => "there is no Orientation.csv for the attitude".to_string(),
+        Some(e) if e.turning_s < super::attitude::TURNING_AT_LEAST_S => format!(
+            "the walk turns {:.1} s, too little for Orientation.csv's attitude to tell",
+            e.turning_s
+        ),
+        Some(e) => format!(
+            "Orientation.csv's attitude agrees with neither convention alone (turning {:.0} s: {:.0}% android, {:.0}% ios; gravity {:.0}% android, {:.0}% ios)",
+            e.turning_s,
+            100.0 * e.agreement.android,
+            100.0 * e.agreement.ios,
+            100.0 * e.gravity.android,
+            100.0 * e.gravity.ios
+        ),
+    };
+    Error::input(
         Location::file(export),
         Problem::value_noted(
             "the sign convention",
             "unknown",
-            format!("as {said}, and the data cannot tell (the magnetic dip needs a plausible magnetometer and a Location.csv at least 25° from the equator)"),
+            format!("as {said}, the magnetic dip needs a plausible magnetometer and a Location.csv at least 25° from the equator, and {attitude}"),
             "android or ios",
         ),
         "pass --signs android (Android, or iOS with \"Standardise Units & Frames\" on) or --signs ios",
-    ))
+    )
 }
 
 /// Per-sensor facts for the report.
@@ -402,6 +470,8 @@ pub struct Imported {
     /// `Camera/<epoch ms>.mp4`.
     pub video: Option<Video>,
     pub warnings: Vec<Warning>,
+    /// Files that counted as absent: empty, or a header without rows.
+    pub ignored: Vec<super::archive::Ignored>,
 }
 
 fn read_table(export: &mut Export, name: &str, cols: &[&str]) -> Result<Option<Table>> {
@@ -414,7 +484,9 @@ fn read_table_with(
     cols: &[&str],
     order: Order,
 ) -> Result<Option<Table>> {
-    match export.read(name)? {
+    // An empty or header-only file counts as absent (Sensor Logger writes a 0-byte file for a
+    // stream switched on that the phone lacks); the export remembers it.
+    match export.read_rows(name)? {
         None => Ok(None),
         Some(b) => parse_table(&b, &export.location(name), cols, order).map(Some),
     }
@@ -424,11 +496,32 @@ fn need(t: Option<Table>, export: &Export, name: &str, what: &str) -> Result<Tab
     t.ok_or_else(|| missing(export, name, what))
 }
 
+/// The error when the chain of streams for `what` ends with nothing. Files of the chain that
+/// were there but empty are named first, as empty.
 fn missing(export: &Export, name: &str, what: &str) -> Error {
+    let empty: Vec<&super::archive::Ignored> = export
+        .ignored()
+        .iter()
+        .filter(|i| i.file == name || what.contains(&i.file))
+        .collect();
+    let (at, needed_for) = match empty.first() {
+        None => (name, what.to_string()),
+        Some(first) => (
+            first.file.as_str(),
+            format!(
+                "{what}, but {}",
+                empty
+                    .iter()
+                    .map(|i| format!("{} is {}", i.file, i.reason))
+                    .collect::<Vec<_>>()
+                    .join(" and ")
+            ),
+        ),
+    };
     Error::input(
-        Location::file(&export.location(name)),
+        Location::file(&export.location(at)),
         Problem::Missing {
-            needed_for: what.into(),
+            needed_for,
             have: export.names(),
         },
         "enable the sensor in Sensor Logger and record again",
@@ -480,8 +573,19 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
             ],
         });
     }
-    let (signs, sign_warning) =
-        decide_signs(metadata.as_ref(), forced, dip_of(&m, lat), export_path)?;
+    // Orientation.csv is read before the decision: its attitude can decide it.
+    let orientation = read_table(export, "Orientation.csv", &["qw", "qx", "qy", "qz", "yaw"])?;
+    let attitude = match &orientation {
+        Some(o) => attitude_of(&m, o, &export.location("Orientation.csv"))?,
+        None => None,
+    };
+    let (signs, sign_warning) = decide_signs(
+        metadata.as_ref(),
+        forced,
+        dip_of(&m, lat),
+        attitude.as_ref(),
+        export_path,
+    )?;
     warnings.extend(sign_warning);
     if signs.signs == Signs::Ios {
         for a in &mut m.acc {
@@ -500,7 +604,9 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
     };
     let (gps, gps_dropped) = gps_rows(export, loc, &mut warnings)?;
     Ok(Imported {
-        orientation: orientation_rows(export, signs.signs)?,
+        orientation: orientation
+            .map(|o| orientation_rows(&o, &export.location("Orientation.csv"), signs.signs))
+            .transpose()?,
         video: camera_video(export, &mut warnings)?,
         sensors,
         signs,
@@ -510,6 +616,7 @@ pub fn import(export: &mut Export, forced: Option<Signs>, export_path: &Path) ->
         gps_dropped,
         gps_disordered,
         warnings,
+        ignored: export.ignored().to_vec(),
     })
 }
 
@@ -773,27 +880,39 @@ fn gps_rows(
 
 /// The OS's own orientation from Orientation.csv, for comparison: yaw as degrees clockwise
 /// from north.
-fn orientation_rows(export: &mut Export, signs: Signs) -> Result<Option<Vec<orientation::Row>>> {
-    let Some(o) = read_table(export, "Orientation.csv", &["qw", "qx", "qy", "qz", "yaw"])? else {
-        return Ok(None);
-    };
-    let op = export.location("Orientation.csv");
-    let (qw, qx, qy, qz, yaw) = (
-        o.col("qw", &op)?,
-        o.col("qx", &op)?,
-        o.col("qy", &op)?,
-        o.col("qz", &op)?,
-        o.col("yaw", &op)?,
-    );
+fn orientation_rows(o: &Table, op: &Path, signs: Signs) -> Result<Vec<orientation::Row>> {
+    let q = quaternions(o, op)?;
+    let yaw = o.col("yaw", op)?;
     let sign = if signs == Signs::Ios { -1.0 } else { 1.0 };
-    Ok(Some(
-        (0..o.t.len())
-            .map(|i| orientation::Row {
-                t: o.t[i],
-                q: [qw[i], qx[i], qy[i], qz[i]],
-                yaw_deg: sign * yaw[i].to_degrees(),
-            })
-            .collect(),
+    Ok((0..o.t.len())
+        .map(|i| orientation::Row {
+            t: o.t[i],
+            q: q[i],
+            yaw_deg: sign * yaw[i].to_degrees(),
+        })
+        .collect())
+}
+
+/// Orientation.csv's quaternions as (qw, qx, qy, qz), read by name.
+fn quaternions(o: &Table, op: &Path) -> Result<Vec<[f64; 4]>> {
+    let (qw, qx, qy, qz) = (
+        o.col("qw", op)?,
+        o.col("qx", op)?,
+        o.col("qy", op)?,
+        o.col("qz", op)?,
+    );
+    Ok((0..o.t.len())
+        .map(|i| [qw[i], qx[i], qy[i], qz[i]])
+        .collect())
+}
+
+/// What Orientation.csv's attitude says of the sign convention, from the streams as exported
+/// (the quaternion, never the `yaw` column: Sensor Logger defines yaw and pitch oppositely on
+/// the two platforms).
+fn attitude_of(m: &Aligned, o: &Table, op: &Path) -> Result<Option<Evidence>> {
+    let q = quaternions(o, op)?;
+    Ok(super::attitude::evidence(
+        &m.times, &m.acc, &m.gyr, &o.t, &q,
     ))
 }
 
@@ -890,7 +1009,7 @@ mod tests {
             ..Default::default()
         };
         let p = Path::new("x.zip");
-        let d = |meta: Option<&Metadata>, f, e| decide_signs(meta, f, e, p);
+        let d = |meta: Option<&Metadata>, f, e| decide_signs(meta, f, e, None, p);
         let android = m("android", None);
         let (s, w) = d(Some(&android), None, None).unwrap();
         assert_eq!(

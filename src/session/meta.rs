@@ -155,6 +155,8 @@ pub enum AxesSource {
     Metadata,
     /// The magnetic dip at the recorded latitude told it.
     Dip,
+    /// The OS's attitude (Sensor Logger's Orientation.csv) agreed with one convention only.
+    Orientation,
     /// The user said it (`--signs`).
     Flag,
     /// The app uses one convention on every platform (phyphox).

@@ -32,6 +32,10 @@ usage: make_sensorlogger.py SESSION_DIR OUT_DIR PLATFORM [options]
   --no-gravity        write no Gravity.csv (the gravity sensor left off)
   --raw-accelerometer also write AccelerometerUncalibrated.csv: acceleration with gravity in g,
                       with the platform's signs, as iOS writes it without standardisation
+  --metadata-2021 TIME
+                      write the 2021 app's Metadata.csv instead: `version,device name,recording
+                      time,platform` and `2,iPhone,TIME,PLATFORM`, TIME as that app wrote it
+                      (YYYY-MM-DD_hh-mm-ss with the month counted from 0, e.g. 2021-00-12_21-15-35)
 """
 import argparse
 import csv
@@ -89,6 +93,7 @@ def main(argv):
     ap.add_argument("--repeat-location", action="store_true")
     ap.add_argument("--no-gravity", dest="gravity", action="store_false")
     ap.add_argument("--raw-accelerometer", action="store_true")
+    ap.add_argument("--metadata-2021", dest="metadata_2021")
     a = ap.parse_args(argv)
     src, out, platform, standardised, metadata = a.src, a.out, a.platform, a.standardised, a.metadata
     mag_every, camera, early_ms, orientation = a.mag_every, a.camera, a.early_ms, a.orientation
@@ -180,7 +185,12 @@ def main(argv):
             yaws.append(-h if platform == "ios" else h)
         write("Orientation.csv", ["qz", "qy", "qx", "qw", "roll", "pitch", "yaw"],
               [[q[3], q[2], q[1], q[0], 0.0, 0.0, y] for q, y in zip(quats, yaws)])
-    if metadata:
+    if a.metadata_2021:
+        with open(os.path.join(out, "Metadata.csv"), "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["version", "device name", "recording time", "platform"])
+            w.writerow(["2", "iPhone", a.metadata_2021, platform])
+    elif metadata:
         cols = ["version", "device name", "recording epoch time", "recording time", "recording timezone",
                 "platform", "appVersion", "device id", "sensors", "sampleRateMs"]
         vals = ["3", "test phone", str(t0 // 1_000_000), "x", "UTC", platform, "1.40.0", "0",
