@@ -245,6 +245,14 @@ pub struct LabelParamArgs {
     /// iOS sign convention.
     #[arg(long)]
     pub allow_inverted: bool,
+    /// walk: drop the frames of the phone's handling before the first step and after the last
+    /// (tapped to start, put on the lanyard, taken back to stop), keeping --trim-margin seconds
+    /// beyond them; none: keep every frame. Recorded in the parameters.
+    #[arg(long, default_value = "walk", value_parser = parse_trim)]
+    pub trim: aigd::pipeline::Trim,
+    /// Seconds kept beyond the first and the last step with --trim walk.
+    #[arg(long = "trim-margin", default_value_t = 1.0, value_parser = non_negative)]
+    pub trim_margin_s: f64,
 }
 
 #[derive(Debug, Args)]
@@ -573,6 +581,11 @@ pub struct SynthArgs {
     /// 4×4 binary code.
     #[arg(long)]
     pub video: bool,
+    /// Seconds of handling before the walk and after it: the phone turned and tilted by hand,
+    /// without steps (a multiple of 0.5, so that the frame grid keeps the walk's frame times).
+    /// The walk's own samples are those of the same walk without handling.
+    #[arg(long = "handling", default_value_t = 0.0, value_parser = half_seconds, conflicts_with = "video")]
+    pub handling_s: f64,
     /// Frame rate of the test video, as a number or a fraction such as 30000/1001.
     #[arg(long, default_value = "30000/1001", value_parser = frame_rate)]
     pub video_fps: (i32, i32),
@@ -628,6 +641,20 @@ fn frame_size(s: &str) -> Result<(u32, u32), String> {
     } else {
         Err(err())
     }
+}
+
+fn half_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if v >= 0.0 && (v * 2.0).fract() == 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{s} is not a non-negative multiple of 0.5 s"))
+    }
+}
+
+fn parse_trim(s: &str) -> Result<aigd::pipeline::Trim, String> {
+    s.parse()
+        .map_err(|e: aigd::error::UnknownName| e.to_string())
 }
 
 fn parse_method(s: &str) -> Result<HeadingMethod, String> {

@@ -76,6 +76,10 @@ impl IngestOptions {
                     ..d.label.gps
                 },
                 mag: d.label.mag,
+                trim: crate::pipeline::TrimParams {
+                    mode: p.label.trim,
+                    margin_s: p.label.trim_margin_s,
+                },
             },
             checks: SensorChecks {
                 allow_inverted: p.allow_inverted,
@@ -115,6 +119,8 @@ pub struct IngestReport {
     pub has_video: bool,
     /// Grid frames dropped because their label window left the sensor coverage.
     pub dropped_outside_coverage: usize,
+    /// Frames of the phone's handling before the walk or after it (`--trim walk`).
+    pub dropped_handling: usize,
     /// Labelled frames with no video frame (before or after the video, or in a hole in it).
     pub dropped_no_video: usize,
     /// Video frames on the grid with no label (outside the sensor coverage).
@@ -319,6 +325,7 @@ pub fn ingest_session(
         .cloned()
         .collect();
     report.dropped_outside_coverage = labelled.dropped;
+    report.dropped_handling = labelled.dropped_handling;
     report.label_seconds = started.elapsed().as_secs_f64();
 
     // An existing `out` was refused above unless `force`.
@@ -381,6 +388,7 @@ impl IngestReport {
             frames: 0,
             has_video: meta.video.is_some(),
             dropped_outside_coverage: 0,
+            dropped_handling: 0,
             dropped_no_video: 0,
             dropped_no_sensors: 0,
             label_seconds: 0.0,
@@ -410,6 +418,7 @@ fn skip(
             };
             report.frames = rec.frames;
             report.dropped_outside_coverage = rec.dropped_outside_coverage;
+            report.dropped_handling = rec.dropped_handling;
             report.dropped_no_video = rec.dropped_no_video;
             report.dropped_no_sensors = rec.dropped_no_sensors;
             Ok(report)
@@ -585,6 +594,7 @@ fn write_record(
         "magnetometer": label.magnetometer.status,
         "frames": r.frames,
         "dropped_outside_coverage": r.dropped_outside_coverage,
+        "dropped_handling": r.dropped_handling,
         "dropped_no_video": r.dropped_no_video,
         "dropped_no_sensors": r.dropped_no_sensors,
         "label_report": label,

@@ -4,6 +4,7 @@ use crate::error::{Error, Location, Problem, Result};
 use crate::heading::{compass, fused, gyro, FusedParams, HeadingMethod, HeadingTrack};
 use crate::intent::{frame_intents, gps::GpsCleaning, IntentReport};
 use crate::labels::{label_grid, Frame, LabelParams, Labelled};
+use crate::sensors::gait::{walking_span, GaitParams, WalkSpan};
 use crate::sensors::magnetometer::{self, MagHealth, MagLimits, MagStatus};
 use crate::sensors::{resample, segments, working_rate, world::detect_forward, MAX_GAP_S};
 use crate::session::{Axis, Session};
@@ -18,6 +19,51 @@ pub struct LabelOptions {
     pub fused: FusedParams,
     pub gps: GpsCleaning,
     pub mag: MagLimits,
+    pub trim: TrimParams,
+}
+
+/// Whether frames of the phone's handling at the recording's ends are dropped (`--trim`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Trim {
+    /// Keep the frames of the walk: from the first step to the last, widened by the margin.
+    #[default]
+    Walk,
+    /// Keep every frame.
+    None,
+}
+
+impl std::str::FromStr for Trim {
+    type Err = crate::error::UnknownName;
+    fn from_str(s: &str) -> std::result::Result<Trim, Self::Err> {
+        match s {
+            "walk" => Ok(Trim::Walk),
+            "none" => Ok(Trim::None),
+            _ => Err(crate::error::UnknownName {
+                what: "trim",
+                seen: s.to_string(),
+                allowed: &["walk", "none"],
+            }),
+        }
+    }
+}
+
+/// `--trim` and its margin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrimParams {
+    pub mode: Trim,
+    /// Seconds kept beyond the first and the last step: the first walking window is found
+    /// about half a window (1.25 s) into the walk, so a second keeps the walk's first steps.
+    pub margin_s: f64,
+}
+
+impl Default for TrimParams {
+    fn default() -> Self {
+        TrimParams {
+            mode: Trim::Walk,
+            margin_s: 1.0,
+        }
+    }
 }
 
 /// A window of W seconds needs at least this many samples to resolve a heading change.
@@ -49,6 +95,14 @@ pub struct LabelReport {
     pub ignored_columns: Vec<String>,
     /// GPS and Maps steps (outdoor sessions with gps.csv / directions.json).
     pub intent: IntentReport,
+    /// The walk found with `--trim walk` (null with `--trim none`, or when no walk is found).
+    pub walk_span: Option<WalkSpan>,
+    /// Seconds of the recording before the first frame kept and after the last one, for the
+    /// handling (0 with `--trim none` or without a walk).
+    pub trimmed_start_s: f64,
+    pub trimmed_end_s: f64,
+    /// Frames of the handling dropped (`--trim walk`).
+    pub dropped_handling: usize,
 }
 
 /// Labels a session on its frame grid: from the video's first frame when it has video,
@@ -102,6 +156,13 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
     if labelled.frames.is_empty() {
         return Err(no_frame_labelled(s, start, t_last, o));
     }
+    let (walk_span, trimmed) = trim_to_walk(s, &mut labelled, o);
+    let mut warnings = warnings;
+    if o.trim.mode == Trim::Walk && walk_span.is_none() {
+        warnings.push(Warning::NoWalk {
+            recording_s: t_last - t_first,
+        });
+    }
     let intent = add_intent(s, &mut labelled.frames, o);
     let report = LabelReport {
         forward_axis: axis.to_string(),
@@ -118,8 +179,42 @@ pub fn label_session(s: &Session, o: &LabelOptions) -> Result<(Labelled, LabelRe
         hard_iron_applied,
         ignored_columns: sn.ignored_columns.clone(),
         intent,
+        walk_span,
+        trimmed_start_s: trimmed.0,
+        trimmed_end_s: trimmed.1,
+        dropped_handling: labelled.dropped_handling,
     };
     Ok((labelled, report))
+}
+
+/// With `--trim walk`, drops the frames of the handling: a frame is kept when it is no earlier
+/// than the first step less the margin and its label's horizon ends no later than the last
+/// step plus the margin (a frame's label looks one horizon ahead, into what the phone does
+/// next). Returns the walk and the seconds trimmed at each end; counts the frames dropped in
+/// `labelled.dropped_handling`. Without a walk, every frame is kept.
+fn trim_to_walk(
+    s: &Session,
+    labelled: &mut Labelled,
+    o: &LabelOptions,
+) -> (Option<WalkSpan>, (f64, f64)) {
+    if o.trim.mode == Trim::None {
+        return (None, (0.0, 0.0));
+    }
+    let sn = &s.sensors;
+    let span = walking_span(&sn.t, &sn.acc, sn.steps.as_deref(), &GaitParams::default());
+    let Some(w) = span else {
+        return (None, (0.0, 0.0));
+    };
+    let (from, to) = (
+        w.first_step - o.trim.margin_s,
+        w.last_step + o.trim.margin_s,
+    );
+    let before = labelled.frames.len();
+    let h = o.labels.horizon_s;
+    labelled.frames.retain(|f| f.t >= from && f.t + h <= to);
+    labelled.dropped_handling = before - labelled.frames.len();
+    let (t0, t1) = (sn.t[0], sn.t[sn.t.len() - 1]);
+    (span, ((from - t0).max(0.0), (t1 - to).max(0.0)))
 }
 
 /// The sensors' first and last times, when the recording is long enough for a label (twice

@@ -14,6 +14,9 @@ pub enum Warning {
     MagnetometerUnusable { reasons: Vec<String> },
     /// An indoor session's gps.csv and directions.json are not used.
     IndoorGpsIgnored,
+    /// `--trim walk` found no walking (no steps at a gait cadence): every frame is kept, and
+    /// `aigd qa` rejects the session.
+    NoWalk { recording_s: f64 },
     /// Rows of gps.csv that repeat the previous row exactly, dropped.
     GpsRepeatedRows { rows: usize },
     /// directions.json without gps.csv: no step can be chosen.
@@ -117,6 +120,10 @@ impl Warning {
                 reasons.join("; ")
             ),
             IndoorGpsIgnored => f.write_str("indoor session: gps.csv and directions.json are ignored"),
+            NoWalk { recording_s } => write!(
+                f,
+                "no walking found in {recording_s:.1} s (no steps at 1.2–2.5 Hz with a plausible amplitude): every frame is kept, and aigd qa rejects the session"
+            ),
             GpsRepeatedRows { rows } => write!(
                 f,
                 "gps.csv: {rows} row(s) repeating the previous row exactly were dropped"

@@ -126,12 +126,17 @@ fn report(
     } else {
         for r in results.iter().flatten() {
             super::emit(&format!(
-                "{}: {} {} frames{} ({} outside coverage, {} without video, {} video frames without labels) -> {}",
+                "{}: {} {} frames{} ({} outside coverage, {}{} without video, {} video frames without labels) -> {}",
                 r.session_id,
                 r.status,
                 r.frames,
                 if r.has_video { " with video" } else { ", no video" },
                 r.dropped_outside_coverage,
+                if r.dropped_handling > 0 {
+                    format!("{} of the handling, ", r.dropped_handling)
+                } else {
+                    String::new()
+                },
                 r.dropped_no_video,
                 r.dropped_no_sensors,
                 r.out_dir.display()

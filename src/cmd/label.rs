@@ -26,6 +26,10 @@ impl LabelParamArgs {
                 max_accuracy_m: self.gps_max_accuracy_m,
                 ..GpsCleaning::default()
             },
+            trim: aigd::pipeline::TrimParams {
+                mode: self.trim,
+                margin_s: self.trim_margin_s,
+            },
         }
     }
 
@@ -84,7 +88,8 @@ pub fn run(a: &LabelArgs, verbose: bool) -> anyhow::Result<()> {
         let summary = json!({
             "session_id": id, "output": out, "frames": frames, "left": c.left, "right": c.right,
             "front": c.front, "turn_runs": c.runs, "heading_source": report.heading_source,
-            "dropped_outside_coverage": labelled.dropped, "params": params, "report": report,
+            "dropped_outside_coverage": labelled.dropped, "dropped_handling": labelled.dropped_handling,
+            "params": params, "report": report,
             "warnings": warnings, "warning_details": warning_details,
         });
         return super::emit(&summary.to_string());

@@ -93,7 +93,7 @@ fn save(judged: &[(PathBuf, QaReport)], force: bool) -> anyhow::Result<()> {
 
 fn table(reports: &[&QaReport]) -> String {
     let mut out = String::from(
-        "session_id            verdict  placement  magnetometer  heading  gps_course_rmse  turn_runs/min  reasons\n",
+        "session_id            verdict  placement  magnetometer  heading  gps_course_rmse  turn_runs/min  trimmed_s  reasons\n",
     );
     for r in reports {
         let rmse = r
@@ -104,9 +104,13 @@ fn table(reports: &[&QaReport]) -> String {
         } else {
             r.reasons.join("; ")
         };
+        // Seconds of handling trimmed before and after the walk ("-" with --trim none).
+        let trimmed = r.walk.map_or("-".to_string(), |w| {
+            format!("{:.1}+{:.1}", w.trimmed_start_s, w.trimmed_end_s)
+        });
         let _ = writeln!(
             out,
-            "{:<21} {:<8} {:<10} {:<13} {:<8} {:>15} {:>14}  {}",
+            "{:<21} {:<8} {:<10} {:<13} {:<8} {:>15} {:>14} {:>10}  {}",
             r.session_id,
             r.verdict.to_string(),
             r.placement.placement.to_string(),
@@ -114,6 +118,7 @@ fn table(reports: &[&QaReport]) -> String {
             r.heading_source.to_string(),
             rmse,
             format!("{:.1}", r.turn_runs_per_min),
+            trimmed,
             reasons
         );
     }

@@ -24,6 +24,7 @@ fn params(a: &SynthArgs, k: u32) -> SynthParams {
         disturbances: !a.no_disturbances,
         grid_offset_s: if a.video { a.video_offset } else { 0.0 },
         outdoor: a.environment == aigd::session::Environment::Outdoor,
+        handling_s: a.handling_s,
         ..SynthParams::default()
     }
 }

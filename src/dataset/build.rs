@@ -43,6 +43,8 @@ struct Scanned {
     has_frames: bool,
     examples: u64,
     dropped: u64,
+    /// Frames of the handling that ingest dropped (the labelling report's count).
+    dropped_handling: u64,
     qa: Option<(crate::quality::Verdict, Vec<String>)>,
 }
 
@@ -62,6 +64,7 @@ fn scan(dir: &Path, pad: bool) -> Result<Scanned> {
         has_frames: dir.join(crate::work::FRAMES_FILE).is_file(),
         examples: ex.len() as u64,
         dropped: dropped as u64,
+        dropped_handling: s.meta["report"]["dropped_handling"].as_u64().unwrap_or(0),
         qa: crate::work::qa::read_verdict(dir)?,
     })
 }
@@ -655,6 +658,7 @@ fn write_dataset(
         dropped: Dropped {
             no_context: scan.sessions.iter().map(|s| s.dropped).sum(),
             sessions_without_video: scan.without.clone(),
+            handling: scan.sessions.iter().map(|s| s.dropped_handling).sum(),
         },
         excluded: scan.excluded.clone(),
         files: Vec::new(),

@@ -127,6 +127,9 @@ pub struct Dropped {
     pub no_context: u64,
     /// Work dirs with labels but no frames.parquet (no video): not in the dataset.
     pub sessions_without_video: Vec<String>,
+    /// Frames of the phone's handling at the recordings' ends that ingest dropped (`--trim
+    /// walk`), over the sessions in the dataset.
+    pub handling: u64,
 }
 
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -232,9 +235,14 @@ impl Manifest {
             ));
         }
         lines.push(format!(
-            "dropped: {} frames without {} frames of context{}",
+            "dropped: {} frames without {} frames of context{}{}",
             m.dropped.no_context,
             m.params.context_frames,
+            if m.dropped.handling > 0 {
+                format!("; {} frames of the handling", m.dropped.handling)
+            } else {
+                String::new()
+            },
             if m.dropped.sessions_without_video.is_empty() {
                 String::new()
             } else {

@@ -102,7 +102,10 @@ pub struct Frame {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Labelled {
     pub frames: Vec<Frame>,
+    /// Grid frames whose label window left the sensor coverage.
     pub dropped: usize,
+    /// Frames of the phone's handling, before the walk or after it (`--trim walk`).
+    pub dropped_handling: usize,
 }
 
 /// The time of grid frame `k`.
@@ -152,7 +155,11 @@ pub fn label_grid(tracks: &[HeadingTrack], start: f64, end: f64, p: &LabelParams
         }
         k += 1;
     }
-    Labelled { frames, dropped }
+    Labelled {
+        frames,
+        dropped,
+        dropped_handling: 0,
+    }
 }
 
 /// Maximal runs of one turn direction, as (direction, first position, last position) in `turns`.

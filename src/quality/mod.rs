@@ -100,6 +100,19 @@ pub struct TimeFigures {
     pub dropped_outside_coverage: usize,
 }
 
+/// The walk within the recording (`--trim walk`): whether one was found, and what the
+/// handling at each end cost.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WalkFigures {
+    /// Whether steps at a gait cadence were found; without them every frame was kept.
+    pub found: bool,
+    /// Seconds trimmed before the first frame kept and after the last one.
+    pub trimmed_start_s: f64,
+    pub trimmed_end_s: f64,
+    /// Frames of the handling dropped.
+    pub dropped_handling: usize,
+}
+
 /// What qa.json holds for one session.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct QaReport {
@@ -121,6 +134,8 @@ pub struct QaReport {
     pub turn_runs_per_min: f64,
     pub labels: LabelFigures,
     pub time: TimeFigures,
+    /// With `--trim walk`: the walk and the handling trimmed; null with `--trim none`.
+    pub walk: Option<WalkFigures>,
     /// With video: the share of labelled frames that have a video frame.
     pub video_coverage: Option<f64>,
     /// The video–sensor offset estimate (`aigd sync`): the correction to add to
@@ -197,6 +212,12 @@ pub fn assess(
             gaps: rep.gaps,
             dropped_outside_coverage: dropped,
         },
+        walk: (o.trim.mode == crate::pipeline::Trim::Walk).then(|| WalkFigures {
+            found: rep.walk_span.is_some(),
+            trimmed_start_s: rep.trimmed_start_s,
+            trimmed_end_s: rep.trimmed_end_s,
+            dropped_handling: rep.dropped_handling,
+        }),
         video_coverage,
         video_offset_s: video_sync.as_ref().and_then(|e| e.offset_s),
         video_sync,
@@ -236,6 +257,12 @@ fn gyro_bias(
 /// Pure: `aigd qa` re-judges stored reports with other limits.
 pub fn judge(r: &mut QaReport, lim: &QaLimits) {
     let mut reasons = placement_reasons(&mut r.placement, lim);
+    if r.walk.is_some_and(|w| !w.found) {
+        reasons.push((
+            Verdict::Reject,
+            "no walking found (no steps at a gait cadence of 1.2–2.5 Hz with a plausible amplitude): the phone was not carried on a walk".to_string(),
+        ));
+    }
     reasons.extend(heading_reasons(r, lim));
     reasons.extend(label_reasons(r, lim));
     reasons.extend(video_reasons(r, lim));

@@ -230,7 +230,7 @@ pub fn page(rows: &[(QaReport, String)]) -> String {
              <td class=\"verdict {v}\">{v}</td><td class=\"reasons\">{reasons}</td>\
              <td class=\"fig\">placement {pl} (swing {swing})<br>magnetometer {mag}<br>heading {hs}<br>\
              GPS course RMS {rmse}<br>{agree}<br>gyro bias {bias}<br>video offset {sync}<br>\
-             {tr:.1} turn runs/min, {ts:.0}% turn frames</td>\
+             {tr:.1} turn runs/min, {ts:.0}% turn frames<br>{walk}</td>\
              <td><figure><img src=\"{png}\" width=\"{w}\" height=\"{hh}\" alt=\"plot of {id}\">\
              <figcaption>{caption}</figcaption></figure></td></tr>\n",
             id = esc(&r.session_id),
@@ -243,6 +243,14 @@ pub fn page(rows: &[(QaReport, String)]) -> String {
             sync = sync,
             tr = r.turn_runs_per_min,
             ts = 100.0 * r.labels.turn_frame_share,
+            walk = match r.walk {
+                None => "every frame kept (--trim none)".to_string(),
+                Some(w) if !w.found => "no walk found: every frame kept".to_string(),
+                Some(w) => format!(
+                    "handling trimmed: {:.1} s before the walk, {:.1} s after",
+                    w.trimmed_start_s, w.trimmed_end_s
+                ),
+            },
             png = esc(png),
             w = PLOT_W,
             hh = PLOT_H,

@@ -2,6 +2,7 @@
 //! world frame.
 
 pub mod filter;
+pub mod gait;
 pub mod magnetometer;
 pub mod world;
 

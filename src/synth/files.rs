@@ -39,8 +39,13 @@ pub fn meta(p: &SynthParams, at: &Placement) -> SessionMeta {
         import: None,
         start_time_known: None,
         notes: Some(format!(
-            "{} synth: seed {}, {} Hz, {} s, {:?} mount tilted {}°, sway {}° at {} steps/s, noise x{}, hard iron {}, disturbances {}; truth.csv holds the expected labels",
-            crate::TOOL, p.seed, p.rate_hz, p.duration_s, p.mount, p.tilt_deg, p.sway_deg, p.step_hz, p.noise, p.hard_iron, p.disturbances
+            "{} synth: seed {}, {} Hz, {} s, {:?} mount tilted {}°, sway {}° at {} steps/s, noise x{}, hard iron {}, disturbances {}{}; truth.csv holds the expected labels",
+            crate::TOOL, p.seed, p.rate_hz, p.duration_s, p.mount, p.tilt_deg, p.sway_deg, p.step_hz, p.noise, p.hard_iron, p.disturbances,
+            if p.handling_s > 0.0 {
+                format!(", {} s of handling before and after the walk", p.handling_s)
+            } else {
+                String::new()
+            }
         )),
     }
 }

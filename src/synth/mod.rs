@@ -76,6 +76,10 @@ pub struct SynthParams {
     /// A street walk: blocks of 25-45 s between turns of ±30/45/90° (no U-turns, as Maps
     /// routes have none), with gps.csv and directions.json.
     pub outdoor: bool,
+    /// Seconds of handling before the walk and after it (`--handling`): the phone turned and
+    /// tilted by hand, without steps, then held still in the walk's pose for the last (first)
+    /// 1.5 s. The walk itself is unchanged: the same samples at the same times.
+    pub handling_s: f64,
 }
 
 impl Default for SynthParams {
@@ -97,6 +101,7 @@ impl Default for SynthParams {
             jitter: 0.2,
             grid_offset_s: 0.0,
             outdoor: false,
+            handling_s: 0.0,
         }
     }
 }
@@ -299,17 +304,115 @@ pub fn generate(p: &SynthParams) -> Synthetic {
             steps: (t * p.step_hz).floor(),
         });
     }
-    let truth = truth_labels(
+    let mut truth = truth_labels(
         &turns,
         p,
         &LabelParams::default(),
         rows.last().map(|r| r.t).unwrap_or(p.start_time),
     );
+    if p.handling_s > 0.0 {
+        let end = rows.last().map_or(0.0, |r| r.t - p.start_time);
+        let hand = Handling {
+            p,
+            start_pose: orientation(0.0),
+            end_pose: orientation(end),
+            end,
+            earth,
+            hard_iron,
+        };
+        rows = hand.around(rows);
+        // The frame grid now starts at the handling's first sample.
+        let shift = (p.handling_s * LabelParams::default().fps).round() as u32;
+        truth.iter_mut().for_each(|t| t.frame_index += shift);
+    }
     Synthetic {
         sway_phase,
         turns,
         rows,
         truth,
+    }
+}
+
+/// The phone being handled before the walk and after it (`SynthParams::handling_s`).
+struct Handling<'a> {
+    p: &'a SynthParams,
+    /// The device-to-world rotations where the walk starts and ends.
+    start_pose: Rotation3<f64>,
+    end_pose: Rotation3<f64>,
+    /// The walk's last sample, seconds from its first.
+    end: f64,
+    earth: Vector3<f64>,
+    hard_iron: Vector3<f64>,
+}
+
+/// The handling holds the walk's pose still for this long next to the walk, s.
+const HOLD_S: f64 = 1.5;
+
+impl Handling<'_> {
+    /// `walk` with the handling's samples before and after it.
+    fn around(&self, walk: Vec<Row>) -> Vec<Row> {
+        let p = self.p;
+        let n = (p.handling_s * p.rate_hz).round() as usize;
+        // Its own generator: the walk's samples and noise stay as they are without handling.
+        let mut rng = Rng::new(p.seed ^ 0x4841_4e44_4c45);
+        let mut rows = Vec::with_capacity(walk.len() + 2 * n);
+        for k in 0..n {
+            let t = -((n - k) as f64) / p.rate_hz;
+            rows.push(self.row(t, -t, &self.start_pose, 0.0, &mut rng));
+        }
+        let steps = walk.last().map_or(0.0, |r| r.steps);
+        rows.extend(walk);
+        for k in 1..=n {
+            let t = self.end + k as f64 / p.rate_hz;
+            rows.push(self.row(t, t - self.end, &self.end_pose, steps, &mut rng));
+        }
+        rows
+    }
+
+    /// The hand's rotation `away` seconds from the walk: still for HOLD_S, then turning (up to
+    /// 60° about the vertical) and tilting (up to 45° about the device's x axis) smoothly.
+    fn hand(&self, away: f64) -> (f64, f64) {
+        let span = (self.p.handling_s - HOLD_S).max(0.1);
+        let u = ((away - HOLD_S) / span).clamp(0.0, 1.0);
+        let bump = (PI * u).sin().powi(2);
+        (
+            60f64.to_radians() * bump * (1.7 * PI * u).sin(),
+            45f64.to_radians() * bump,
+        )
+    }
+
+    fn pose(&self, away: f64, base: &Rotation3<f64>) -> Rotation3<f64> {
+        let (yaw, tilt) = self.hand(away);
+        Rotation3::from_axis_angle(&Vector3::z_axis(), yaw)
+            * base
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), tilt)
+    }
+
+    /// One sample at `t` seconds from the walk's start, `away` seconds from the walk.
+    fn row(&self, t: f64, away: f64, base: &Rotation3<f64>, steps: f64, rng: &mut Rng) -> Row {
+        let p = self.p;
+        let r = self.pose(away, base);
+        let h = 1e-4;
+        // `away` grows away from the walk on both sides; the derivative is taken in time.
+        let dir = if t < 0.0 { -1.0 } else { 1.0 };
+        let dr = self.pose(away - dir * h, base).inverse() * self.pose(away + dir * h, base);
+        let gyr = dr.scaled_axis() / (2.0 * h);
+        // The hand's own small, slow movements: horizontal, no gait in them.
+        let hand = Vector3::new(
+            0.3 * (2.0 * PI * 0.37 * t).sin(),
+            0.3 * (2.0 * PI * 0.71 * t + 1.0).sin(),
+            0.0,
+        );
+        let noise = |s: f64, rng: &mut Rng| {
+            Vector3::new(rng.normal(), rng.normal(), rng.normal()) * s * p.noise
+        };
+        Row {
+            t: p.start_time + t,
+            acc: r.inverse() * (hand + Vector3::z() * G) + noise(0.05, rng),
+            gyr: gyr + noise(0.005, rng),
+            mag: r.inverse() * self.earth + self.hard_iron + noise(0.4, rng),
+            steps,
+        }
     }
 }
 

@@ -71,6 +71,7 @@ pub struct IngestRecord {
     pub params: serde_json::Value,
     pub frames: usize,
     pub dropped_outside_coverage: usize,
+    pub dropped_handling: usize,
     pub dropped_no_video: usize,
     pub dropped_no_sensors: usize,
     pub video_start_correction_s: f64,
@@ -137,6 +138,9 @@ pub struct LabelRecord {
     pub gps_max_accuracy_m: f64,
     pub gps_max_speed_mps: f64,
     pub gps_max_gap_s: f64,
+    /// `--trim`: whether the handling's frames at the ends are dropped, and the margin kept.
+    pub trim: crate::pipeline::Trim,
+    pub trim_margin_s: f64,
 }
 
 impl LabelRecord {
@@ -154,6 +158,8 @@ impl LabelRecord {
             gps_max_accuracy_m: o.gps.max_accuracy_m,
             gps_max_speed_mps: o.gps.max_speed_mps,
             gps_max_gap_s: o.gps.max_gap_s,
+            trim: o.trim.mode,
+            trim_margin_s: o.trim.margin_s,
         }
     }
 
