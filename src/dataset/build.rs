@@ -580,6 +580,8 @@ fn manifest_params(first: &Scanned, o: &SplitOptions, pins: usize) -> Result<Par
         threshold_deg: p.label.threshold_deg,
         fps: p.label.fps,
         heading: p.label.heading.to_string(),
+        trim: p.label.trim,
+        trim_margin_s: p.label.trim_margin_s,
         image_size: p.image_size,
         context_frames: CONTEXT,
         pad: o.pad,

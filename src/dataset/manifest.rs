@@ -43,6 +43,9 @@ pub struct Params {
     pub threshold_deg: f64,
     pub fps: f64,
     pub heading: String,
+    /// `--trim` and its margin, as ingest recorded them.
+    pub trim: crate::pipeline::Trim,
+    pub trim_margin_s: f64,
     pub image_size: u32,
     pub context_frames: usize,
     pub pad: bool,
