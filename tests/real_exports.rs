@@ -1050,3 +1050,52 @@ fn an_unreadable_location_csv_costs_only_the_gps() {
         label_summary(&out, &t.path().join(format!("{app}-labels")), &[]);
     }
 }
+
+/// Issue 25, phyphox: an empty or header-only CSV counts as absent as in Sensor Logger; an
+/// empty gyroscope is refused naming the file as empty.
+#[test]
+fn phyphox_empty_files_count_as_absent() {
+    needs_realdata!("phyphox-hallway-loop");
+    let t = tempfile::tempdir().unwrap();
+    let src = realdata("phyphox-hallway-loop");
+    let copy = |name: &str, edit: &[(&str, &str)]| {
+        let d = t.path().join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        for e in std::fs::read_dir(&src).unwrap() {
+            let p = e.unwrap().path();
+            std::fs::copy(&p, d.join(p.file_name().unwrap())).unwrap();
+        }
+        for (f, text) in edit {
+            std::fs::write(d.join(f), text).unwrap();
+        }
+        d
+    };
+    let header = std::fs::read_to_string(src.join("Magnetometer.csv")).unwrap();
+    let header = format!("{}\n", header.lines().next().unwrap());
+    let e = copy(
+        "nomag",
+        &[("Magnetometer.csv", &header), ("Location.csv", "")],
+    );
+    let start = ["--start-time", "1700000000"];
+    let mut extra = start.to_vec();
+    extra.push("--json");
+    let o = import("phyphox", &e, &t.path().join("a"), "indoor", &extra);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(
+        r["ignored"],
+        serde_json::json!([
+            {"file": "Magnetometer.csv", "reason": "a header and no rows"},
+            {"file": "Location.csv", "reason": "empty (0 bytes)"}
+        ]),
+        "{r}"
+    );
+    assert_eq!(r["magnetometer"], false, "{r}");
+    assert_eq!(r["gps_fixes"], 0, "{r}");
+    assert_eq!(r["warning_details"][0]["kind"], "no_magnetometer", "{r}");
+    let e = copy("nogyro", &[("Gyroscope.csv", "")]);
+    let out = t.path().join("b");
+    let err = refused(&import("phyphox", &e, &out, "indoor", &start), &out);
+    assert!(err.contains("nogyro/Gyroscope.csv: missing:"), "{err}");
+    assert!(err.contains("Gyroscope.csv is empty (0 bytes)"), "{err}");
+}

@@ -16,10 +16,11 @@ const WINDOW_S: f64 = 1.0;
 const SMOOTH_S: f64 = 0.5;
 /// Gravity and the attitude's up agree within this angle, degrees.
 const GRAVITY_DEG: f64 = 30.0;
-/// A convention is decided when its heading agreement is at least this, its gravity agreement
-/// too, and the other convention's heading agreement is at most [`OTHER_AT_MOST`].
+/// A convention is decided when its heading agreement is at least this, and its gravity figure
+/// too. The two conventions' figures sum to 1 by construction (the wrong one negates gravity,
+/// and with it the gyro's turning about it), so the other's is then at most 0.2. Measured: the
+/// right convention 0.92–0.96, the wrong one 0.04–0.08, another walk's attitude 0.4–0.6.
 pub const AGREE_AT_LEAST: f64 = 0.8;
-pub const OTHER_AT_MOST: f64 = 0.3;
 /// Turning needed to judge at all, s.
 pub const TURNING_AT_LEAST_S: f64 = 5.0;
 
@@ -35,9 +36,9 @@ pub struct PerConvention {
 pub struct Evidence {
     /// Seconds in which the gyroscope or the attitude turns faster than [`TURNING_DEG_S`].
     pub turning_s: f64,
-    /// The share of the turning (in degrees, over 1 s windows in which either estimate turns
-    /// more than 10°) in which the gyroscope's turning about gravity has the sign of the
-    /// attitude's, under each convention.
+    /// How the gyroscope's turning about gravity goes with the attitude's, under each
+    /// convention: (1 + r) / 2, r the correlation of their heading changes over the 1 s windows
+    /// in which either turns more than 10°: 1 together, 0 opposite, about 0.5 unrelated.
     pub agreement: PerConvention,
     /// The share of samples whose gravity lies within 30° of the attitude's up.
     pub gravity: PerConvention,
@@ -54,8 +55,8 @@ impl Evidence {
         let android = a.android >= AGREE_AT_LEAST && i.android >= AGREE_AT_LEAST;
         let ios = a.ios >= AGREE_AT_LEAST && i.ios >= AGREE_AT_LEAST;
         match (android, ios) {
-            (true, false) if a.ios <= OTHER_AT_MOST => Some(true),
-            (false, true) if a.android <= OTHER_AT_MOST => Some(false),
+            (true, false) => Some(true),
+            (false, true) => Some(false),
             _ => None,
         }
     }
@@ -134,9 +135,8 @@ pub fn evidence(
             }
         }
         // Heading changes over windows: a window turns when either estimate turns more than
-        // TURNING_DEG_S·WINDOW_S; the agreement is the share of the turning, in degrees, whose
-        // two estimates turn the same way.
-        let (mut same, mut all, mut turns) = (0.0, 0.0, 0usize);
+        // TURNING_DEG_S·WINDOW_S.
+        let (mut cross, mut gg, mut aa, mut turns) = (0.0, 0.0, 0.0, 0usize);
         for w in (0..n).collect::<Vec<_>>().chunks(window) {
             let (mut dg, mut da, mut used) = (0.0, 0.0, 0usize);
             for &k in w {
@@ -152,16 +152,17 @@ pub fn evidence(
             let limit = TURNING_DEG_S * WINDOW_S;
             if dg.abs() > limit || da.abs() > limit {
                 turns += 1;
-                let weight = dg.abs() + da.abs();
-                all += weight;
-                if dg.signum() == da.signum() {
-                    same += weight;
-                }
+                cross += dg * da;
+                gg += dg * dg;
+                aa += da * da;
             }
         }
         turning_windows = turns;
         gravity_n = judged;
-        figures[c] = (same / all.max(1e-9), along as f64 / judged.max(1) as f64);
+        // The correlation of the two headings' changes over the turning windows, as a share:
+        // 1 when they turn together, 0 when oppositely, about 0.5 when unrelated.
+        let r = cross / (gg * aa).sqrt().max(1e-9);
+        figures[c] = ((1.0 + r) / 2.0, along as f64 / judged.max(1) as f64);
     }
     if gravity_n == 0 {
         return None;
