@@ -19,7 +19,7 @@ const GRAVITY_DEG: f64 = 30.0;
 /// A convention is decided when its heading agreement is at least this, and its gravity figure
 /// too. The two conventions' figures sum to 1 by construction (the wrong one negates gravity,
 /// and with it the gyro's turning about it), so the other's is then at most 0.2. Measured: the
-/// right convention 0.92–0.96, the wrong one 0.04–0.08, another walk's attitude 0.4–0.6.
+/// right convention 0.93–0.96, the wrong one 0.04–0.07, another walk's attitude 0.4–0.6.
 pub const AGREE_AT_LEAST: f64 = 0.8;
 /// Turning needed to judge at all, s.
 pub const TURNING_AT_LEAST_S: f64 = 5.0;
@@ -82,9 +82,39 @@ pub fn evidence(
         return None;
     }
     let half = ((SMOOTH_S / dt / 2.0).round() as usize).max(1);
-    // The attitude at each sample time (the latest at or before it), where there is one.
-    let att: Vec<Option<UnitQuaternion<f64>>> = t[..n]
+    let att = attitude_at(&t[..n], qt, q);
+    let up: Vec<Option<Vector3<f64>>> = att
         .iter()
+        .map(|a| a.map(|a| a.inverse() * Vector3::z()))
+        .collect();
+    let streams = Streams {
+        dt,
+        window: ((WINDOW_S / dt).round() as usize).max(1),
+        gravity: smooth_vectors(&acc[..n], half),
+        gyr: &gyr[..n],
+        att_rate: smooth(&attitude_rate(&t[..n], &att, &up), half),
+        up,
+        half,
+    };
+    let android = streams.figures(1.0)?;
+    let ios = streams.figures(-1.0)?;
+    Some(Evidence {
+        turning_s: android.turning_windows as f64 * streams.window as f64 * dt,
+        agreement: PerConvention {
+            android: android.agreement,
+            ios: ios.agreement,
+        },
+        gravity: PerConvention {
+            android: android.gravity,
+            ios: ios.gravity,
+        },
+    })
+}
+
+/// The attitude at each sample time (the latest at or before it, within 0.5 s), where there is
+/// one.
+fn attitude_at(t: &[f64], qt: &[f64], q: &[[f64; 4]]) -> Vec<Option<UnitQuaternion<f64>>> {
+    t.iter()
         .map(|&ti| {
             let k = qt.partition_point(|&x| x <= ti);
             let j = k.checked_sub(1)?;
@@ -93,91 +123,101 @@ pub fn evidence(
                 UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z))
             })
         })
-        .collect();
-    let gravity = smooth_vectors(&acc[..n], half);
-    let up: Vec<Option<Vector3<f64>>> = att
-        .iter()
-        .map(|a| a.map(|a| a.inverse() * Vector3::z()))
-        .collect();
-    // The attitude's own yaw rate: its body rate about its up.
-    let mut att_rate = vec![f64::NAN; n];
-    for k in 1..n {
+        .collect()
+}
+
+/// The attitude's own yaw rate, deg/s: its body rate about its up (NaN where unknown).
+fn attitude_rate(
+    t: &[f64],
+    att: &[Option<UnitQuaternion<f64>>],
+    up: &[Option<Vector3<f64>>],
+) -> Vec<f64> {
+    let mut rate = vec![f64::NAN; t.len()];
+    for k in 1..t.len() {
         if let (Some(a0), Some(a1), Some(u)) = (att[k - 1], att[k], up[k]) {
             let w = (a0.inverse() * a1).scaled_axis() / (t[k] - t[k - 1]);
-            att_rate[k] = w.dot(&u).to_degrees();
+            rate[k] = w.dot(&u).to_degrees();
         }
     }
-    let att_rate = smooth(&att_rate, half);
-    let window = ((WINDOW_S / dt).round() as usize).max(1);
-    let mut figures = [(0.0, 0.0); 2];
-    let mut turning_windows = 0usize;
-    let mut gravity_n = 0usize;
-    for (c, sign) in [(0usize, 1.0), (1, -1.0)] {
-        let rate: Vec<f64> = (0..n)
-            .map(|k| {
-                let g = gravity[k] * sign;
-                let norm = g.norm();
-                if norm < 1e-6 {
-                    f64::NAN
-                } else {
-                    gyr[k].dot(&(g / norm)).to_degrees()
-                }
-            })
-            .collect();
+    rate
+}
+
+/// The streams on one time base, for judging a convention.
+struct Streams<'a> {
+    dt: f64,
+    /// Samples per comparison window, and of the smoothing's half-width.
+    window: usize,
+    half: usize,
+    /// Acceleration averaged over 0.5 s, as exported.
+    gravity: Vec<Vector3<f64>>,
+    gyr: &'a [Vector3<f64>],
+    /// The attitude's up in the device frame and its smoothed yaw rate.
+    up: Vec<Option<Vector3<f64>>>,
+    att_rate: Vec<f64>,
+}
+
+/// One convention's figures.
+struct Figures {
+    agreement: f64,
+    gravity: f64,
+    turning_windows: usize,
+}
+
+impl Streams<'_> {
+    /// The figures with gravity as exported times `sign` (1 for Android's convention, −1 for
+    /// iOS's without standardisation); None when no sample has both gravity and an attitude.
+    fn figures(&self, sign: f64) -> Option<Figures> {
+        let n = self.gyr.len();
         let (mut along, mut judged) = (0usize, 0usize);
-        for k in 0..n {
-            if let Some(u) = up[k] {
-                let g = gravity[k] * sign;
-                if g.norm() > 1e-6 {
-                    judged += 1;
-                    along += usize::from(g.angle(&u).to_degrees() < GRAVITY_DEG);
-                }
+        let mut rate = vec![f64::NAN; n];
+        for (k, r) in rate.iter_mut().enumerate() {
+            let g = self.gravity[k] * sign;
+            if g.norm() < 1e-6 {
+                continue;
+            }
+            *r = self.gyr[k].dot(&g.normalize()).to_degrees();
+            if let Some(u) = self.up[k] {
+                judged += 1;
+                along += usize::from(g.angle(&u).to_degrees() < GRAVITY_DEG);
             }
         }
-        // Heading changes over windows: a window turns when either estimate turns more than
-        // TURNING_DEG_S·WINDOW_S.
+        if judged == 0 {
+            return None;
+        }
+        let (agreement, turning_windows) = self.co_turning(&smooth(&rate, self.half));
+        Some(Figures {
+            agreement,
+            gravity: along as f64 / judged as f64,
+            turning_windows,
+        })
+    }
+
+    /// How the gyro's turning `rate` goes with the attitude's over the windows in which either
+    /// turns more than TURNING_DEG_S·WINDOW_S: (1 + r) / 2 for their correlation r (1 together,
+    /// 0 opposite, about 0.5 unrelated), and the number of such windows.
+    fn co_turning(&self, rate: &[f64]) -> (f64, usize) {
         let (mut cross, mut gg, mut aa, mut turns) = (0.0, 0.0, 0.0, 0usize);
-        for w in (0..n).collect::<Vec<_>>().chunks(window) {
+        let limit = TURNING_DEG_S * WINDOW_S;
+        for start in (0..rate.len()).step_by(self.window) {
+            let end = (start + self.window).min(rate.len());
             let (mut dg, mut da, mut used) = (0.0, 0.0, 0usize);
-            for &k in w {
-                if !(rate[k].is_nan() || att_rate[k].is_nan()) {
-                    dg += rate[k] * dt;
-                    da += att_rate[k] * dt;
+            for (g, a) in rate[start..end].iter().zip(&self.att_rate[start..end]) {
+                if !(g.is_nan() || a.is_nan()) {
+                    dg += g * self.dt;
+                    da += a * self.dt;
                     used += 1;
                 }
             }
-            if used * 2 < w.len() {
-                continue;
-            }
-            let limit = TURNING_DEG_S * WINDOW_S;
-            if dg.abs() > limit || da.abs() > limit {
+            if used * 2 >= end - start && (dg.abs() > limit || da.abs() > limit) {
                 turns += 1;
                 cross += dg * da;
                 gg += dg * dg;
                 aa += da * da;
             }
         }
-        turning_windows = turns;
-        gravity_n = judged;
-        // The correlation of the two headings' changes over the turning windows, as a share:
-        // 1 when they turn together, 0 when oppositely, about 0.5 when unrelated.
         let r = cross / (gg * aa).sqrt().max(1e-9);
-        figures[c] = ((1.0 + r) / 2.0, along as f64 / judged.max(1) as f64);
+        ((1.0 + r) / 2.0, turns)
     }
-    if gravity_n == 0 {
-        return None;
-    }
-    Some(Evidence {
-        turning_s: turning_windows as f64 * window as f64 * dt,
-        agreement: PerConvention {
-            android: figures[0].0,
-            ios: figures[1].0,
-        },
-        gravity: PerConvention {
-            android: figures[0].1,
-            ios: figures[1].1,
-        },
-    })
 }
 
 /// Centred moving average over 2·half+1 samples, skipping NaN.
