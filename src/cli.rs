@@ -431,6 +431,11 @@ pub struct QaLimitArgs {
     /// deg/s.
     #[arg(long, default_value_t = 2.0)]
     pub qa_gyro_bias_review: f64,
+    /// The 90th percentile of the distances from the GPS fixes to the route in directions.json
+    /// above which a session needs review, metres: a route that leaves the walk gives intent
+    /// that misleads.
+    #[arg(long, default_value_t = 50.0)]
+    pub qa_route_fit_review: f64,
 }
 
 impl QaLimitArgs {
@@ -450,6 +455,7 @@ impl QaLimitArgs {
             video_offset_review_s: self.qa_video_offset_review,
             agreement_review_deg: self.qa_agreement_review_deg,
             gyro_bias_review_deg_s: self.qa_gyro_bias_review,
+            route_fit_review_m: self.qa_route_fit_review,
         }
     }
 }

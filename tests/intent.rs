@@ -350,7 +350,7 @@ fn label_walk(laid: &[Laid], directions: &str, seed: u64) -> Vec<(f64, u32, Stri
 }
 
 #[test]
-fn routes_that_double_back_at_waypoints_in_both_api_forms() {
+fn routes_that_double_back_at_waypoints_in_every_form() {
     for (spec, seeds) in [
         (three_legs_doubling_back(), 0..4u64),
         (out_and_back(), 0..20),
@@ -361,8 +361,10 @@ fn routes_that_double_back_at_waypoints_in_both_api_forms() {
         for seed in seeds {
             let legacy = label_walk(&laid, &legacy_json(&laid), seed);
             let v2 = label_walk(&laid, &routes_v2_json(&laid), seed);
-            // The same route in either form is the same route.
+            let osrm = label_walk(&laid, &osrm_json(&laid), seed);
+            // The same route in any form is the same route.
             assert_eq!(legacy, v2, "{}: seed {seed}", spec.name);
+            assert_eq!(legacy, osrm, "{}: seed {seed} (OSRM)", spec.name);
             let frames: Vec<(f64, u32, &str)> = legacy
                 .iter()
                 .map(|(t, k, m)| (*t, *k, m.as_str()))
@@ -380,7 +382,7 @@ fn routes_that_double_back_at_waypoints_in_both_api_forms() {
         println!(
             "{}: {} legs, {} steps, {:.0} m; {} frames, {} more than 10 m from a step boundary; \
              step right {:.1}% ({}), maneuver right {:.1}% ({}); step_index went back {} times \
-             (Directions and Routes API forms alike)",
+             (Directions API, Routes API and OSRM forms alike)",
             spec.name,
             spec.legs.len(),
             laid.len(),
@@ -513,4 +515,108 @@ fn bad_routes_api_directions_and_repeated_gps_times() {
     lines[4] = f.join(",");
     std::fs::write(sd.join("gps.csv"), lines.join("\n") + "\n").unwrap();
     fails_naming(&sd, "gps.csv:5:1", "repeats line 4 with different values");
+}
+
+/// Issue 26: how well a directions.json's route fits the walk is measured at ingest (for any
+/// directions.json, hand-made ones too) and stored in qa.json; a route moved 200 m north and
+/// 200 m east gets a review reason, the walk's own route none.
+#[test]
+fn a_route_that_leaves_the_walk_is_measured_and_needs_review() {
+    use aigd::session::polyline::{decode, encode, LatLon};
+    let d = tempfile::tempdir().unwrap();
+    let on = synth(
+        &d.path().join("on"),
+        350,
+        &["--duration", "120", "--environment", "outdoor"],
+    );
+    let off = synth(
+        &d.path().join("off"),
+        350,
+        &["--duration", "120", "--environment", "outdoor"],
+    );
+    // 200 m north and 200 m east, so that streets of either direction leave the walk.
+    let dlat = 200.0 / 111_195.0;
+    let lat0: f64 = {
+        let v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(off.join("directions.json")).unwrap()).unwrap();
+        v["routes"][0]["legs"][0]["steps"][0]["start_location"]["lat"]
+            .as_f64()
+            .unwrap()
+    };
+    let dlon = dlat / lat0.to_radians().cos();
+    edit_directions(&off, |v| {
+        for leg in v["routes"][0]["legs"].as_array_mut().unwrap() {
+            for s in leg["steps"].as_array_mut().unwrap() {
+                for k in ["start_location", "end_location"] {
+                    let (lat, lon) = (s[k]["lat"].as_f64().unwrap(), s[k]["lng"].as_f64().unwrap());
+                    s[k]["lat"] = serde_json::json!(lat + dlat);
+                    s[k]["lng"] = serde_json::json!(lon + dlon);
+                }
+                let pts: Vec<LatLon> = decode(s["polyline"]["points"].as_str().unwrap())
+                    .unwrap()
+                    .into_iter()
+                    .map(|p| LatLon {
+                        lat: p.lat + dlat,
+                        lon: p.lon + dlon,
+                    })
+                    .collect();
+                s["polyline"]["points"] = serde_json::json!(encode(&pts));
+            }
+        }
+    });
+    let fit = |sd: &Path, name: &str| -> serde_json::Value {
+        let work = d.path().join(name);
+        ok(&["ingest", sd.to_str().unwrap(), "-o", work.to_str().unwrap()]);
+        let qa: serde_json::Value =
+            serde_json::from_str(&ok(&["qa", work.to_str().unwrap(), "--json"])).unwrap();
+        let rec: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(work.join("synth-350/ingest.json")).unwrap())
+                .unwrap();
+        assert_eq!(
+            rec["label_report"]["intent"]["route_fit"], qa["sessions"][0]["route_fit"],
+            "ingest.json and qa.json give the same fit"
+        );
+        qa["sessions"][0].clone()
+    };
+    let good = fit(&on, "w-on");
+    let bad = fit(&off, "w-off");
+    let (g, b) = (&good["route_fit"], &bad["route_fit"]);
+    println!("route fit: the walk's own route {g}; moved 200 m north and 200 m east {b}");
+    assert!(g["p90_m"].as_f64().unwrap() < 20.0, "{g}");
+    assert!(g["within_25m"].as_f64().unwrap() > 0.95, "{g}");
+    assert!(b["median_m"].as_f64().unwrap() > 150.0, "{b}");
+    assert!(b["within_25m"].as_f64().unwrap() < 0.05, "{b}");
+    let reasons = |q: &serde_json::Value| -> Vec<String> {
+        q["reasons"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r.as_str().unwrap().to_string())
+            .collect()
+    };
+    assert!(
+        !reasons(&good)
+            .iter()
+            .any(|r| r.contains("route in directions.json")),
+        "{good}"
+    );
+    assert!(
+        reasons(&bad)
+            .iter()
+            .any(|r| r.starts_with("the route in directions.json is")),
+        "{bad}"
+    );
+    assert_ne!(bad["verdict"], "good");
+    // The limit is a flag like the others: raised, the shifted route passes.
+    let o = run(&[
+        "qa",
+        d.path().join("w-off").to_str().unwrap(),
+        "--json",
+        "--qa-route-fit-review",
+        "500",
+    ]);
+    let q: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert!(!reasons(&q["sessions"][0])
+        .iter()
+        .any(|r| r.contains("route in directions.json")));
 }

@@ -38,6 +38,8 @@ pub struct IntentReport {
     pub frames_with_gps: usize,
     pub frames_with_step: usize,
     pub steps: usize,
+    /// How closely the route follows the cleaned fixes (null without a route or fixes).
+    pub route_fit: Option<select::RouteFit>,
     #[serde(serialize_with = "crate::warning::as_sentences")]
     pub warnings: Vec<Warning>,
 }
@@ -76,6 +78,15 @@ pub fn frame_intents(
                 maneuver: m.clone(),
             });
         }
+        let fixes: Vec<LatLon> = track
+            .fixes
+            .iter()
+            .map(|f| LatLon {
+                lat: f.lat,
+                lon: f.lon,
+            })
+            .collect();
+        rep.route_fit = select::route_fit(&route.steps, &fixes);
         let sel = select_steps(&route.steps, times, &pos, &SelectParams::default());
         for ((o, s), p) in out.iter_mut().zip(&sel).zip(&pos) {
             if let (Some(s), Some(p)) = (s, p) {

@@ -32,6 +32,45 @@ impl Local {
     }
 }
 
+/// How closely a route follows a walk: the distances from the cleaned GPS fixes to the
+/// route's polyline, metres.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RouteFit {
+    pub fixes: usize,
+    pub median_m: f64,
+    pub p90_m: f64,
+    /// The share of fixes within 25 m of the route.
+    pub within_25m: f64,
+}
+
+/// The fit of the route of `steps` to the positions `fixes`; None without steps or fixes.
+pub fn route_fit(steps: &[Step], fixes: &[LatLon]) -> Option<RouteFit> {
+    let origin = *steps.first()?.path.first()?;
+    let local = Local::new(origin);
+    let line = RouteLine::new(steps, &local);
+    let mut d: Vec<f64> = fixes
+        .iter()
+        .map(|f| {
+            let p = local.xy(*f);
+            line.pieces
+                .iter()
+                .map(|g| Euclidean.distance(&g.line, &p))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    if d.is_empty() {
+        return None;
+    }
+    d.sort_by(f64::total_cmp);
+    let at = |q: f64| d[((d.len() - 1) as f64 * q).round() as usize];
+    Some(RouteFit {
+        fixes: d.len(),
+        median_m: at(0.5),
+        p90_m: at(0.9),
+        within_25m: d.iter().filter(|x| **x <= 25.0).count() as f64 / d.len() as f64,
+    })
+}
+
 /// A straight piece of the route in local metres, `s0` metres along the route at its start.
 #[derive(Debug, Clone, Copy)]
 struct Piece {

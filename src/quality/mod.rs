@@ -71,6 +71,8 @@ pub struct QaLimits {
     pub agreement_review_deg: f64,
     /// A gyro bias above this (absolute, deg/s) needs a look when the heading uses the gyro.
     pub gyro_bias_review_deg_s: f64,
+    /// The 90th percentile of the fixes' distances to the route above this needs a look, m.
+    pub route_fit_review_m: f64,
 }
 
 impl Default for QaLimits {
@@ -86,6 +88,7 @@ impl Default for QaLimits {
             video_offset_review_s: 0.25,
             agreement_review_deg: 25.0,
             gyro_bias_review_deg_s: 2.0,
+            route_fit_review_m: 50.0,
         }
     }
 }
@@ -136,6 +139,8 @@ pub struct QaReport {
     pub time: TimeFigures,
     /// With `--trim walk`: the walk and the handling trimmed; null with `--trim none`.
     pub walk: Option<WalkFigures>,
+    /// Outdoors with directions.json: how closely its route follows the cleaned GPS fixes.
+    pub route_fit: Option<crate::intent::select::RouteFit>,
     /// With video: the share of labelled frames that have a video frame.
     pub video_coverage: Option<f64>,
     /// The video–sensor offset estimate (`aigd sync`): the correction to add to
@@ -212,6 +217,7 @@ pub fn assess(
             gaps: rep.gaps,
             dropped_outside_coverage: dropped,
         },
+        route_fit: rep.intent.route_fit,
         walk: (o.trim.mode == crate::pipeline::Trim::Walk).then(|| WalkFigures {
             found: rep.walk_span.is_some(),
             trimmed_start_s: rep.trimmed_start_s,
@@ -265,6 +271,7 @@ pub fn judge(r: &mut QaReport, lim: &QaLimits) {
     }
     reasons.extend(heading_reasons(r, lim));
     reasons.extend(label_reasons(r, lim));
+    reasons.extend(route_reasons(r, lim));
     reasons.extend(video_reasons(r, lim));
     r.verdict = reasons
         .iter()
@@ -394,6 +401,22 @@ fn label_reasons(r: &QaReport, lim: &QaLimits) -> Vec<Reason> {
         ));
     }
     reasons
+}
+
+/// A route in directions.json that leaves the walk.
+fn route_reasons(r: &QaReport, lim: &QaLimits) -> Vec<Reason> {
+    let Some(f) = r.route_fit.filter(|f| f.p90_m > lim.route_fit_review_m) else {
+        return Vec::new();
+    };
+    vec![(
+        Verdict::Review,
+        format!(
+            "the route in directions.json is {:.0} m from the walk at the 90th percentile (median {:.0} m, {:.0}% of fixes within 25 m): its intent would mislead",
+            f.p90_m,
+            f.median_m,
+            100.0 * f.within_25m
+        ),
+    )]
 }
 
 /// Too few labelled frames with video, or a measured video–sensor offset.

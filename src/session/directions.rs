@@ -1,5 +1,5 @@
-//! `directions.json`: a Google Maps walking route, as a Directions API response or a Routes API
-//! (v2) response, read into steps with legs concatenated.
+//! `directions.json`: a walking route, as a Google Directions API response, a Routes API (v2)
+//! response or an OSRM route response (`osrm.rs`), read into steps with legs concatenated.
 //!
 //! Step k's maneuver is the turn that *begins* step k (the first step usually has none, or
 //! `DEPART`). The paper's intent is the action at the end of the current step, so for a walker
@@ -164,7 +164,10 @@ pub fn parse_directions(path: &Path, text: &str, route_index: usize) -> Result<R
         steps: Vec::new(),
         unknown_maneuvers: Vec::new(),
     };
-    if v.get("status").is_some() {
+    if v.get("code").is_some() {
+        // OSRM's answer, told apart before the Routes API rule (no `status`) takes it.
+        super::osrm::parse(&v, route_index, &bad, &mut r)?;
+    } else if v.get("status").is_some() {
         legacy(&v, route_index, &bad, &mut r)?;
     } else if let Some(e) = v.get("error") {
         let field = |k: &str| e.get(k).map_or_else(|| "(none)".into(), |x| x.to_string());
@@ -188,9 +191,9 @@ pub fn parse_directions(path: &Path, text: &str, route_index: usize) -> Result<R
         return Err(bad(
             Problem::value(
                 "the file",
-                "neither a Directions API response (no \"status\" field) nor a Routes API \
-                 response (no \"routes\" field)",
-                "one of the two",
+                "neither a Directions API response (no \"status\" field), a Routes API \
+                 response (no \"routes\" field) nor an OSRM response (no \"code\" field)",
+                "one of the three",
             ),
             "save the Directions API or Routes API response as it came",
         ));
@@ -204,10 +207,10 @@ pub fn parse_directions(path: &Path, text: &str, route_index: usize) -> Result<R
     Ok(r)
 }
 
-type Bad<'a> = dyn Fn(Problem, &str) -> Error + 'a;
+pub(super) type Bad<'a> = dyn Fn(Problem, &str) -> Error + 'a;
 
 /// `routes[route_index]`, or an error saying how many there are.
-fn pick_route<'v>(v: &'v Value, route_index: usize, bad: &Bad) -> Result<&'v Value> {
+pub(super) fn pick_route<'v>(v: &'v Value, route_index: usize, bad: &Bad) -> Result<&'v Value> {
     let routes = v
         .get("routes")
         .and_then(Value::as_array)
@@ -255,15 +258,31 @@ fn push_step(
     r: &mut Route,
     start: LatLon,
     end: LatLon,
+    path: Vec<LatLon>,
+    maneuver: Option<String>,
+    numbers: (f64, f64),
+    instructions: String,
+) {
+    let class = classify(maneuver.as_deref());
+    push_classified(r, start, end, path, maneuver, class, numbers, instructions);
+}
+
+/// A step whose maneuver is already mapped (`class`: the walking class, and whether the
+/// maneuver is unknown, for the warning).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn push_classified(
+    r: &mut Route,
+    start: LatLon,
+    end: LatLon,
     mut path: Vec<LatLon>,
     maneuver: Option<String>,
+    (begins_with, is_unknown): (WalkClass, bool),
     numbers: (f64, f64),
     instructions: String,
 ) {
     if path.len() < 2 {
         path = vec![start, end];
     }
-    let (begins_with, is_unknown) = classify(maneuver.as_deref());
     if is_unknown {
         r.unknown_maneuvers
             .push(maneuver.clone().unwrap_or_default());
@@ -494,7 +513,7 @@ fn parse_duration(s: &str) -> Option<f64> {
 }
 
 /// A GeoJSON LineString's `coordinates`, `[longitude, latitude]` pairs.
-fn geojson_path(g: &Value) -> Option<Vec<LatLon>> {
+pub(super) fn geojson_path(g: &Value) -> Option<Vec<LatLon>> {
     g.get("coordinates")?
         .as_array()?
         .iter()

@@ -6,6 +6,7 @@ pub mod elsewhere;
 pub mod gps;
 mod meta;
 pub mod orientation;
+pub mod osrm;
 pub mod polyline;
 pub mod read;
 mod sensors_csv;

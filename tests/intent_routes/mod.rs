@@ -218,6 +218,65 @@ pub fn routes_v2_json(laid: &[Laid]) -> String {
     json!({"routes": [{"legs": legs, "distanceMeters": total(laid).round()}]}).to_string()
 }
 
+/// An OSRM route response (`code` "Ok", `maneuver {type, modifier, location: [lon, lat]}`,
+/// `geometry` an encoded polyline of precision 5, `distance`, `duration`, `name`): each leg
+/// begins with `depart` and ends with a zero-length `arrive` step, as OSRM writes them.
+pub fn osrm_json(laid: &[Laid]) -> String {
+    let osrm = |m: Option<&str>| -> (&str, Option<&str>) {
+        match m {
+            None => ("depart", None),
+            Some("straight") => ("continue", Some("straight")),
+            Some("turn-left") => ("turn", Some("left")),
+            Some("turn-right") => ("turn", Some("right")),
+            Some("turn-slight-left") => ("turn", Some("slight left")),
+            Some("turn-slight-right") => ("turn", Some("slight right")),
+            Some("turn-sharp-left") => ("turn", Some("sharp left")),
+            Some("turn-sharp-right") => ("turn", Some("sharp right")),
+            Some(other) => panic!("no OSRM spelling for {other}"),
+        }
+    };
+    let legs: Vec<Value> = legs_of(laid)
+        .iter()
+        .map(|steps| {
+            let mut out: Vec<Value> = steps
+                .iter()
+                .enumerate()
+                .map(|(i, l)| {
+                    let (a, _, poly) = ends(l);
+                    let len = l.s1 - l.s0;
+                    // A leg's first step departs, whatever Google says of it.
+                    let (kind, modifier) = if i == 0 {
+                        ("depart", None)
+                    } else {
+                        osrm(l.legacy)
+                    };
+                    let mut man = json!({"type": kind, "location": [a.lon, a.lat],
+                        "bearing_before": 0, "bearing_after": 0});
+                    if let Some(md) = modifier {
+                        man["modifier"] = json!(md);
+                    }
+                    json!({"geometry": poly, "maneuver": man, "mode": "walking",
+                        "name": format!("Street {i}"), "distance": len, "duration": len / 1.3,
+                        "weight": len / 1.3, "driving_side": "right", "intersections": []})
+                })
+                .collect();
+            let last = steps.last().unwrap();
+            let (_, b, _) = ends(last);
+            let end = encode(&[b, b]);
+            out.push(
+                json!({"geometry": end, "maneuver": {"type": "arrive", "location": [b.lon, b.lat],
+                "bearing_before": 0, "bearing_after": 0}, "mode": "walking", "name": "",
+                "distance": 0, "duration": 0, "weight": 0, "intersections": []}),
+            );
+            json!({"steps": out, "summary": "", "distance": 0, "duration": 0, "weight": 0})
+        })
+        .collect();
+    json!({"code": "Ok", "routes": [{"legs": legs, "geometry": "", "distance": total(laid),
+        "duration": total(laid) / 1.3, "weight_name": "duration", "weight": 0}],
+        "waypoints": []})
+    .to_string()
+}
+
 /// A walk along the route at `speed` m/s from t = 0, standing `dwell_s` at the destination:
 /// 1 Hz fixes with `sigma` m of Gaussian noise on each axis, at Unix time `t0` + t.
 pub fn walk(laid: &[Laid], speed: f64, dwell_s: f64, sigma: f64, seed: u64, t0: f64) -> Vec<Fix> {
