@@ -39,6 +39,21 @@ fn import(app: &str, export: &Path, out: &Path, env: &str, extra: &[&str]) -> Ou
     run(&a)
 }
 
+/// `import` with `--json`, asserted to succeed; its summary.
+fn import_json(
+    app: &str,
+    export: &Path,
+    out: &Path,
+    env: &str,
+    extra: &[&str],
+) -> serde_json::Value {
+    let mut a = extra.to_vec();
+    a.push("--json");
+    let o = import(app, export, out, env, &a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_str(&stdout(&o)).unwrap()
+}
+
 /// `aigd label SESSION -o OUT --json EXTRA…`, asserted to succeed; its summary.
 fn label_summary(session: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
     let mut a = vec!["label", s(session), "-o", s(out), "--json"];
@@ -308,9 +323,7 @@ fn the_mall_walk_gets_its_signs_from_its_attitude_and_empty_files_count_as_absen
     let t = tempfile::tempdir().unwrap();
     let mall = realdata("sensorlogger-ronin-mall");
     let out = t.path().join("auto");
-    let o = import("sensorlogger", &mall, &out, "indoor", &["--json"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let r = import_json("sensorlogger", &mall, &out, "indoor", &[]);
     assert_eq!(r["import"]["axes_source"], "orientation", "{r}");
     assert_eq!(r["signs"]["signs"], "android", "{r}");
     let ev = &r["signs"]["evidence"];
@@ -367,15 +380,7 @@ fn the_mall_walk_gets_its_signs_from_its_attitude_and_empty_files_count_as_absen
             ("Magnetometer.csv", Some("time,seconds_elapsed,z,y,x\n")),
         ],
     );
-    let o = import(
-        "sensorlogger",
-        &empty,
-        &t.path().join("o2"),
-        "indoor",
-        &["--json"],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let r = import_json("sensorlogger", &empty, &t.path().join("o2"), "indoor", &[]);
     assert_eq!(
         r["ignored"],
         serde_json::json!([
@@ -517,15 +522,7 @@ fn an_export_that_says_nothing_gets_its_signs_from_its_attitude_or_its_recording
     let mut args = vec![s(&walk), s(&ios), "ios"];
     args.extend(opts);
     tool("make_sensorlogger.py", &args);
-    let o = import(
-        "sensorlogger",
-        &ios,
-        &t.path().join("a"),
-        "outdoor",
-        &["--json"],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let r = import_json("sensorlogger", &ios, &t.path().join("a"), "outdoor", &[]);
     assert_eq!(r["signs"]["signs"], "ios", "{r}");
     assert_eq!(r["import"]["axes_source"], "orientation", "{r}");
     let ev = &r["signs"]["evidence"];
@@ -558,18 +555,8 @@ fn an_export_that_says_nothing_gets_its_signs_from_its_attitude_or_its_recording
     let mut args = vec![s(&other), s(&ox), "ios"];
     args.extend(opts);
     tool("make_sensorlogger.py", &args);
-    let first_ns = |p: &Path| -> i64 {
-        let text = std::fs::read_to_string(p).unwrap();
-        text.lines()
-            .nth(1)
-            .unwrap()
-            .split(',')
-            .next()
-            .unwrap()
-            .parse()
-            .unwrap()
-    };
-    let shift = first_ns(&ios.join("Gyroscope.csv")) - first_ns(&ox.join("Gyroscope.csv"));
+    let shift = first_cell::<i64>(&ios.join("Gyroscope.csv"))
+        - first_cell::<i64>(&ox.join("Gyroscope.csv"));
     let text = std::fs::read_to_string(ox.join("Orientation.csv")).unwrap();
     let mut moved = String::new();
     for (k, line) in text.lines().enumerate() {
@@ -607,15 +594,7 @@ fn an_export_that_says_nothing_gets_its_signs_from_its_attitude_or_its_recording
             "2021-00-12_21-15-35",
         ],
     );
-    let o = import(
-        "sensorlogger",
-        &old,
-        &t.path().join("d"),
-        "outdoor",
-        &["--json"],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let r = import_json("sensorlogger", &old, &t.path().join("d"), "outdoor", &[]);
     assert_eq!(r["signs"]["signs"], "ios", "{r}");
     assert_eq!(r["import"]["axes_source"], "metadata", "{r}");
     assert!(
@@ -642,9 +621,7 @@ fn a_miscalibrated_magnetometer_falls_back_to_the_gyro_and_is_never_refused() {
         &[s(&orig), s(&e), "android", "--mag-scale", "0.3"],
     );
     let out = t.path().join("o");
-    let o = import("sensorlogger", &e, &out, "outdoor", &["--json"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let r = import_json("sensorlogger", &e, &out, "outdoor", &[]);
     assert_eq!(r["import"]["axes"], "android");
     assert_eq!(r["import"]["axes_source"], "metadata");
     let l = t.path().join("l");
@@ -719,9 +696,7 @@ fn phyphox_pauses_keep_their_real_gap_and_repeated_fixes_are_dropped() {
         ],
     );
     let out = t.path().join("o");
-    let o = import("phyphox", &e, &out, "outdoor", &["--json"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let r = import_json("phyphox", &e, &out, "outdoor", &[]);
     assert_eq!(r["pauses"], 1, "{r}");
     assert!((r["paused_s"].as_f64().unwrap() - 20.0).abs() < 1e-3, "{r}");
     assert_eq!(r["gps_disordered"], 2, "{r}");
@@ -895,9 +870,7 @@ fn a_500_hz_gyroscope_beside_100_hz_sensors_imports_and_labels() {
         &[s(&orig), s(&e), "android", "--gyro-upsample", "5"],
     );
     let out = t.path().join("o");
-    let o = import("sensorlogger", &e, &out, "outdoor", &["--json"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let r = import_json("sensorlogger", &e, &out, "outdoor", &[]);
     let rate = r["rate_hz"].as_f64().unwrap();
     assert!((480.0..520.0).contains(&rate), "{rate}");
     let (sum, rows) = label(&out, &t.path().join("l"), &[]);
@@ -935,9 +908,7 @@ fn an_ios_export_without_gravity_uses_the_uncalibrated_accelerometer() {
     assert!(import("sensorlogger", &a, &oa, "outdoor", &[])
         .status
         .success());
-    let o = import("sensorlogger", &b, &ob, "outdoor", &["--json"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let r = import_json("sensorlogger", &b, &ob, "outdoor", &[]);
     assert_eq!(
         r["sources"][2]["file"], "AccelerometerUncalibrated.csv",
         "{r}"

@@ -155,17 +155,7 @@ fn the_handling_at_a_walks_ends_is_trimmed_and_the_walk_keeps_its_labels() {
         31,
         &["--duration", "60", "--handling", "5"],
     );
-    let first_t = |s: &std::path::Path| -> f64 {
-        let text = std::fs::read_to_string(s.join("sensors.csv")).unwrap();
-        text.lines()
-            .nth(1)
-            .unwrap()
-            .split(',')
-            .next()
-            .unwrap()
-            .parse()
-            .unwrap()
-    };
+    let first_t = |s: &std::path::Path| -> f64 { first_cell(&s.join("sensors.csv")) };
     let (walk_start, handled_start) = (first_t(&plain), first_t(&handled));
     assert!(
         (walk_start - handled_start - 5.0).abs() < 0.2,

@@ -181,6 +181,16 @@ pub fn validate_session_json(path: &Path) -> Output {
     )
 }
 
+/// The first cell of a CSV's first data row (its time, in aigd's and the apps' tables).
+pub fn first_cell<T: std::str::FromStr>(path: &Path) -> T
+where
+    T::Err: std::fmt::Debug,
+{
+    let text = std::fs::read_to_string(path).unwrap();
+    let row = text.lines().nth(1).expect("a data row");
+    row.split(',').next().unwrap().parse().unwrap()
+}
+
 /// Reads labels.parquet through the independent Python readers (pyarrow, DuckDB, polars), which
 /// also check it against schemas/labels.parquet.json. Returns the rows and the 'aigd' metadata.
 pub fn read_labels(path: &Path) -> (Vec<LabelRow>, serde_json::Value) {
