@@ -101,19 +101,42 @@ impl Warning {
 
 impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        self.labelling(f)
-            .or_else(|| self.import_clock(f))
-            .or_else(|| self.import_files(f))
-            .or_else(|| self.split(f))
-            .expect("every kind has a sentence")
+        // Exhaustive here, so that a new kind cannot lack a sentence; each group
+        // formats its own kinds.
+        match self {
+            Warning::MagnetometerUnusable { .. }
+            | Warning::IndoorGpsIgnored
+            | Warning::NoWalk { .. }
+            | Warning::GpsRepeatedRows { .. }
+            | Warning::RouteWithoutGps
+            | Warning::UnknownManeuver { .. }
+            | Warning::GpsOffRoute { .. } => self.labelling(f),
+            Warning::NoMagnetometer { .. }
+            | Warning::MagnetometerLeftOut { .. }
+            | Warning::StartTimeReplaced { .. }
+            | Warning::StartFromCreationTime { .. }
+            | Warning::GyroSamplesLeftOut { .. }
+            | Warning::NoStartTime { .. }
+            | Warning::Pauses { .. }
+            | Warning::AccelerationInG { .. }
+            | Warning::SignsAgainstDip { .. } => self.import_clock(f),
+            Warning::GpsNotImported { .. }
+            | Warning::VideoNameNotEpoch { .. }
+            | Warning::SecondVideo { .. }
+            | Warning::NoTimedMetadata { .. }
+            | Warning::ChapterOffset { .. } => self.import_files(f),
+            Warning::NoFrames { .. } | Warning::Excluded { .. } | Warning::EmptySplit { .. } => {
+                self.split(f)
+            }
+        }
     }
 }
 
 impl Warning {
     /// The labelling's and intent's warnings.
-    fn labelling(&self, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+    fn labelling(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         use Warning::*;
-        Some(match self {
+        match self {
             MagnetometerUnusable { reasons } => write!(
                 f,
                 "magnetometer unusable: {}; heading from the gyroscope alone (relative, not north-referenced)",
@@ -136,14 +159,14 @@ impl Warning {
                 f,
                 "GPS never comes within {max_distance_m} m of the route: intent left null"
             ),
-            _ => return None,
-        })
+            _ => unreachable!("{self:?} is formatted by another group"),
+        }
     }
 
     /// The importers' warnings about the sensors and the clock.
-    fn import_clock(&self, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+    fn import_clock(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         use Warning::*;
-        Some(match self {
+        match self {
             NoMagnetometer { files } => write!(
                 f,
                 "no {}: aigd label will use the gyro heading (relative, not north-referenced)",
@@ -185,14 +208,14 @@ impl Warning {
                 f,
                 "{why}, but the magnetic dip at the recorded latitude reads like {dip} signs: Metadata.csv is trusted and the magnetometer is suspect (aigd label checks it and falls back to the gyroscope when it is unusable)"
             ),
-            _ => return None,
-        })
+            _ => unreachable!("{self:?} is formatted by another group"),
+        }
     }
 
     /// The importers' warnings about files left out.
-    fn import_files(&self, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+    fn import_files(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         use Warning::*;
-        Some(match self {
+        match self {
             GpsNotImported {
                 file,
                 expected,
@@ -234,14 +257,14 @@ impl Warning {
                 f,
                 "{file}: the joined video starts it at {video_s:.4} s, its telemetry at {telemetry_s:.4} s"
             ),
-            _ => return None,
-        })
+            _ => unreachable!("{self:?} is formatted by another group"),
+        }
     }
 
     /// `aigd split`'s warnings.
-    fn split(&self, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+    fn split(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         use Warning::*;
-        Some(match self {
+        match self {
             NoFrames { session_id } => write!(
                 f,
                 "{session_id}: no frames.parquet (no video); left out of the dataset"
@@ -263,8 +286,8 @@ impl Warning {
                 f,
                 "{environment}: {split} has no examples ({groups} groups cannot fill three splits)"
             ),
-            _ => return None,
-        })
+            _ => unreachable!("{self:?} is formatted by another group"),
+        }
     }
 }
 

@@ -202,19 +202,65 @@ const MANIFEST: &str = "manifest.json";
 
 impl fmt::Display for Check {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        self.files(f)
-            .or_else(|| self.counts(f))
-            .or_else(|| self.splits(f))
-            .or_else(|| self.rows(f))
-            .expect("every kind has a sentence")
+        // Exhaustive here, so that a new kind cannot lack a sentence; each group
+        // formats its own kinds.
+        match self {
+            Check::Unreadable { .. }
+            | Check::NotMcap
+            | Check::NoMcapSummary
+            | Check::Format { .. }
+            | Check::ColumnMissing { .. }
+            | Check::ColumnType { .. }
+            | Check::ColumnNotInSchema { .. }
+            | Check::NotListed
+            | Check::ListedButMissing
+            | Check::McapMissing { .. }
+            | Check::Size { .. }
+            | Check::Checksum { .. } => self.files(f),
+            Check::FrameCount { .. }
+            | Check::ExampleCount { .. }
+            | Check::ClassCounts { .. }
+            | Check::EnvironmentCounts { .. }
+            | Check::RelabeledCount { .. }
+            | Check::UnusedFrames { .. }
+            | Check::BadImages { .. }
+            | Check::TopicCount { .. }
+            | Check::NoSessionMetadata { .. }
+            | Check::MoreRowProblems { .. } => self.counts(f),
+            Check::SceneInSplits { .. }
+            | Check::SessionInSplits { .. }
+            | Check::SceneAssignments { .. }
+            | Check::NoRatios { .. }
+            | Check::Ratios { .. }
+            | Check::ExcludedInSplit { .. }
+            | Check::ExcludedWithoutRule { .. }
+            | Check::ExcludedBelowRule { .. }
+            | Check::VerdictInSplit { .. }
+            | Check::SessionNotInManifest { .. }
+            | Check::SessionInOtherSplit { .. }
+            | Check::SceneNotInManifest { .. }
+            | Check::SceneNotInSplit { .. } => self.splits(f),
+            Check::NullKey { .. }
+            | Check::DuplicateFrame { .. }
+            | Check::NotPng { .. }
+            | Check::ImageSize { .. }
+            | Check::FrameNotInSplit { .. }
+            | Check::ContextNull
+            | Check::ContextEntryNull { .. }
+            | Check::ContextLength { .. }
+            | Check::ContextOrder { .. }
+            | Check::IndoorIntent { .. }
+            | Check::ContextIntentLength { .. }
+            | Check::NoLabel => self.rows(f),
+        }
     }
 }
 
 impl Check {
     /// Files: readable, listed, their sizes, checksums and columns.
-    fn files(&self, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+    fn files(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         use Check::*;
-        Some(match self {
+        match self {
             Unreadable { reading, detail } => match reading.as_str() {
                 "parquet" => write!(f, "cannot be read as Parquet: {detail}"),
                 "mcap" => write!(f, "unreadable: {detail}"),
@@ -240,14 +286,14 @@ impl Check {
             Checksum { sha256, manifest } => {
                 write!(f, "sha256 is {sha256}; {MANIFEST} says {manifest}")
             }
-            _ => return None,
-        })
+            _ => unreachable!("{self:?} is formatted by another group"),
+        }
     }
 
     /// Counts against the manifest's.
-    fn counts(&self, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+    fn counts(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         use Check::*;
-        Some(match self {
+        match self {
             FrameCount { frames, manifest } => {
                 write!(f, "has {frames} frames; {MANIFEST} says {manifest}")
             }
@@ -295,14 +341,14 @@ impl Check {
                 write!(f, "no session metadata record for {session} in {split}")
             }
             MoreRowProblems { count } => write!(f, "{count} more row problems not listed"),
-            _ => return None,
-        })
+            _ => unreachable!("{self:?} is formatted by another group"),
+        }
     }
 
     /// Split membership, disjointness, ratios and verdicts.
-    fn splits(&self, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+    fn splits(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         use Check::*;
-        Some(match self {
+        match self {
             SceneInSplits { scene, splits } => {
                 write!(f, "scene {scene:?} is in {}", splits.join(" and "))
             }
@@ -363,14 +409,14 @@ impl Check {
             SceneNotInSplit { scene, split } => {
                 write!(f, "scene {scene:?} is not assigned to {split} in {MANIFEST}")
             }
-            _ => return None,
-        })
+            _ => unreachable!("{self:?} is formatted by another group"),
+        }
     }
 
     /// A row's frames, context, intent and labels.
-    fn rows(&self, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+    fn rows(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         use Check::*;
-        Some(match self {
+        match self {
             NullKey { columns } => match columns.as_slice() {
                 [rest @ .., last] if !rest.is_empty() => {
                     write!(f, "{} or {last} is null", rest.join(", "))
@@ -426,8 +472,8 @@ impl Check {
                 "context_intent has {entries} entries, expected {expected}"
             ),
             NoLabel => f.write_str("no label is set"),
-            _ => return None,
-        })
+            _ => unreachable!("{self:?} is formatted by another group"),
+        }
     }
 }
 

@@ -719,12 +719,10 @@ fn not_a_work_dir(root: &Path) -> crate::Result<()> {
     if manifest.is_file() {
         return Ok(());
     }
-    let Some((what, _)) = crate::session::elsewhere::what_it_is(root) else {
+    let Some(found) = crate::session::elsewhere::what_it_is(root).filter(|f| f.work_dir) else {
         return Ok(());
     };
-    if !what.contains("work dir") {
-        return Ok(());
-    }
+    let what = found.what;
     Err(crate::Error::input(
         crate::error::Location::file(&manifest),
         crate::error::Problem::Missing {

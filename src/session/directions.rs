@@ -242,7 +242,7 @@ fn list(v: Option<&Value>) -> &[Value] {
 }
 
 /// `(leg index, step index, step)` of a route, legs in order.
-fn steps_of(route: &Value) -> impl Iterator<Item = (usize, usize, &Value)> {
+pub(super) fn steps_of(route: &Value) -> impl Iterator<Item = (usize, usize, &Value)> {
     list(route.get("legs"))
         .iter()
         .enumerate()

@@ -4,21 +4,40 @@
 
 use std::path::Path;
 
+/// What a directory holds instead of a session.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Found {
+    /// What it is ("a Sensor Logger export", "a work dir of 3 sessions").
+    pub what: String,
+    /// The command to run on it.
+    pub fix: String,
+    /// A work dir (of one session or several): what `aigd validate` is given by mistake.
+    pub work_dir: bool,
+}
+
+fn found(what: impl Into<String>, fix: impl Into<String>) -> Option<Found> {
+    Some(Found {
+        what: what.into(),
+        fix: fix.into(),
+        work_dir: false,
+    })
+}
+
 /// What `dir` holds instead of a session, and the command to run on it; None when it is none
 /// of those this knows (or cannot be listed).
-pub fn what_it_is(dir: &Path) -> Option<(String, String)> {
+pub fn what_it_is(dir: &Path) -> Option<Found> {
     let shown = dir.display();
     if dir.is_file() {
         let ext = ext_of(dir);
         return match ext.as_str() {
-            "zip" => Some((
-                "an export archive".into(),
+            "zip" => found(
+                "an export archive",
                 format!("import it first: aigd import sensorlogger {shown} -o SESSION_DIR --scene NAME --environment indoor|outdoor (or aigd import phyphox), then give SESSION_DIR"),
-            )),
-            "mp4" => Some((
-                "a video file".into(),
+            ),
+            "mp4" => found(
+                "a video file",
                 format!("a GoPro clip is imported with aigd import gopro {shown} -o SESSION_DIR --scene NAME --environment indoor|outdoor, then give SESSION_DIR"),
-            )),
+            ),
             _ => None,
         };
     }
@@ -28,23 +47,26 @@ pub fn what_it_is(dir: &Path) -> Option<(String, String)> {
         format!("import it first: aigd import {app} {shown} -o SESSION_DIR --scene NAME --environment indoor|outdoor, then give SESSION_DIR")
     };
     if has("Accelerometer.csv") && (has("meta") || phyphox_header(&dir.join("Accelerometer.csv"))) {
-        return Some(("a phyphox export".into(), import("phyphox")));
+        return found("a phyphox export", import("phyphox"));
     }
     let sensor_logger = ["Metadata.csv", "Gyroscope.csv", "TotalAcceleration.csv"];
     if sensor_logger.iter().any(|n| has(n)) {
-        return Some(("a Sensor Logger export".into(), import("sensorlogger")));
+        return found("a Sensor Logger export", import("sensorlogger"));
     }
     if names.iter().any(|n| is_gopro_chapter(n)) {
-        return Some((
-            "GoPro clips".into(),
+        return found(
+            "GoPro clips",
             format!("import the recording first: aigd import gopro {shown}/<chapters>.MP4 -o SESSION_DIR --scene NAME --environment indoor|outdoor, then give SESSION_DIR"),
-        ));
+        );
     }
     if has("labels.parquet") || has("ingest.json") {
-        return Some((
-            "a session's work dir (aigd ingest's output)".into(),
-            "give the session directory it was ingested from; to make a dataset, run aigd split on the work dir above it".into(),
-        ));
+        return Some(Found {
+            work_dir: true,
+            ..found(
+                "a session's work dir (aigd ingest's output)",
+                "give the session directory it was ingested from; to make a dataset, run aigd split on the work dir above it",
+            )?
+        });
     }
     let subs_with = |file: &str| {
         names
@@ -52,18 +74,22 @@ pub fn what_it_is(dir: &Path) -> Option<(String, String)> {
             .filter(|n| dir.join(n).join(file).is_file())
             .count()
     };
-    if subs_with("labels.parquet") > 0 {
-        return Some((
-            format!("a work dir of {}", count(subs_with("labels.parquet"))),
-            format!("aigd split {shown} -o DATASET_DIR makes a dataset of it; aigd ingest and aigd label take session directories"),
-        ));
+    let labelled = subs_with("labels.parquet");
+    if labelled > 0 {
+        return Some(Found {
+            work_dir: true,
+            ..found(
+                format!("a work dir of {}", count(labelled)),
+                format!("aigd split {shown} -o DATASET_DIR makes a dataset of it; aigd ingest and aigd label take session directories"),
+            )?
+        });
     }
     let sessions = subs_with("session.json");
     if sessions > 0 {
-        return Some((
+        return found(
             format!("a folder of {}", count(sessions)),
             format!("give the sessions themselves: {shown}/*"),
-        ));
+        );
     }
     None
 }
@@ -133,7 +159,7 @@ mod tests {
             }
             p
         };
-        let what = |p: &Path| what_it_is(p).map(|(w, _)| w);
+        let what = |p: &Path| what_it_is(p).map(|f| f.what);
         let phy = mk(
             "phy",
             &[("Accelerometer.csv", "\"Time (s)\",\"X (m/s^2)\"\n")],
@@ -146,13 +172,15 @@ mod tests {
         assert_eq!(what(&sl), None, "an Accelerometer.csv alone says nothing");
         let sl = mk("sl2", &[("Gyroscope.csv", "time,seconds_elapsed,z,y,x\n")]);
         assert_eq!(what(&sl).as_deref(), Some("a Sensor Logger export"));
-        let (_, fix) = what_it_is(&sl).unwrap();
+        let fix = what_it_is(&sl).unwrap().fix;
         assert!(fix.contains("aigd import sensorlogger"), "{fix}");
         let gp = mk("gp", &[("GX010042.MP4", "")]);
         assert_eq!(what(&gp).as_deref(), Some("GoPro clips"));
         let w = mk("w", &[("a/labels.parquet", ""), ("b/labels.parquet", "")]);
         assert_eq!(what(&w).as_deref(), Some("a work dir of 2 sessions"));
-        assert!(what_it_is(&w).unwrap().1.contains("aigd split"));
+        let w = what_it_is(&w).unwrap();
+        assert!(w.work_dir && w.fix.contains("aigd split"), "{w:?}");
+        assert!(!what_it_is(&sl).unwrap().work_dir);
         let one = mk("w/a", &[]);
         assert!(what(&one).unwrap().starts_with("a session's work dir"));
         let f = mk("f", &[("s1/session.json", "{}")]);

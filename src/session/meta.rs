@@ -212,7 +212,7 @@ pub const PLACEHOLDER_START: f64 = 1.0e9;
 pub fn read_meta(dir: &Path) -> Result<SessionMeta> {
     let path = dir.join("session.json");
     if !path.is_file() {
-        if let Some((what, fix)) = super::elsewhere::what_it_is(dir) {
+        if let Some(super::elsewhere::Found { what, fix, .. }) = super::elsewhere::what_it_is(dir) {
             return Err(Error::input(
                 Location::file(&path),
                 Problem::Missing {

@@ -5,7 +5,9 @@
 //! formats by its `code` field. The maneuver table is in docs/intent.md. The zero-length
 //! `arrive` step that ends each leg is left out, as Google's responses have none.
 
-use super::directions::{geojson_path, pick_route, push_classified, Bad, Route, WalkClass};
+use super::directions::{
+    geojson_path, pick_route, push_classified, steps_of, Bad, Route, WalkClass,
+};
 use super::polyline::{decode, LatLon};
 use crate::error::{Problem, Result};
 use serde_json::Value;
@@ -55,17 +57,7 @@ pub fn parse(v: &Value, route_index: usize, bad: &Bad, r: &mut Route) -> Result<
         ));
     }
     let route = pick_route(v, route_index, bad)?;
-    let steps: Vec<(usize, usize, &Value)> = list(route.get("legs"))
-        .iter()
-        .enumerate()
-        .flat_map(|(li, leg)| {
-            list(leg.get("steps"))
-                .iter()
-                .enumerate()
-                .map(move |(si, s)| (li, si, s))
-        })
-        .collect();
-    for (li, si, s) in steps {
+    for (li, si, s) in steps_of(route) {
         let at = format!("routes[{route_index}].legs[{li}].steps[{si}]");
         let wrong = |field: &str, seen: &Value, expected: &str| {
             bad(
@@ -147,12 +139,6 @@ pub fn parse(v: &Value, route_index: usize, bad: &Bad, r: &mut Route) -> Result<
         );
     }
     Ok(())
-}
-
-fn list(v: Option<&Value>) -> &[Value] {
-    v.and_then(Value::as_array)
-        .map(Vec::as_slice)
-        .unwrap_or(&[])
 }
 
 /// `[longitude, latitude]` in degrees.
